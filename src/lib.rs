@@ -1,0 +1,13 @@
+//! riskroute: minimum-risk UAV path planning over a 3D urban risk map (Pang et al.), exported as
+//! MAVLink missions that never exceed the 120 m ceiling.
+//!
+//! Pipeline, one module per stage: [`scenario`] → [`city`] → [`grid`] → [`risk`] → [`planner`]
+//! → waypoints → [`mission`] → export / upload.
+#![warn(missing_docs)]
+
+pub mod airspace;
+pub mod city;
+pub mod geo;
+pub mod grid;
+pub mod mission;
+pub mod risk;

@@ -1,0 +1,141 @@
+//! The risk map: per-voxel costs and obstacles, the value every planner consumes.
+
+use crate::grid::{GridSpec, Voxel};
+use serde::{Deserialize, Serialize};
+
+/// Weights α of the three risk categories (fatality, property, noise), SPEC §3.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Weights {
+    /// Fatality weight.
+    pub fatality: f64,
+    /// Property-damage weight.
+    pub property: f64,
+    /// Noise weight.
+    pub noise: f64,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Weights { fatality: 0.5, property: 0.25, noise: 0.25 }
+    }
+}
+
+impl Weights {
+    /// As an array (fatality, property, noise).
+    pub fn as_array(&self) -> [f64; 3] {
+        [self.fatality, self.property, self.noise]
+    }
+
+    /// Check SPEC §3: each in [0, 1], finite, summing to 1 (to 1e-9).
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, w) in [("fatality", self.fatality), ("property", self.property), ("noise", self.noise)] {
+            if !w.is_finite() || !(0.0..=1.0).contains(&w) {
+                return Err(format!("weight {name} = {w} is outside [0, 1]"));
+            }
+        }
+        let s = self.fatality + self.property + self.noise;
+        if (s - 1.0).abs() > 1e-9 {
+            return Err(format!(
+                "weights must sum to 1, got {} + {} + {} = {s}",
+                self.fatality, self.property, self.noise
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Per-voxel risk: the normalised weighted total and the unnormalised categories.
+///
+/// All vectors have `grid.len()` entries in the grid's flat (nz, ny, nx) C order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RiskMap {
+    /// The grid the map lives on.
+    pub grid: GridSpec,
+    /// C_total = Σ α_i ω_i C_i (Eq. 19); `f64::INFINITY` at obstacles.
+    pub total: Vec<f64>,
+    /// Unnormalised fatality cost C_r_f, expected fatalities per flight hour in the voxel.
+    pub fatality: Vec<f64>,
+    /// Unnormalised property-damage cost C_r_pd.
+    pub property: Vec<f64>,
+    /// Unnormalised noise cost C_r_n.
+    pub noise: Vec<f64>,
+    /// True where the voxel is an obstacle (building or no-fly zone).
+    pub obstacle: Vec<bool>,
+    /// The weights used for `total`.
+    pub weights: Weights,
+    /// max C_i over non-obstacle voxels, per category (fatality, property, noise); ω_i = 1/max.
+    pub maxima: [f64; 3],
+}
+
+impl RiskMap {
+    /// Build `total` (and `maxima`) from the categories, weights and obstacles (Eqs. 18–19). A
+    /// category whose maximum is 0 contributes 0.
+    pub fn from_categories(
+        grid: GridSpec,
+        fatality: Vec<f64>,
+        property: Vec<f64>,
+        noise: Vec<f64>,
+        obstacle: Vec<bool>,
+        weights: Weights,
+    ) -> RiskMap {
+        let n = grid.len();
+        assert!(fatality.len() == n && property.len() == n && noise.len() == n && obstacle.len() == n);
+        let mut maxima = [0.0f64; 3];
+        for idx in 0..n {
+            if obstacle[idx] {
+                continue;
+            }
+            maxima[0] = maxima[0].max(fatality[idx]);
+            maxima[1] = maxima[1].max(property[idx]);
+            maxima[2] = maxima[2].max(noise[idx]);
+        }
+        let mut map = RiskMap { grid, total: Vec::new(), fatality, property, noise, obstacle, weights, maxima };
+        map.total = map.weighted_total(weights);
+        map
+    }
+
+    /// The total cost under other weights (same normalisation maxima), e.g. for the paper's
+    /// Table 2 ablation. Obstacles are `+inf`.
+    pub fn weighted_total(&self, w: Weights) -> Vec<f64> {
+        let om = self.maxima.map(|m| if m > 0.0 { 1.0 / m } else { 0.0 });
+        let a = w.as_array();
+        (0..self.grid.len())
+            .map(|idx| {
+                if self.obstacle[idx] {
+                    f64::INFINITY
+                } else {
+                    a[0] * om[0] * self.fatality[idx] + a[1] * om[1] * self.property[idx] + a[2] * om[2] * self.noise[idx]
+                }
+            })
+            .collect()
+    }
+
+    /// A map from a raw cost grid (`--cost-grid`): `+inf`/NaN mark obstacles; the categories are
+    /// unknown and left at 0 (fatality metrics then read 0).
+    pub fn from_raw_costs(grid: GridSpec, costs: Vec<f64>) -> RiskMap {
+        let obstacle: Vec<bool> = costs.iter().map(|c| !c.is_finite()).collect();
+        let total: Vec<f64> = costs.iter().map(|&c| if c.is_finite() { c } else { f64::INFINITY }).collect();
+        let max = total.iter().copied().filter(|c| c.is_finite()).fold(0.0, f64::max);
+        let n = grid.len();
+        RiskMap {
+            grid,
+            total,
+            fatality: vec![0.0; n],
+            property: vec![0.0; n],
+            noise: vec![0.0; n],
+            obstacle,
+            weights: Weights { fatality: 1.0, property: 0.0, noise: 0.0 },
+            maxima: [max, 0.0, 0.0],
+        }
+    }
+
+    /// Total cost of a voxel.
+    pub fn cost(&self, v: Voxel) -> f64 {
+        self.total[self.grid.index(v)]
+    }
+
+    /// True when the voxel is an obstacle.
+    pub fn is_obstacle(&self, v: Voxel) -> bool {
+        self.obstacle[self.grid.index(v)]
+    }
+}
