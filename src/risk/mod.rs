@@ -1,5 +1,7 @@
 //! The risk model (SPEC §3): per-voxel fatality, property-damage and noise costs, and obstacles.
 
 pub mod map;
+pub mod model;
 
 pub use map::{RiskMap, Weights};
+pub use model::{Constants, UavProfile};
