@@ -10,4 +10,6 @@ pub mod city;
 pub mod geo;
 pub mod grid;
 pub mod mission;
+pub mod npy;
 pub mod risk;
+pub mod scenario;

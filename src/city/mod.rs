@@ -5,6 +5,8 @@
 
 use geo::{LineString, MultiPolygon, Point, Polygon};
 
+pub mod synthetic;
+
 /// A district with average densities (SPEC §2).
 #[derive(Debug, Clone, PartialEq)]
 pub struct District {

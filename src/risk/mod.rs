@@ -1,5 +1,6 @@
 //! The risk model (SPEC §3): per-voxel fatality, property-damage and noise costs, and obstacles.
 
+pub mod build;
 pub mod map;
 pub mod model;
 

@@ -1,0 +1,25 @@
+//! Command-line interface definition (clap derive). No I/O here: every subcommand's flags live
+//! beside its glue in `app/<command>.rs`.
+
+use crate::app;
+use clap::{Parser, Subcommand};
+
+/// riskroute: plan minimum-risk UAV paths over a 3D urban risk map and turn them into MAVLink
+/// missions that never exceed the 120 m ceiling.
+#[derive(Debug, Parser)]
+#[command(name = "riskroute", version, about, long_about = None, after_help = app::EXIT_CODES_HELP)]
+pub struct Cli {
+    /// More log output on stderr (-v info, -vv debug).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    pub verbose: u8,
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Build the 3D risk map of a scenario and write it (npy, json, geojson, PNG) into --out.
+    RiskMap(app::risk_map::RiskMapArgs),
+}

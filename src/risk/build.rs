@@ -1,0 +1,586 @@
+//! Building the risk map from a city on an airspace (SPEC §3).
+//!
+//! Work is organised per column (nx·ny) and then per layer, so a 4.3 M-voxel grid costs a few
+//! column passes: nearest amenity through an R-tree, road mask by rasterising each segment's
+//! neighbourhood, local building statistics through per-cell bins with row prefix sums, and
+//! obstacles by walking each footprint's bounding box.
+
+use super::map::{RiskMap, Weights};
+use super::model::{self, Constants, UavProfile};
+use crate::airspace::Airspace;
+use crate::city::City;
+use crate::grid::GridSpec;
+use geo::{BoundingRect, Contains, Coord, LineString, MultiPolygon, Point, Polygon};
+use rstar::RTree;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of the risk model beyond the UAV profile and constants.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RiskParams {
+    /// UAV profile.
+    pub uav: UavProfile,
+    /// Physical/model constants.
+    pub constants: Constants,
+    /// Category weights α.
+    pub weights: Weights,
+    /// Radius for the local building fit, metres (default 300).
+    pub property_radius_m: f64,
+    /// Road buffer for the traffic mask, metres (default 20).
+    pub road_buffer_m: f64,
+    /// Vertical clearance added to building heights for obstacles, metres (default 0).
+    pub vertical_clearance_m: f64,
+    /// Fallback log-normal μ when the city has fewer than 5 buildings.
+    pub fallback_mu: f64,
+    /// Fallback log-normal σ.
+    pub fallback_sigma: f64,
+    /// Minimum buildings for a local (or city-wide) fit.
+    pub min_fit_buildings: usize,
+}
+
+impl Default for RiskParams {
+    fn default() -> Self {
+        RiskParams {
+            uav: UavProfile::phantom4(),
+            constants: Constants::default(),
+            weights: Weights::default(),
+            property_radius_m: 300.0,
+            road_buffer_m: 20.0,
+            vertical_clearance_m: 0.0,
+            fallback_mu: 3.0467,
+            fallback_sigma: 0.5,
+            min_fit_buildings: 5,
+        }
+    }
+}
+
+/// Per-column inputs of the model (everything that does not depend on altitude).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColumnFields {
+    /// Population density after the gravity model, people/km².
+    pub population_km2: Vec<f64>,
+    /// Traffic density after the gravity model and road mask, vehicles/km².
+    pub traffic_km2: Vec<f64>,
+    /// Sheltering coefficient S_c.
+    pub sheltering: Vec<f64>,
+    /// Distance to the nearest amenity, km (+inf with no amenities).
+    pub amenity_distance_km: Vec<f64>,
+    /// Local log-normal μ.
+    pub mu: Vec<f64>,
+    /// Local log-normal σ.
+    pub sigma: Vec<f64>,
+    /// Local building coverage ρ_b ∈ [0, 1].
+    pub coverage: Vec<f64>,
+    /// True when the column is near a road (all true without roads).
+    pub on_road: Vec<bool>,
+}
+
+/// Build the full risk map.
+pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskMap {
+    let grid = airspace.grid;
+    let cols = column_fields(&grid, city, p);
+    let obstacle = obstacles(&grid, city, p.vertical_clearance_m);
+    let n = grid.len();
+    let nc = grid.columns();
+    let mut fatality = vec![0.0; n];
+    let mut property = vec![0.0; n];
+    let mut noise = vec![0.0; n];
+    let c = &p.constants;
+    for k in 0..grid.nz {
+        let h = grid.layer_altitude(k);
+        let e_imp = model::impact_energy(&p.uav, c, h);
+        let noise_k = model::noise_cost(c, h);
+        let base = k * nc;
+        for col in 0..nc {
+            let rf = model::fatality_probability(c, e_imp, cols.sheltering[col]);
+            fatality[base + col] = model::people_cost(&p.uav, cols.population_km2[col], rf)
+                + model::vehicle_cost(&p.uav, c, cols.traffic_km2[col]);
+            property[base + col] = cols.coverage[col] * model::property_density(h, cols.mu[col], cols.sigma[col]);
+            noise[base + col] = noise_k;
+        }
+    }
+    RiskMap::from_categories(grid, fatality, property, noise, obstacle, p.weights)
+}
+
+/// Compute the altitude-independent per-column fields.
+pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFields {
+    let nc = grid.columns();
+    let c = &p.constants;
+    let tree: RTree<[f64; 2]> = RTree::bulk_load(city.amenities.iter().map(|a| [a.pos.x(), a.pos.y()]).collect());
+    let on_road = road_mask(grid, &city.roads, p.road_buffer_m);
+    let (mu, sigma, coverage) = local_buildings(grid, city, p);
+    let mut f = ColumnFields {
+        population_km2: vec![0.0; nc],
+        traffic_km2: vec![0.0; nc],
+        sheltering: vec![0.0; nc],
+        amenity_distance_km: vec![f64::INFINITY; nc],
+        mu,
+        sigma,
+        coverage,
+        on_road,
+    };
+    // District lookup: first district in file order containing the column centroid.
+    let district_bbox: Vec<_> = city.districts.iter().map(|d| d.area.bounding_rect()).collect();
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            let col = j * grid.nx + i;
+            let (x, y) = grid.column_centroid(i, j);
+            let pt = Point::new(x, y);
+            let (pop, traffic, shelter) = city
+                .districts
+                .iter()
+                .zip(&district_bbox)
+                .find(|(d, bb)| {
+                    bb.is_some_and(|b| x >= b.min().x && x <= b.max().x && y >= b.min().y && y <= b.max().y)
+                        && d.area.contains(&pt)
+                })
+                .map(|(d, _)| (d.population_density_km2, d.traffic_density_km2, d.sheltering))
+                .unwrap_or((
+                    city.defaults.population_density_km2,
+                    city.defaults.traffic_density_km2,
+                    city.defaults.sheltering,
+                ));
+            let r_km = tree.nearest_neighbor(&[x, y]).map(|a| ((a[0] - x).hypot(a[1] - y)) / 1000.0).unwrap_or(f64::INFINITY);
+            let g = model::gravity_factor(c, r_km);
+            f.amenity_distance_km[col] = r_km;
+            f.population_km2[col] = pop * g;
+            f.traffic_km2[col] = if f.on_road[col] { traffic * g } else { 0.0 };
+            f.sheltering[col] = shelter;
+        }
+    }
+    f
+}
+
+/// Columns whose centroid lies within `buffer` of a road line; all true when there are no roads.
+pub fn road_mask(grid: &GridSpec, roads: &[crate::city::Road], buffer: f64) -> Vec<bool> {
+    let nc = grid.columns();
+    if roads.is_empty() {
+        return vec![true; nc];
+    }
+    let mut mask = vec![false; nc];
+    let l = grid.l_xy_m;
+    for road in roads {
+        for seg in road.line.lines() {
+            let (a, b) = (seg.start, seg.end);
+            let i0 = (((a.x.min(b.x) - buffer) / l - 0.5).floor().max(0.0)) as usize;
+            let i1 = (((a.x.max(b.x) + buffer) / l - 0.5).ceil().max(0.0) as usize).min(grid.nx.saturating_sub(1));
+            let j0 = (((a.y.min(b.y) - buffer) / l - 0.5).floor().max(0.0)) as usize;
+            let j1 = (((a.y.max(b.y) + buffer) / l - 0.5).ceil().max(0.0) as usize).min(grid.ny.saturating_sub(1));
+            if a.x.max(b.x) + buffer < 0.0 || a.y.max(b.y) + buffer < 0.0 {
+                continue;
+            }
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    let (x, y) = grid.column_centroid(i, j);
+                    if point_segment_distance(x, y, a, b) <= buffer {
+                        mask[j * grid.nx + i] = true;
+                    }
+                }
+            }
+        }
+    }
+    mask
+}
+
+fn point_segment_distance(x: f64, y: f64, a: Coord<f64>, b: Coord<f64>) -> f64 {
+    let (dx, dy) = (b.x - a.x, b.y - a.y);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 { (((x - a.x) * dx + (y - a.y) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    (x - (a.x + t * dx)).hypot(y - (a.y + t * dy))
+}
+
+/// Per-column local log-normal fit and coverage (SPEC §3 Decision), exact "footprint centroid
+/// within radius" through per-cell bins: bins wholly inside the disc come from row prefix sums,
+/// bins on its rim are checked building by building.
+fn local_buildings(grid: &GridSpec, city: &City, p: &RiskParams) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    use geo::{Area, Centroid};
+    let nc = grid.columns();
+    let (nx, ny, l) = (grid.nx, grid.ny, grid.l_xy_m);
+    let r = p.property_radius_m;
+    // City-wide fallback.
+    let (gmu, gsigma) = match model::fit_lognormal(city.buildings.iter().map(|b| b.height_m)) {
+        Some((mu, s, n)) if n >= p.min_fit_buildings && s > 0.0 => (mu, s),
+        _ => (p.fallback_mu, p.fallback_sigma),
+    };
+    struct B {
+        x: f64,
+        y: f64,
+        ln_h: f64,
+        area: f64,
+    }
+    // Bins by centroid cell (clamped to a one-radius margin outside the grid).
+    let margin = (r / l).ceil() as i64 + 1;
+    let bw = nx as i64 + 2 * margin;
+    let bh = ny as i64 + 2 * margin;
+    let mut bins: Vec<Vec<B>> = (0..(bw * bh) as usize).map(|_| Vec::new()).collect();
+    for b in &city.buildings {
+        let Some(c) = b.footprint.centroid() else { continue };
+        let bi = (c.x() / l).floor() as i64 + margin;
+        let bj = (c.y() / l).floor() as i64 + margin;
+        if bi < 0 || bj < 0 || bi >= bw || bj >= bh {
+            continue;
+        }
+        bins[(bj * bw + bi) as usize].push(B { x: c.x(), y: c.y(), ln_h: b.height_m.ln(), area: b.footprint.unsigned_area() });
+    }
+    // Row prefix sums of (count, Σ ln h, Σ ln² h, Σ area) per bin row.
+    let stride = (bw + 1) as usize;
+    let mut pre = vec![[0.0f64; 4]; (bh as usize) * stride];
+    for bj in 0..bh as usize {
+        for bi in 0..bw as usize {
+            let mut acc = pre[bj * stride + bi];
+            for b in &bins[bj * bw as usize + bi] {
+                acc[0] += 1.0;
+                acc[1] += b.ln_h;
+                acc[2] += b.ln_h * b.ln_h;
+                acc[3] += b.area;
+            }
+            pre[bj * stride + bi + 1] = acc;
+        }
+    }
+    let mut mu = vec![gmu; nc];
+    let mut sigma = vec![gsigma; nc];
+    let mut coverage = vec![0.0; nc];
+    let disc = std::f64::consts::PI * r * r;
+    let r2 = r * r;
+    for j in 0..ny {
+        for i in 0..nx {
+            let (cx, cy) = grid.column_centroid(i, j);
+            let mut acc = [0.0f64; 4];
+            let bj0 = (((cy - r) / l).floor() as i64 + margin).max(0);
+            let bj1 = (((cy + r) / l).floor() as i64 + margin).min(bh - 1);
+            for bj in bj0..=bj1 {
+                let y0 = (bj - margin) as f64 * l;
+                let y1 = y0 + l;
+                let dy_near = if cy < y0 { y0 - cy } else if cy > y1 { cy - y1 } else { 0.0 };
+                if dy_near * dy_near > r2 {
+                    continue;
+                }
+                let dy_far = (cy - y0).abs().max((cy - y1).abs());
+                let bi0 = (((cx - r) / l).floor() as i64 + margin).max(0);
+                let bi1 = (((cx + r) / l).floor() as i64 + margin).min(bw - 1);
+                // Wholly-inside bins of this row form a contiguous range around cx.
+                let half_in = if dy_far * dy_far <= r2 { (r2 - dy_far * dy_far).sqrt() } else { -1.0 };
+                let (mut in0, mut in1) = (i64::MAX, i64::MIN);
+                if half_in >= 0.0 {
+                    // bin [x0, x0+l] inside iff cx-half_in <= x0 and x0+l <= cx+half_in
+                    in0 = (((cx - half_in) / l).ceil() as i64 + margin).max(bi0);
+                    in1 = (((cx + half_in) / l).floor() as i64 - 1 + margin).min(bi1);
+                }
+                let row = bj as usize * stride;
+                if in0 <= in1 {
+                    let a = pre[row + in0 as usize];
+                    let b = pre[row + in1 as usize + 1];
+                    for q in 0..4 {
+                        acc[q] += b[q] - a[q];
+                    }
+                }
+                for bi in bi0..=bi1 {
+                    if in0 <= in1 && bi >= in0 && bi <= in1 {
+                        continue;
+                    }
+                    for b in &bins[bj as usize * bw as usize + bi as usize] {
+                        let (dx, dy) = (b.x - cx, b.y - cy);
+                        if dx * dx + dy * dy <= r2 {
+                            acc[0] += 1.0;
+                            acc[1] += b.ln_h;
+                            acc[2] += b.ln_h * b.ln_h;
+                            acc[3] += b.area;
+                        }
+                    }
+                }
+            }
+            let col = j * nx + i;
+            let n = acc[0];
+            if n >= p.min_fit_buildings as f64 {
+                let m = acc[1] / n;
+                let s = (acc[2] / n - m * m).max(0.0).sqrt();
+                if s > 1e-12 {
+                    mu[col] = m;
+                    sigma[col] = s;
+                }
+            }
+            coverage[col] = (acc[3] / disc).min(1.0);
+        }
+    }
+    (mu, sigma, coverage)
+}
+
+/// Obstacle mask (Eq. 22, SPEC §3): buildings whose footprint meets a column square with
+/// positive area block every layer whose bottom is below height + clearance; no-fly zones
+/// block every voxel whose box they overlap with positive volume.
+pub fn obstacles(grid: &GridSpec, city: &City, clearance_m: f64) -> Vec<bool> {
+    let mut obstacle = vec![false; grid.len()];
+    let nc = grid.columns();
+    let mut mark = |area: &MultiPolygon<f64>, layer_blocked: &dyn Fn(usize) -> bool| {
+        for (i, j) in columns_overlapping(grid, area) {
+            for k in 0..grid.nz {
+                if layer_blocked(k) {
+                    obstacle[k * nc + j * grid.nx + i] = true;
+                }
+            }
+        }
+    };
+    for b in &city.buildings {
+        let top = b.height_m + clearance_m;
+        mark(&b.footprint, &|k| top > grid.layer_bottom(k));
+    }
+    for z in &city.no_fly {
+        let floor = z.floor_m.unwrap_or(f64::NEG_INFINITY);
+        let ceil = z.ceiling_m.unwrap_or(f64::INFINITY);
+        let area = MultiPolygon(vec![z.area.clone()]);
+        mark(&area, &|k| {
+            let (b, t) = (grid.layer_bottom(k), grid.layer_bottom(k) + grid.l_z_m);
+            ceil.min(t) - floor.max(b) > 0.0
+        });
+    }
+    obstacle
+}
+
+/// Columns (i, j) whose square meets `area` with positive area (edge contact does not count).
+pub fn columns_overlapping(grid: &GridSpec, area: &MultiPolygon<f64>) -> Vec<(usize, usize)> {
+    let Some(bb) = area.bounding_rect() else { return Vec::new() };
+    let l = grid.l_xy_m;
+    let clamp_i = |v: f64, n: usize| -> Option<usize> {
+        if v < 0.0 {
+            Some(0)
+        } else if v >= n as f64 {
+            None
+        } else {
+            Some(v as usize)
+        }
+    };
+    if bb.max().x <= 0.0 || bb.max().y <= 0.0 {
+        return Vec::new();
+    }
+    let (Some(i0), Some(j0)) = (clamp_i((bb.min().x / l).floor(), grid.nx), clamp_i((bb.min().y / l).floor(), grid.ny)) else {
+        return Vec::new();
+    };
+    let i1 = (((bb.max().x / l).ceil() as usize).min(grid.nx)).saturating_sub(1);
+    let j1 = (((bb.max().y / l).ceil() as usize).min(grid.ny)).saturating_sub(1);
+    let mut out = Vec::new();
+    for j in j0..=j1 {
+        for i in i0..=i1 {
+            let (x0, y0) = (i as f64 * l, j as f64 * l);
+            if area.0.iter().any(|p| polygon_overlaps_rect(p, x0, y0, x0 + l, y0 + l)) {
+                out.push((i, j));
+            }
+        }
+    }
+    out
+}
+
+/// True when the polygon and the open rectangle (x0, x1) × (y0, y1) share positive area.
+///
+/// Either some polygon edge passes through the open rectangle (then polygon interior lies on
+/// one side of it, inside the rectangle), or no edge does and the rectangle is wholly inside or
+/// wholly outside the polygon, which its centre decides.
+pub fn polygon_overlaps_rect(poly: &Polygon<f64>, x0: f64, y0: f64, x1: f64, y1: f64) -> bool {
+    let rings = std::iter::once(poly.exterior()).chain(poly.interiors().iter());
+    for ring in rings {
+        if ring_enters_open_rect(ring, x0, y0, x1, y1) {
+            return true;
+        }
+    }
+    let centre = Point::new((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    poly.contains(&centre)
+}
+
+fn ring_enters_open_rect(ring: &LineString<f64>, x0: f64, y0: f64, x1: f64, y1: f64) -> bool {
+    ring.lines().any(|seg| {
+        // Liang–Barsky clip to the closed rectangle, then test the clipped chord's midpoint.
+        let (ax, ay, dx, dy) = (seg.start.x, seg.start.y, seg.end.x - seg.start.x, seg.end.y - seg.start.y);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for (pp, q) in [(-dx, ax - x0), (dx, x1 - ax), (-dy, ay - y0), (dy, y1 - ay)] {
+            if pp == 0.0 {
+                if q < 0.0 {
+                    return false;
+                }
+            } else {
+                let t = q / pp;
+                if pp < 0.0 {
+                    t0 = t0.max(t);
+                } else {
+                    t1 = t1.min(t);
+                }
+            }
+        }
+        if t0 > t1 {
+            return false;
+        }
+        let tm = 0.5 * (t0 + t1);
+        let (mx, my) = (ax + tm * dx, ay + tm * dy);
+        mx > x0 && mx < x1 && my > y0 && my < y1
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::city::{Amenity, Building, DefaultDensities, District, NoFlyZone};
+    use geo::{polygon, Rect};
+
+    fn grid() -> GridSpec {
+        GridSpec::from_extent(1000.0, 1000.0, 100.0, 30.0, 120.0, 1024).unwrap()
+    }
+
+    fn empty_city() -> City {
+        City {
+            districts: vec![],
+            defaults: DefaultDensities { population_density_km2: 8000.0, traffic_density_km2: 7120.0, sheltering: 0.5 },
+            amenities: vec![],
+            buildings: vec![],
+            roads: vec![],
+            no_fly: vec![],
+            terrain: None,
+        }
+    }
+
+    fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> MultiPolygon<f64> {
+        MultiPolygon(vec![Rect::new((x0, y0), (x1, y1)).to_polygon()])
+    }
+
+    #[test]
+    fn overlap_rules() {
+        let sq = Rect::new((0.0, 0.0), (100.0, 100.0)).to_polygon();
+        assert!(polygon_overlaps_rect(&sq, 0.0, 0.0, 100.0, 100.0));
+        assert!(polygon_overlaps_rect(&sq, 50.0, 50.0, 150.0, 150.0));
+        // Touching an edge or a corner only does not count.
+        assert!(!polygon_overlaps_rect(&sq, 100.0, 0.0, 200.0, 100.0));
+        assert!(!polygon_overlaps_rect(&sq, 100.0, 100.0, 200.0, 200.0));
+        // A tiny footprint inside a cell still blocks it.
+        let tiny = Rect::new((40.0, 40.0), (41.0, 41.0)).to_polygon();
+        assert!(polygon_overlaps_rect(&tiny, 0.0, 0.0, 100.0, 100.0));
+        // A triangle clipping a corner.
+        let tri = polygon![(x: 90.0, y: 90.0), (x: 120.0, y: 90.0), (x: 90.0, y: 120.0)];
+        assert!(polygon_overlaps_rect(&tri, 0.0, 0.0, 100.0, 100.0));
+        // A cell wholly inside a big polygon.
+        let big = Rect::new((-500.0, -500.0), (500.0, 500.0)).to_polygon();
+        assert!(polygon_overlaps_rect(&big, 0.0, 0.0, 100.0, 100.0));
+    }
+
+    #[test]
+    fn building_obstacles_by_height() {
+        let g = grid();
+        let mut city = empty_city();
+        city.buildings.push(Building { footprint: rect(110.0, 110.0, 120.0, 120.0), height_m: 31.0 });
+        let obs = obstacles(&g, &city, 0.0);
+        let at = |i, j, k| obs[g.index(crate::grid::Voxel::new(i, j, k))];
+        assert!(at(1, 1, 0) && at(1, 1, 1) && !at(1, 1, 2));
+        assert_eq!(obs.iter().filter(|&&o| o).count(), 2);
+        // Exactly 30 m does not reach above the bottom of layer 1 (30 m).
+        city.buildings[0].height_m = 30.0;
+        let obs = obstacles(&g, &city, 0.0);
+        assert_eq!(obs.iter().filter(|&&o| o).count(), 1);
+        // Clearance raises it.
+        let obs = obstacles(&g, &city, 5.0);
+        assert_eq!(obs.iter().filter(|&&o| o).count(), 2);
+    }
+
+    #[test]
+    fn no_fly_band_overlap() {
+        let g = grid();
+        let mut city = empty_city();
+        city.no_fly.push(NoFlyZone {
+            name: "base".into(),
+            area: Rect::new((150.0, 150.0), (350.0, 250.0)).to_polygon(),
+            floor_m: Some(30.0),
+            ceiling_m: Some(60.0),
+        });
+        let obs = obstacles(&g, &city, 0.0);
+        // Columns i 1..=3, j 1..=2; only layer 1 ([30, 60]) overlaps with positive length.
+        for k in 0..4 {
+            let n = (0..g.columns()).filter(|&c| obs[k * g.columns() + c]).count();
+            assert_eq!(n, if k == 1 { 6 } else { 0 }, "layer {k}");
+        }
+    }
+
+    #[test]
+    fn gravity_and_districts() {
+        let g = grid();
+        let mut city = empty_city();
+        city.amenities.push(Amenity { kind: "school".into(), pos: Point::new(50.0, 50.0) });
+        city.districts.push(District {
+            name: "west".into(),
+            area: rect(0.0, 0.0, 500.0, 1000.0),
+            population_density_km2: 8358.0,
+            traffic_density_km2: 7120.0,
+            sheltering: 0.5,
+        });
+        let f = column_fields(&g, &city, &RiskParams::default());
+        assert!((f.population_km2[0] - 8358.0 * std::f64::consts::E).abs() < 1e-9);
+        // Column (9, 0): east, default density, 0.9 km away.
+        let r: f64 = 0.9;
+        assert!((f.population_km2[9] - 8000.0 * (1.0 - r * r).exp()).abs() < 1e-6);
+        // Column (0, 9): 0.9 km north, in the district.
+        assert!((f.population_km2[90] - 8358.0 * (1.0 - r * r).exp()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn local_fit_matches_brute_force() {
+        use rand::{Rng, SeedableRng};
+        let g = grid();
+        let mut city = empty_city();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..300 {
+            let (x, y) = (rng.gen_range(-200.0..1200.0), rng.gen_range(-200.0..1200.0));
+            city.buildings.push(Building { footprint: rect(x, y, x + 8.0, y + 12.0), height_m: rng.gen_range(5.0..80.0) });
+        }
+        let p = RiskParams::default();
+        let (mu, sigma, cov) = local_buildings(&g, &city, &p);
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let (cx, cy) = g.column_centroid(i, j);
+                let near: Vec<f64> = city
+                    .buildings
+                    .iter()
+                    .filter(|b| {
+                        use geo::Centroid;
+                        let c = b.footprint.centroid().unwrap();
+                        (c.x() - cx).powi(2) + (c.y() - cy).powi(2) <= 300.0f64.powi(2)
+                    })
+                    .map(|b| b.height_m)
+                    .collect();
+                let col = j * g.nx + i;
+                let want_cov = (near.len() as f64 * 96.0 / (std::f64::consts::PI * 90000.0)).min(1.0);
+                assert!((cov[col] - want_cov).abs() < 1e-9, "coverage at {i},{j}: {} vs {want_cov}", cov[col]);
+                let (m, s, _) = model::fit_lognormal(near.iter().copied()).unwrap();
+                assert!((mu[col] - m).abs() < 1e-9 && (sigma[col] - s).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn road_mask_buffer() {
+        let g = grid();
+        let road = crate::city::Road { kind: "primary".into(), line: LineString::from(vec![(0.0, 160.0), (1000.0, 160.0)]) };
+        let m = road_mask(&g, &[road], 20.0);
+        // Centroids at y = 150 are 10 m away; y = 250 is 90 m away.
+        assert!(m[g.nx]);
+        assert!(!m[2 * g.nx]);
+        assert!(!m[0]);
+    }
+
+    #[test]
+    fn full_map_is_finite_and_normalised() {
+        let g = grid();
+        let airspace = Airspace {
+            grid: g,
+            frame: crate::geo::GeoFrame::new(crate::geo::LatLonAlt { lat_deg: 1.27, lon_deg: 103.8, alt_m: 0.0 }),
+            ceiling_m: 120.0,
+            terrain: None,
+        };
+        let mut city = empty_city();
+        city.buildings.push(Building { footprint: rect(410.0, 410.0, 480.0, 480.0), height_m: 50.0 });
+        let m = build_risk_map(&airspace, &city, &RiskParams::default());
+        for idx in 0..g.len() {
+            if m.obstacle[idx] {
+                assert!(m.total[idx].is_infinite());
+            } else {
+                assert!(m.total[idx].is_finite() && m.total[idx] >= 0.0 && m.total[idx] <= 1.0 + 1e-12);
+            }
+        }
+        // Fatality grows with height (impact energy); noise only in layer 0 (15 m ≤ 40 m).
+        let c = g.columns();
+        assert!(m.fatality[3 * c] > m.fatality[0]);
+        assert!(m.noise[0] > 0.0 && m.noise[c] == 0.0);
+    }
+}

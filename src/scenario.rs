@@ -1,0 +1,492 @@
+//! Scenario files (`missions/*.toml`): parsing and validation into typed values.
+//!
+//! Unknown keys and out-of-range values are errors that name the key and the allowed range.
+//! No file I/O here: the caller passes the text (and resolves the file paths it names).
+
+use crate::city::synthetic::SyntheticParams;
+use crate::city::DefaultDensities;
+use crate::geo::LatLonAlt;
+use crate::grid::{GridError, GridSpec, Voxel, MAX_CEILING_M};
+use crate::risk::build::RiskParams;
+use crate::risk::model::UavProfile;
+use crate::risk::Weights;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use thiserror::Error;
+
+/// The embedded default scenario (the paper's §5.1 case).
+pub const DEFAULT_SCENARIO: &str = include_str!("../missions/paper-6km.toml");
+/// Its name, for messages.
+pub const DEFAULT_SCENARIO_NAME: &str = "missions/paper-6km.toml (embedded)";
+/// The profile table.
+pub const UAV_PROFILES: &str = include_str!("../missions/uav_profiles.toml");
+
+/// A scenario error: always names the source and the key.
+#[derive(Debug, Error)]
+pub enum ScenarioError {
+    /// TOML syntax or schema error (unknown key, wrong type).
+    #[error("{source_name}: {message}")]
+    Parse {
+        /// File name.
+        source_name: String,
+        /// Parser message (one line).
+        message: String,
+    },
+    /// A value out of range.
+    #[error("{source_name}: {message}")]
+    Invalid {
+        /// File name.
+        source_name: String,
+        /// What is wrong, naming the key.
+        message: String,
+    },
+    /// The grid is not valid.
+    #[error("{source_name}: [grid]: {source}")]
+    Grid {
+        /// File name.
+        source_name: String,
+        /// Grid error.
+        #[source]
+        source: GridError,
+    },
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    name: String,
+    #[serde(default)]
+    description: String,
+    grid: RawGrid,
+    #[serde(default)]
+    uav: RawUav,
+    #[serde(default)]
+    risk: RawRisk,
+    route: RawRoute,
+    city: RawCity,
+    #[serde(default)]
+    limits: RawLimits,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOrigin {
+    lat: f64,
+    lon: f64,
+    #[serde(default)]
+    alt_m: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGrid {
+    origin: RawOrigin,
+    x_m: f64,
+    y_m: f64,
+    l_xy_m: f64,
+    l_z_m: f64,
+    #[serde(default = "default_ceiling")]
+    ceiling_m: f64,
+}
+
+fn default_ceiling() -> f64 {
+    MAX_CEILING_M
+}
+
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawUav {
+    profile: Option<String>,
+    name: Option<String>,
+    mass_kg: Option<f64>,
+    p_crash_per_h: Option<f64>,
+    impact_area_m2: Option<f64>,
+    drag_coefficient: Option<f64>,
+    cruise_speed_mps: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct RawRisk {
+    weights: Weights,
+    property_radius_m: f64,
+    road_buffer_m: f64,
+    vertical_clearance_m: f64,
+}
+
+impl Default for RawRisk {
+    fn default() -> Self {
+        let p = RiskParams::default();
+        RawRisk {
+            weights: p.weights,
+            property_radius_m: p.property_radius_m,
+            road_buffer_m: p.road_buffer_m,
+            vertical_clearance_m: p.vertical_clearance_m,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRoute {
+    from: RawEndpoint,
+    to: RawEndpoint,
+}
+
+/// A route endpoint as written: a voxel, or a lat/lon with a layer.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawEndpoint {
+    /// `[i, j, k]`.
+    pub voxel: Option<[i64; 3]>,
+    /// Latitude, degrees.
+    pub lat: Option<f64>,
+    /// Longitude, degrees.
+    pub lon: Option<f64>,
+    /// Layer index k (default 0) with lat/lon.
+    pub layer: Option<i64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCity {
+    source: String,
+    synthetic: Option<SyntheticParams>,
+    files: Option<CityFiles>,
+    defaults: Option<RawDefaults>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDefaults {
+    population_density: f64,
+    traffic_density: f64,
+    #[serde(default = "half")]
+    sheltering: f64,
+}
+
+fn half() -> f64 {
+    0.5
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct RawLimits {
+    memory_budget_mib: u64,
+}
+
+impl Default for RawLimits {
+    fn default() -> Self {
+        RawLimits { memory_budget_mib: default_memory_budget_mib() }
+    }
+}
+
+/// The default memory budget: 8 GiB (a third of this project's 24 GiB machines).
+pub fn default_memory_budget_mib() -> u64 {
+    8 * 1024
+}
+
+/// City input files (paths as written, relative to the scenario file's folder).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CityFiles {
+    /// GeoJSON FeatureCollections (buildings, amenities, districts, roads, no-fly zones).
+    #[serde(default)]
+    pub geojson: Vec<String>,
+    /// An OpenStreetMap `.osm.pbf` extract.
+    pub osm_pbf: Option<String>,
+    /// Extra GeoJSON files holding only no-fly zones.
+    #[serde(default)]
+    pub no_fly: Vec<String>,
+    /// Terrain raster (`.asc` or GeoTIFF, EPSG:4326).
+    pub terrain: Option<String>,
+    /// Height of buildings without a height tag, metres (default 10).
+    #[serde(default = "ten")]
+    pub default_building_height_m: f64,
+}
+
+fn ten() -> f64 {
+    10.0
+}
+
+/// Where the city comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CitySource {
+    /// The seeded synthetic generator.
+    Synthetic(SyntheticParams),
+    /// Files.
+    Files(CityFiles),
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// Grid origin (south-west corner, ground altitude AMSL).
+    pub origin: LatLonAlt,
+    /// Grid shape.
+    pub grid: GridSpec,
+    /// Ceiling above ground, metres.
+    pub ceiling_m: f64,
+    /// Risk parameters (UAV profile, weights, radii).
+    pub risk: RiskParams,
+    /// Start endpoint as written.
+    pub from: RawEndpoint,
+    /// Goal endpoint as written.
+    pub to: RawEndpoint,
+    /// City source.
+    pub city: CitySource,
+    /// Densities outside districts.
+    pub defaults: DefaultDensities,
+    /// Memory budget, MiB.
+    pub memory_budget_mib: u64,
+}
+
+fn finite_in(key: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), String> {
+    let ok = v.is_finite() && (if lo_open { v > lo } else { v >= lo }) && v <= hi;
+    if ok {
+        Ok(())
+    } else {
+        let l = if lo_open { "(" } else { "[" };
+        Err(format!("{key} = {v}: must be in {l}{lo}, {hi}]"))
+    }
+}
+
+/// Load the profile table.
+pub fn uav_profiles() -> BTreeMap<String, UavProfile> {
+    toml::from_str(UAV_PROFILES).expect("embedded uav_profiles.toml is valid")
+}
+
+impl Scenario {
+    /// Parse and validate scenario text. `source_name` is used in messages.
+    pub fn parse(text: &str, source_name: &str) -> Result<Scenario, ScenarioError> {
+        let raw: RawScenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            source_name: source_name.to_string(),
+            message: one_line_toml_error(&e),
+        })?;
+        let invalid = |message: String| ScenarioError::Invalid { source_name: source_name.to_string(), message };
+        let g = &raw.grid;
+        finite_in("grid.origin.lat", g.origin.lat, -89.0, 89.0, false).map_err(invalid)?;
+        finite_in("grid.origin.lon", g.origin.lon, -180.0, 180.0, false).map_err(invalid)?;
+        finite_in("grid.origin.alt_m", g.origin.alt_m, -500.0, 9000.0, false).map_err(invalid)?;
+        if !g.ceiling_m.is_nan() && g.ceiling_m > MAX_CEILING_M {
+            return Err(invalid(format!(
+                "grid.ceiling_m = {}: must be in (0, 120] (120 m above ground is the legal maximum; a scenario may set it lower, never higher)",
+                g.ceiling_m
+            )));
+        }
+        let grid = GridSpec::from_extent(g.x_m, g.y_m, g.l_xy_m, g.l_z_m, g.ceiling_m, raw.limits.memory_budget_mib)
+            .map_err(|source| ScenarioError::Grid { source_name: source_name.to_string(), source })?;
+
+        // UAV profile: table entry + overrides.
+        let profiles = uav_profiles();
+        let pname = raw.uav.profile.clone().unwrap_or_else(|| "phantom4".into());
+        let mut uav = profiles.get(&pname).cloned().ok_or_else(|| {
+            invalid(format!("uav.profile = {pname:?}: unknown profile (known: {})", profiles.keys().cloned().collect::<Vec<_>>().join(", ")))
+        })?;
+        let u = &raw.uav;
+        if let Some(n) = &u.name {
+            uav.name = n.clone();
+        }
+        for (key, slot, v, lo, hi) in [
+            ("uav.mass_kg", &mut uav.mass_kg, u.mass_kg, 0.0, 25.0),
+            ("uav.p_crash_per_h", &mut uav.p_crash_per_h, u.p_crash_per_h, 0.0, 1.0),
+            ("uav.impact_area_m2", &mut uav.impact_area_m2, u.impact_area_m2, 0.0, 10.0),
+            ("uav.drag_coefficient", &mut uav.drag_coefficient, u.drag_coefficient, 0.0, 5.0),
+            ("uav.cruise_speed_mps", &mut uav.cruise_speed_mps, u.cruise_speed_mps, 0.0, 100.0),
+        ] {
+            if let Some(v) = v {
+                finite_in(key, v, lo, hi, true).map_err(invalid)?;
+                *slot = v;
+            }
+        }
+
+        let r = &raw.risk;
+        r.weights.validate().map_err(|m| invalid(format!("risk.weights: {m}")))?;
+        finite_in("risk.property_radius_m", r.property_radius_m, 0.0, 10_000.0, true).map_err(invalid)?;
+        finite_in("risk.road_buffer_m", r.road_buffer_m, 0.0, 1_000.0, false).map_err(invalid)?;
+        finite_in("risk.vertical_clearance_m", r.vertical_clearance_m, 0.0, 100.0, false).map_err(invalid)?;
+        let risk = RiskParams {
+            uav,
+            weights: r.weights,
+            property_radius_m: r.property_radius_m,
+            road_buffer_m: r.road_buffer_m,
+            vertical_clearance_m: r.vertical_clearance_m,
+            ..RiskParams::default()
+        };
+
+        let city = match raw.city.source.as_str() {
+            "synthetic" => {
+                if raw.city.files.is_some() {
+                    return Err(invalid("city.files is set but city.source = \"synthetic\" (use source = \"files\")".into()));
+                }
+                let p = raw.city.synthetic.clone().unwrap_or_default();
+                p.validate().map_err(invalid)?;
+                CitySource::Synthetic(p)
+            }
+            "files" => {
+                let f = raw.city.files.clone().ok_or_else(|| invalid("city.source = \"files\" needs a [city.files] section".into()))?;
+                if f.geojson.is_empty() && f.osm_pbf.is_none() {
+                    return Err(invalid("city.files: give at least one of geojson = [..] or osm_pbf".into()));
+                }
+                finite_in("city.files.default_building_height_m", f.default_building_height_m, 0.0, 1000.0, true).map_err(invalid)?;
+                CitySource::Files(f)
+            }
+            other => return Err(invalid(format!("city.source = {other:?}: must be \"synthetic\" or \"files\""))),
+        };
+        let defaults = match (&raw.city.defaults, &city) {
+            (Some(d), _) => {
+                finite_in("city.defaults.population_density", d.population_density, 0.0, 1e6, false).map_err(invalid)?;
+                finite_in("city.defaults.traffic_density", d.traffic_density, 0.0, 1e6, false).map_err(invalid)?;
+                finite_in("city.defaults.sheltering", d.sheltering, 0.0, 1.0, true).map_err(invalid)?;
+                DefaultDensities {
+                    population_density_km2: d.population_density,
+                    traffic_density_km2: d.traffic_density,
+                    sheltering: d.sheltering,
+                }
+            }
+            (None, CitySource::Synthetic(p)) => DefaultDensities {
+                population_density_km2: p.east_population_density.min(p.west_population_density),
+                traffic_density_km2: p.traffic_density,
+                sheltering: p.sheltering,
+            },
+            (None, CitySource::Files(_)) => {
+                return Err(invalid(
+                    "city.defaults is required with file input (population_density, traffic_density per km², sheltering) for cells outside every district".into(),
+                ))
+            }
+        };
+        let s = Scenario {
+            name: raw.name,
+            description: raw.description,
+            origin: LatLonAlt { lat_deg: g.origin.lat, lon_deg: g.origin.lon, alt_m: g.origin.alt_m },
+            grid,
+            ceiling_m: g.ceiling_m,
+            risk,
+            from: raw.route.from,
+            to: raw.route.to,
+            city,
+            defaults,
+            memory_budget_mib: raw.limits.memory_budget_mib,
+        };
+        // Resolve endpoints now so that errors surface at load time.
+        s.endpoint("route.from", &s.from).map_err(invalid)?;
+        s.endpoint("route.to", &s.to).map_err(invalid)?;
+        Ok(s)
+    }
+
+    /// The embedded default scenario.
+    pub fn default_paper() -> Scenario {
+        Scenario::parse(DEFAULT_SCENARIO, DEFAULT_SCENARIO_NAME).expect("embedded scenario is valid")
+    }
+
+    /// Resolve an endpoint to a voxel (lat/lon → the column containing it, through the WGS84
+    /// frame). The error names the key.
+    pub fn endpoint(&self, key: &str, e: &RawEndpoint) -> Result<Voxel, String> {
+        let g = &self.grid;
+        let check = |i: i64, j: i64, k: i64| -> Result<Voxel, String> {
+            if g.contains(i, j, k) {
+                Ok(Voxel::new(i as usize, j as usize, k as usize))
+            } else {
+                Err(format!(
+                    "{key}: voxel ({i}, {j}, {k}) is outside the grid (0..{}, 0..{}, 0..{})",
+                    g.nx, g.ny, g.nz
+                ))
+            }
+        };
+        match (e.voxel, e.lat, e.lon) {
+            (Some([i, j, k]), None, None) if e.layer.is_none() => check(i, j, k),
+            (None, Some(lat), Some(lon)) => {
+                finite_in(&format!("{key}.lat"), lat, -90.0, 90.0, false)?;
+                finite_in(&format!("{key}.lon"), lon, -180.0, 180.0, false)?;
+                let frame = crate::geo::GeoFrame::new(self.origin);
+                let (x, y) = frame.lonlat_to_local(lon, lat);
+                let (i, j) = ((x / g.l_xy_m).floor(), (y / g.l_xy_m).floor());
+                let k = e.layer.unwrap_or(0);
+                if !(i >= 0.0 && j >= 0.0 && (i as usize) < g.nx && (j as usize) < g.ny) {
+                    return Err(format!(
+                        "{key}: lat {lat}, lon {lon} is outside the grid ({x:.0} m east, {y:.0} m north of the origin; the grid spans {} × {} m)",
+                        g.x_m(),
+                        g.y_m()
+                    ));
+                }
+                check(i as i64, j as i64, k)
+            }
+            _ => Err(format!("{key}: give either voxel = [i, j, k] or lat = …, lon = … (and optionally layer = k)")),
+        }
+    }
+
+    /// Start and goal voxels.
+    pub fn route(&self) -> (Voxel, Voxel) {
+        (self.endpoint("route.from", &self.from).expect("validated"), self.endpoint("route.to", &self.to).expect("validated"))
+    }
+}
+
+fn one_line_toml_error(e: &toml::de::Error) -> String {
+    let msg = e.message().replace('\n', " ");
+    match e.span() {
+        Some(span) => format!("{msg} (at byte {})", span.start),
+        None => msg,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_scenario_is_the_paper_case() {
+        let s = Scenario::default_paper();
+        assert_eq!((s.grid.nx, s.grid.ny, s.grid.nz), (60, 60, 4));
+        assert_eq!(s.route(), (Voxel::new(0, 0, 0), Voxel::new(59, 59, 3)));
+        assert_eq!(s.risk.uav, UavProfile::phantom4());
+    }
+
+    fn with(replace: &str, by: &str) -> Result<Scenario, ScenarioError> {
+        let text = DEFAULT_SCENARIO.replace(replace, by);
+        assert_ne!(text, DEFAULT_SCENARIO, "replacement {replace:?} did not apply");
+        Scenario::parse(&text, "t.toml")
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let cases = [
+            ("ceiling_m = 120.0", "ceiling_m = 150.0", "grid.ceiling_m = 150"),
+            ("x_m = 6000.0", "x_m = 6050.0", "not a whole multiple"),
+            ("fatality = 0.5", "fatality = 0.6", "must sum to 1"),
+            ("sheltering = 0.5", "sheltering = 1.5", "city.synthetic.sheltering"),
+            ("east_population_density = 7219.0", "east_population_density = -1.0", "east_population_density"),
+            ("l_xy_m = 100.0", "l_xy_m = nan", "cell size"),
+            ("to = { voxel = [59, 59, 3] }", "to = { voxel = [60, 59, 3] }", "route.to: voxel (60, 59, 3) is outside"),
+            ("to = { voxel = [59, 59, 3] }", "to = { lat = 2.0, lon = 103.9 }", "route.to: lat 2"),
+            ("seed = 42", "seed = 42\nbogus = 1", "unknown field `bogus`"),
+            ("l_xy_m = 100.0", "l_xy_m = 0.5", "MiB"),
+            ("profile = \"phantom4\"", "profile = \"x\"", "unknown profile"),
+        ];
+        for (a, b, want) in cases {
+            let e = with(a, b).unwrap_err().to_string();
+            assert!(e.contains(want), "{b}: {e}");
+            assert!(e.starts_with("t.toml"), "{e}");
+            assert!(!e.contains('\n'), "{e}");
+        }
+    }
+
+    #[test]
+    fn latlon_endpoint() {
+        let s = with("from = { voxel = [0, 0, 0] }", "from = { lat = 1.2705, lon = 103.8005, layer = 1 }").unwrap();
+        assert_eq!(s.route().0, Voxel::new(0, 0, 1));
+    }
+
+    #[test]
+    fn ceiling_lower_is_fine() {
+        let text = DEFAULT_SCENARIO.replace("ceiling_m = 120.0", "ceiling_m = 90.0").replace("[59, 59, 3]", "[59, 59, 2]");
+        let s = Scenario::parse(&text, "t.toml").unwrap();
+        assert_eq!(s.grid.nz, 3);
+        // Without moving the goal down, the old top layer no longer exists: a clear error.
+        let e = with("ceiling_m = 120.0", "ceiling_m = 90.0").unwrap_err().to_string();
+        assert!(e.contains("route.to"), "{e}");
+    }
+}
