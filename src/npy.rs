@@ -17,7 +17,9 @@ pub enum NpyError {
     #[error("unsupported dtype {0} (use float64 or float32)")]
     DType(String),
     /// Fortran order.
-    #[error("Fortran-ordered arrays are not supported: save with numpy.ascontiguousarray (C order)")]
+    #[error(
+        "Fortran-ordered arrays are not supported: save with numpy.ascontiguousarray (C order)"
+    )]
     Order,
 }
 
@@ -25,7 +27,12 @@ pub enum NpyError {
 pub fn encode_f64(shape: &[u64], data: &[f64]) -> Vec<u8> {
     let mut out = Vec::with_capacity(data.len() * 8 + 128);
     {
-        let mut w = npyz::WriteOptions::new().default_dtype().shape(shape).writer(&mut out).begin_nd().expect("in-memory write");
+        let mut w = npyz::WriteOptions::new()
+            .default_dtype()
+            .shape(shape)
+            .writer(&mut out)
+            .begin_nd()
+            .expect("in-memory write");
         w.extend(data.iter().copied()).expect("in-memory write");
         w.finish().expect("in-memory write");
     }
@@ -36,7 +43,12 @@ pub fn encode_f64(shape: &[u64], data: &[f64]) -> Vec<u8> {
 pub fn encode_u8(shape: &[u64], data: &[u8]) -> Vec<u8> {
     let mut out = Vec::with_capacity(data.len() + 128);
     {
-        let mut w = npyz::WriteOptions::new().default_dtype().shape(shape).writer(&mut out).begin_nd().expect("in-memory write");
+        let mut w = npyz::WriteOptions::new()
+            .default_dtype()
+            .shape(shape)
+            .writer(&mut out)
+            .begin_nd()
+            .expect("in-memory write");
         w.extend(data.iter().copied()).expect("in-memory write");
         w.finish().expect("in-memory write");
     }
@@ -58,8 +70,15 @@ pub fn decode_cost_grid(bytes: &[u8]) -> Result<([usize; 3], Vec<f64>), NpyError
     let dtype = npy.dtype();
     let descr = dtype.descr();
     let values = match descr.trim_matches(|c| c == '\'' || c == '"') {
-        "<f8" | "f8" | "=f8" => npy.into_vec::<f64>().map_err(|e| NpyError::Format(e.to_string()))?,
-        "<f4" | "f4" | "=f4" => npy.into_vec::<f32>().map_err(|e| NpyError::Format(e.to_string()))?.into_iter().map(f64::from).collect(),
+        "<f8" | "f8" | "=f8" => npy
+            .into_vec::<f64>()
+            .map_err(|e| NpyError::Format(e.to_string()))?,
+        "<f4" | "f4" | "=f4" => npy
+            .into_vec::<f32>()
+            .map_err(|e| NpyError::Format(e.to_string()))?
+            .into_iter()
+            .map(f64::from)
+            .collect(),
         other => return Err(NpyError::DType(other.to_string())),
     };
     Ok((dims, values))
@@ -71,7 +90,11 @@ mod tests {
 
     #[test]
     fn roundtrip_f64() {
-        let data: Vec<f64> = (0..24).map(|v| v as f64 * 0.5).chain([f64::INFINITY]).take(24).collect();
+        let data: Vec<f64> = (0..24)
+            .map(|v| v as f64 * 0.5)
+            .chain([f64::INFINITY])
+            .take(24)
+            .collect();
         let bytes = encode_f64(&[2, 3, 4], &data);
         assert_eq!(&bytes[..6], b"\x93NUMPY");
         let (dims, back) = decode_cost_grid(&bytes).unwrap();
@@ -81,7 +104,10 @@ mod tests {
 
     #[test]
     fn rejects_bad_input() {
-        assert!(matches!(decode_cost_grid(b"not numpy"), Err(NpyError::Format(_))));
+        assert!(matches!(
+            decode_cost_grid(b"not numpy"),
+            Err(NpyError::Format(_))
+        ));
         let two_d = encode_f64(&[2, 2], &[1.0; 4]);
         assert!(matches!(decode_cost_grid(&two_d), Err(NpyError::Shape(_))));
         let ints = encode_u8(&[1, 1, 2], &[1, 2]);

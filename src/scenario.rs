@@ -177,7 +177,9 @@ struct RawLimits {
 
 impl Default for RawLimits {
     fn default() -> Self {
-        RawLimits { memory_budget_mib: default_memory_budget_mib() }
+        RawLimits {
+            memory_budget_mib: default_memory_budget_mib(),
+        }
     }
 }
 
@@ -267,7 +269,10 @@ impl Scenario {
             source_name: source_name.to_string(),
             message: one_line_toml_error(&e),
         })?;
-        let invalid = |message: String| ScenarioError::Invalid { source_name: source_name.to_string(), message };
+        let invalid = |message: String| ScenarioError::Invalid {
+            source_name: source_name.to_string(),
+            message,
+        };
         let g = &raw.grid;
         finite_in("grid.origin.lat", g.origin.lat, -89.0, 89.0, false).map_err(invalid)?;
         finite_in("grid.origin.lon", g.origin.lon, -180.0, 180.0, false).map_err(invalid)?;
@@ -278,14 +283,27 @@ impl Scenario {
                 g.ceiling_m
             )));
         }
-        let grid = GridSpec::from_extent(g.x_m, g.y_m, g.l_xy_m, g.l_z_m, g.ceiling_m, raw.limits.memory_budget_mib)
-            .map_err(|source| ScenarioError::Grid { source_name: source_name.to_string(), source })?;
+        let grid = GridSpec::from_extent(
+            g.x_m,
+            g.y_m,
+            g.l_xy_m,
+            g.l_z_m,
+            g.ceiling_m,
+            raw.limits.memory_budget_mib,
+        )
+        .map_err(|source| ScenarioError::Grid {
+            source_name: source_name.to_string(),
+            source,
+        })?;
 
         // UAV profile: table entry + overrides.
         let profiles = uav_profiles();
         let pname = raw.uav.profile.clone().unwrap_or_else(|| "phantom4".into());
         let mut uav = profiles.get(&pname).cloned().ok_or_else(|| {
-            invalid(format!("uav.profile = {pname:?}: unknown profile (known: {})", profiles.keys().cloned().collect::<Vec<_>>().join(", ")))
+            invalid(format!(
+                "uav.profile = {pname:?}: unknown profile (known: {})",
+                profiles.keys().cloned().collect::<Vec<_>>().join(", ")
+            ))
         })?;
         let u = &raw.uav;
         if let Some(n) = &u.name {
@@ -293,10 +311,34 @@ impl Scenario {
         }
         for (key, slot, v, lo, hi) in [
             ("uav.mass_kg", &mut uav.mass_kg, u.mass_kg, 0.0, 25.0),
-            ("uav.p_crash_per_h", &mut uav.p_crash_per_h, u.p_crash_per_h, 0.0, 1.0),
-            ("uav.impact_area_m2", &mut uav.impact_area_m2, u.impact_area_m2, 0.0, 10.0),
-            ("uav.drag_coefficient", &mut uav.drag_coefficient, u.drag_coefficient, 0.0, 5.0),
-            ("uav.cruise_speed_mps", &mut uav.cruise_speed_mps, u.cruise_speed_mps, 0.0, 100.0),
+            (
+                "uav.p_crash_per_h",
+                &mut uav.p_crash_per_h,
+                u.p_crash_per_h,
+                0.0,
+                1.0,
+            ),
+            (
+                "uav.impact_area_m2",
+                &mut uav.impact_area_m2,
+                u.impact_area_m2,
+                0.0,
+                10.0,
+            ),
+            (
+                "uav.drag_coefficient",
+                &mut uav.drag_coefficient,
+                u.drag_coefficient,
+                0.0,
+                5.0,
+            ),
+            (
+                "uav.cruise_speed_mps",
+                &mut uav.cruise_speed_mps,
+                u.cruise_speed_mps,
+                0.0,
+                100.0,
+            ),
         ] {
             if let Some(v) = v {
                 finite_in(key, v, lo, hi, true).map_err(invalid)?;
@@ -305,10 +347,26 @@ impl Scenario {
         }
 
         let r = &raw.risk;
-        r.weights.validate().map_err(|m| invalid(format!("risk.weights: {m}")))?;
-        finite_in("risk.property_radius_m", r.property_radius_m, 0.0, 10_000.0, true).map_err(invalid)?;
+        r.weights
+            .validate()
+            .map_err(|m| invalid(format!("risk.weights: {m}")))?;
+        finite_in(
+            "risk.property_radius_m",
+            r.property_radius_m,
+            0.0,
+            10_000.0,
+            true,
+        )
+        .map_err(invalid)?;
         finite_in("risk.road_buffer_m", r.road_buffer_m, 0.0, 1_000.0, false).map_err(invalid)?;
-        finite_in("risk.vertical_clearance_m", r.vertical_clearance_m, 0.0, 100.0, false).map_err(invalid)?;
+        finite_in(
+            "risk.vertical_clearance_m",
+            r.vertical_clearance_m,
+            0.0,
+            100.0,
+            false,
+        )
+        .map_err(invalid)?;
         let risk = RiskParams {
             uav,
             weights: r.weights,
@@ -328,14 +386,29 @@ impl Scenario {
                 CitySource::Synthetic(p)
             }
             "files" => {
-                let f = raw.city.files.clone().ok_or_else(|| invalid("city.source = \"files\" needs a [city.files] section".into()))?;
+                let f = raw.city.files.clone().ok_or_else(|| {
+                    invalid("city.source = \"files\" needs a [city.files] section".into())
+                })?;
                 if f.geojson.is_empty() && f.osm_pbf.is_none() {
-                    return Err(invalid("city.files: give at least one of geojson = [..] or osm_pbf".into()));
+                    return Err(invalid(
+                        "city.files: give at least one of geojson = [..] or osm_pbf".into(),
+                    ));
                 }
-                finite_in("city.files.default_building_height_m", f.default_building_height_m, 0.0, 1000.0, true).map_err(invalid)?;
+                finite_in(
+                    "city.files.default_building_height_m",
+                    f.default_building_height_m,
+                    0.0,
+                    1000.0,
+                    true,
+                )
+                .map_err(invalid)?;
                 CitySource::Files(f)
             }
-            other => return Err(invalid(format!("city.source = {other:?}: must be \"synthetic\" or \"files\""))),
+            other => {
+                return Err(invalid(format!(
+                    "city.source = {other:?}: must be \"synthetic\" or \"files\""
+                )))
+            }
         };
         let defaults = match (&raw.city.defaults, &city) {
             (Some(d), _) => {
@@ -362,7 +435,11 @@ impl Scenario {
         let s = Scenario {
             name: raw.name,
             description: raw.description,
-            origin: LatLonAlt { lat_deg: g.origin.lat, lon_deg: g.origin.lon, alt_m: g.origin.alt_m },
+            origin: LatLonAlt {
+                lat_deg: g.origin.lat,
+                lon_deg: g.origin.lon,
+                alt_m: g.origin.alt_m,
+            },
             grid,
             ceiling_m: g.ceiling_m,
             risk,
@@ -380,7 +457,8 @@ impl Scenario {
 
     /// The embedded default scenario.
     pub fn default_paper() -> Scenario {
-        Scenario::parse(DEFAULT_SCENARIO, DEFAULT_SCENARIO_NAME).expect("embedded scenario is valid")
+        Scenario::parse(DEFAULT_SCENARIO, DEFAULT_SCENARIO_NAME)
+            .expect("embedded scenario is valid")
     }
 
     /// Resolve an endpoint to a voxel (lat/lon → the column containing it, through the WGS84
@@ -421,7 +499,10 @@ impl Scenario {
 
     /// Start and goal voxels.
     pub fn route(&self) -> (Voxel, Voxel) {
-        (self.endpoint("route.from", &self.from).expect("validated"), self.endpoint("route.to", &self.to).expect("validated"))
+        (
+            self.endpoint("route.from", &self.from).expect("validated"),
+            self.endpoint("route.to", &self.to).expect("validated"),
+        )
     }
 }
 
@@ -447,24 +528,51 @@ mod tests {
 
     fn with(replace: &str, by: &str) -> Result<Scenario, ScenarioError> {
         let text = DEFAULT_SCENARIO.replace(replace, by);
-        assert_ne!(text, DEFAULT_SCENARIO, "replacement {replace:?} did not apply");
+        assert_ne!(
+            text, DEFAULT_SCENARIO,
+            "replacement {replace:?} did not apply"
+        );
         Scenario::parse(&text, "t.toml")
     }
 
     #[test]
     fn errors_name_the_key() {
         let cases = [
-            ("ceiling_m = 120.0", "ceiling_m = 150.0", "grid.ceiling_m = 150"),
+            (
+                "ceiling_m = 120.0",
+                "ceiling_m = 150.0",
+                "grid.ceiling_m = 150",
+            ),
             ("x_m = 6000.0", "x_m = 6050.0", "not a whole multiple"),
             ("fatality = 0.5", "fatality = 0.6", "must sum to 1"),
-            ("sheltering = 0.5", "sheltering = 1.5", "city.synthetic.sheltering"),
-            ("east_population_density = 7219.0", "east_population_density = -1.0", "east_population_density"),
+            (
+                "sheltering = 0.5",
+                "sheltering = 1.5",
+                "city.synthetic.sheltering",
+            ),
+            (
+                "east_population_density = 7219.0",
+                "east_population_density = -1.0",
+                "east_population_density",
+            ),
             ("l_xy_m = 100.0", "l_xy_m = nan", "cell size"),
-            ("to = { voxel = [59, 59, 3] }", "to = { voxel = [60, 59, 3] }", "route.to: voxel (60, 59, 3) is outside"),
-            ("to = { voxel = [59, 59, 3] }", "to = { lat = 2.0, lon = 103.9 }", "route.to: lat 2"),
+            (
+                "to = { voxel = [59, 59, 3] }",
+                "to = { voxel = [60, 59, 3] }",
+                "route.to: voxel (60, 59, 3) is outside",
+            ),
+            (
+                "to = { voxel = [59, 59, 3] }",
+                "to = { lat = 2.0, lon = 103.9 }",
+                "route.to: lat 2",
+            ),
             ("seed = 42", "seed = 42\nbogus = 1", "unknown field `bogus`"),
             ("l_xy_m = 100.0", "l_xy_m = 0.5", "MiB"),
-            ("profile = \"phantom4\"", "profile = \"x\"", "unknown profile"),
+            (
+                "profile = \"phantom4\"",
+                "profile = \"x\"",
+                "unknown profile",
+            ),
         ];
         for (a, b, want) in cases {
             let e = with(a, b).unwrap_err().to_string();
@@ -476,17 +584,25 @@ mod tests {
 
     #[test]
     fn latlon_endpoint() {
-        let s = with("from = { voxel = [0, 0, 0] }", "from = { lat = 1.2705, lon = 103.8005, layer = 1 }").unwrap();
+        let s = with(
+            "from = { voxel = [0, 0, 0] }",
+            "from = { lat = 1.2705, lon = 103.8005, layer = 1 }",
+        )
+        .unwrap();
         assert_eq!(s.route().0, Voxel::new(0, 0, 1));
     }
 
     #[test]
     fn ceiling_lower_is_fine() {
-        let text = DEFAULT_SCENARIO.replace("ceiling_m = 120.0", "ceiling_m = 90.0").replace("[59, 59, 3]", "[59, 59, 2]");
+        let text = DEFAULT_SCENARIO
+            .replace("ceiling_m = 120.0", "ceiling_m = 90.0")
+            .replace("[59, 59, 3]", "[59, 59, 2]");
         let s = Scenario::parse(&text, "t.toml").unwrap();
         assert_eq!(s.grid.nz, 3);
         // Without moving the goal down, the old top layer no longer exists: a clear error.
-        let e = with("ceiling_m = 120.0", "ceiling_m = 90.0").unwrap_err().to_string();
+        let e = with("ceiling_m = 120.0", "ceiling_m = 90.0")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("route.to"), "{e}");
     }
 }

@@ -1,1 +1,5 @@
+//! Integration tests: they run the real `riskroute` binary (one test binary, ripgrep-style).
 
+mod util;
+
+mod risk_map;

@@ -7,6 +7,13 @@ use riskroute::scenario::{CityFiles, Scenario};
 use std::path::Path;
 
 /// Load every file of `[city.files]` (paths relative to `base`).
-pub fn load_city_files(_files: &CityFiles, _base: &Path, _frame: &GeoFrame, _s: &Scenario) -> Result<City> {
-    anyhow::bail!("city.source = \"files\": file import is being merged; use the synthetic city for now")
+pub fn load_city_files(
+    _files: &CityFiles,
+    _base: &Path,
+    _frame: &GeoFrame,
+    _s: &Scenario,
+) -> Result<City> {
+    anyhow::bail!(
+        "city.source = \"files\": file import is being merged; use the synthetic city for now"
+    )
 }

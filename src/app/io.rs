@@ -42,18 +42,28 @@ impl OutputSet {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        std::fs::create_dir_all(&parent).with_context(|| format!("{}: cannot create folder", parent.display()))?;
+        std::fs::create_dir_all(&parent)
+            .with_context(|| format!("{}: cannot create folder", parent.display()))?;
         let stage = parent.join(format!(
             ".{}.partial-{}",
-            dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into()),
+            dir.file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "out".into()),
             std::process::id()
         ));
         let result = (|| -> Result<()> {
-            std::fs::create_dir(&stage).with_context(|| format!("{}: cannot create folder", stage.display()))?;
+            std::fs::create_dir(&stage)
+                .with_context(|| format!("{}: cannot create folder", stage.display()))?;
             for (name, bytes) in &self.files {
-                std::fs::write(stage.join(name), bytes).with_context(|| format!("{}: cannot write", dir.join(name).display()))?;
+                std::fs::write(stage.join(name), bytes)
+                    .with_context(|| format!("{}: cannot write", dir.join(name).display()))?;
             }
-            std::fs::rename(&stage, dir).with_context(|| format!("{}: cannot move the finished output into place", dir.display()))
+            std::fs::rename(&stage, dir).with_context(|| {
+                format!(
+                    "{}: cannot move the finished output into place",
+                    dir.display()
+                )
+            })
         })();
         if result.is_err() {
             let _ = std::fs::remove_dir_all(&stage);
@@ -68,7 +78,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
     std::fs::write(&tmp, bytes).with_context(|| format!("{}: cannot write", path.display()))?;
     std::fs::rename(&tmp, path).map_err(|e| {
@@ -85,5 +98,6 @@ pub fn read_file(path: &Path) -> Result<Vec<u8>> {
 /// Read a text input file, naming it in the error.
 pub fn read_text(path: &Path) -> Result<String> {
     let bytes = read_file(path)?;
-    String::from_utf8(bytes).map_err(|_| anyhow::anyhow!("{}: not valid UTF-8 text", path.display()))
+    String::from_utf8(bytes)
+        .map_err(|_| anyhow::anyhow!("{}: not valid UTF-8 text", path.display()))
 }

@@ -59,7 +59,10 @@ impl std::error::Error for Classified {}
 /// Tag an error with an exit class without changing its message.
 pub fn classify(err: impl Into<anyhow::Error>, class: ExitClass) -> anyhow::Error {
     let err: anyhow::Error = err.into();
-    anyhow::Error::new(Classified { class, msg: format!("{err:#}") })
+    anyhow::Error::new(Classified {
+        class,
+        msg: format!("{err:#}"),
+    })
 }
 
 /// `result.class(ExitClass::BadInput)?` tags an error with its exit class.
@@ -91,8 +94,13 @@ pub fn init_logging(verbose: u8) {
         1 => "info",
         _ => "debug",
     };
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).try_init();
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .try_init();
 }
 
 /// Run a parsed command line.

@@ -48,12 +48,24 @@ pub fn add_risk_outputs(out: &mut OutputSet, loaded: &Loaded, map: &RiskMap) -> 
     let g = map.grid;
     let shape = [g.nz as u64, g.ny as u64, g.nx as u64];
     out.add("risk.npy", riskroute::npy::encode_f64(&shape, &map.total));
-    out.add("risk_fatality.npy", riskroute::npy::encode_f64(&shape, &map.fatality));
-    out.add("risk_property.npy", riskroute::npy::encode_f64(&shape, &map.property));
-    out.add("risk_noise.npy", riskroute::npy::encode_f64(&shape, &map.noise));
+    out.add(
+        "risk_fatality.npy",
+        riskroute::npy::encode_f64(&shape, &map.fatality),
+    );
+    out.add(
+        "risk_property.npy",
+        riskroute::npy::encode_f64(&shape, &map.property),
+    );
+    out.add(
+        "risk_noise.npy",
+        riskroute::npy::encode_f64(&shape, &map.noise),
+    );
     let obs: Vec<u8> = map.obstacle.iter().map(|&o| o as u8).collect();
     out.add("obstacles.npy", riskroute::npy::encode_u8(&shape, &obs));
-    out.add("risk.json", serde_json::to_string_pretty(&risk_json(loaded, map))? + "\n");
+    out.add(
+        "risk.json",
+        serde_json::to_string_pretty(&risk_json(loaded, map))? + "\n",
+    );
     Ok(())
 }
 
@@ -105,7 +117,13 @@ pub fn summary_table(map: &RiskMap) -> String {
     let _ = writeln!(
         s,
         "{:>5} {:>6} | {:>21} | {:>21} | {:>17} | {:>13} | {:>9}",
-        "layer", "alt m", "fatality/h mean  max", "property mean   max", "noise mean  max", "total mean max", "obstacles"
+        "layer",
+        "alt m",
+        "fatality/h mean  max",
+        "property mean   max",
+        "noise mean  max",
+        "total mean max",
+        "obstacles"
     );
     for k in 0..g.nz {
         let r = k * nc..(k + 1) * nc;
@@ -115,7 +133,10 @@ pub fn summary_table(map: &RiskMap) -> String {
                 return (0.0, 0.0);
             }
             let sum: f64 = free.iter().map(|&i| v[i]).sum();
-            (sum / free.len() as f64, free.iter().map(|&i| v[i]).fold(0.0, f64::max))
+            (
+                sum / free.len() as f64,
+                free.iter().map(|&i| v[i]).fold(0.0, f64::max),
+            )
         };
         let (fm, fx) = stat(&map.fatality);
         let (pm, px) = stat(&map.property);

@@ -23,16 +23,39 @@ pub struct Loaded {
 /// Load `path` (or the embedded default when None), then its city.
 pub fn load(path: Option<&Path>) -> Result<Loaded> {
     let (text, name, base) = match path {
-        Some(p) => (io::read_text(p).class(ExitClass::BadInput)?, p.display().to_string(), p.parent().map(Path::to_path_buf).unwrap_or_default()),
-        None => (DEFAULT_SCENARIO.to_string(), DEFAULT_SCENARIO_NAME.to_string(), PathBuf::from(".")),
+        Some(p) => (
+            io::read_text(p).class(ExitClass::BadInput)?,
+            p.display().to_string(),
+            p.parent().map(Path::to_path_buf).unwrap_or_default(),
+        ),
+        None => (
+            DEFAULT_SCENARIO.to_string(),
+            DEFAULT_SCENARIO_NAME.to_string(),
+            PathBuf::from("."),
+        ),
     };
     let scenario = Scenario::parse(&text, &name).class(ExitClass::BadInput)?;
     let frame = GeoFrame::new(scenario.origin);
     let (start, goal) = scenario.route();
     let city = match &scenario.city {
-        CitySource::Synthetic(p) => synthetic::generate(&scenario.grid, p, &[(start.i, start.j), (goal.i, goal.j)]),
-        CitySource::Files(files) => super::city_files::load_city_files(files, &base, &frame, &scenario).class(ExitClass::BadInput)?,
+        CitySource::Synthetic(p) => {
+            synthetic::generate(&scenario.grid, p, &[(start.i, start.j), (goal.i, goal.j)])
+        }
+        CitySource::Files(files) => {
+            super::city_files::load_city_files(files, &base, &frame, &scenario)
+                .class(ExitClass::BadInput)?
+        }
     };
-    let airspace = Airspace { grid: scenario.grid, frame, ceiling_m: scenario.ceiling_m, terrain: city.terrain.clone() };
-    Ok(Loaded { scenario, source_name: name, city, airspace })
+    let airspace = Airspace {
+        grid: scenario.grid,
+        frame,
+        ceiling_m: scenario.ceiling_m,
+        terrain: city.terrain.clone(),
+    };
+    Ok(Loaded {
+        scenario,
+        source_name: name,
+        city,
+        airspace,
+    })
 }

@@ -78,26 +78,54 @@ impl SyntheticParams {
         nonneg("east_population_density", self.east_population_density)?;
         nonneg("traffic_density", self.traffic_density)?;
         if !(self.sheltering.is_finite() && self.sheltering > 0.0 && self.sheltering <= 1.0) {
-            return Err(format!("{} = {}: must be in (0, 1]", key("sheltering"), self.sheltering));
+            return Err(format!(
+                "{} = {}: must be in (0, 1]",
+                key("sheltering"),
+                self.sheltering
+            ));
         }
         if !(self.arterial_spacing_m.is_finite() && self.arterial_spacing_m >= 10.0) {
-            return Err(format!("{} = {}: must be ≥ 10 m", key("arterial_spacing_m"), self.arterial_spacing_m));
+            return Err(format!(
+                "{} = {}: must be ≥ 10 m",
+                key("arterial_spacing_m"),
+                self.arterial_spacing_m
+            ));
         }
         if self.highways > 2 {
-            return Err(format!("{} = {}: must be 0, 1 or 2", key("highways"), self.highways));
+            return Err(format!(
+                "{} = {}: must be 0, 1 or 2",
+                key("highways"),
+                self.highways
+            ));
         }
         if self.amenities > 0 && self.amenity_centres == 0 {
-            return Err(format!("{} = 0: must be ≥ 1 when there are amenities", key("amenity_centres")));
+            return Err(format!(
+                "{} = 0: must be ≥ 1 when there are amenities",
+                key("amenity_centres")
+            ));
         }
-        if !(self.height_mu.is_finite() && self.height_sigma.is_finite() && self.height_sigma > 0.0 && self.height_sigma <= 3.0) {
-            return Err(format!("{}/height_sigma: μ must be finite and σ in (0, 3]", key("height_mu")));
+        if !(self.height_mu.is_finite()
+            && self.height_sigma.is_finite()
+            && self.height_sigma > 0.0
+            && self.height_sigma <= 3.0)
+        {
+            return Err(format!(
+                "{}/height_sigma: μ must be finite and σ in (0, 3]",
+                key("height_mu")
+            ));
         }
         let [a, b] = self.footprint_m;
         if !(a.is_finite() && b.is_finite() && a > 0.0 && a <= b && b <= 1000.0) {
-            return Err(format!("{} = [{a}, {b}]: must be 0 < min ≤ max ≤ 1000 m", key("footprint_m")));
+            return Err(format!(
+                "{} = [{a}, {b}]: must be 0 < min ≤ max ≤ 1000 m",
+                key("footprint_m")
+            ));
         }
         if self.buildings > 10_000_000 || self.amenities > 1_000_000 {
-            return Err(format!("{}/amenities: at most 10 000 000 buildings and 1 000 000 amenities", key("buildings")));
+            return Err(format!(
+                "{}/amenities: at most 10 000 000 buildings and 1 000 000 amenities",
+                key("buildings")
+            ));
         }
         Ok(())
     }
@@ -119,7 +147,9 @@ fn normal(rng: &mut ChaCha8Rng) -> f64 {
 pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize)]) -> City {
     let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
     let (xm, ym) = (grid.x_m(), grid.y_m());
-    let rect = |x0: f64, y0: f64, x1: f64, y1: f64| MultiPolygon(vec![Rect::new((x0, y0), (x1, y1)).to_polygon()]);
+    let rect = |x0: f64, y0: f64, x1: f64, y1: f64| {
+        MultiPolygon(vec![Rect::new((x0, y0), (x1, y1)).to_polygon()])
+    };
     let districts = vec![
         District {
             name: "west".into(),
@@ -140,25 +170,49 @@ pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize
     let mut roads = Vec::new();
     let mut x = p.arterial_spacing_m;
     while x < xm {
-        roads.push(Road { kind: "primary".into(), line: LineString::from(vec![(x, 0.0), (x, ym)]) });
+        roads.push(Road {
+            kind: "primary".into(),
+            line: LineString::from(vec![(x, 0.0), (x, ym)]),
+        });
         x += p.arterial_spacing_m;
     }
     let mut y = p.arterial_spacing_m;
     while y < ym {
-        roads.push(Road { kind: "primary".into(), line: LineString::from(vec![(0.0, y), (xm, y)]) });
+        roads.push(Road {
+            kind: "primary".into(),
+            line: LineString::from(vec![(0.0, y), (xm, y)]),
+        });
         y += p.arterial_spacing_m;
     }
     if p.highways >= 1 {
         let (a, b) = (rng.gen_range(0.05..0.45), rng.gen_range(0.55..0.95));
-        roads.push(Road { kind: "motorway".into(), line: LineString::from(vec![(0.0, round_to(a * ym, 0.01)), (xm, round_to(b * ym, 0.01))]) });
+        roads.push(Road {
+            kind: "motorway".into(),
+            line: LineString::from(vec![
+                (0.0, round_to(a * ym, 0.01)),
+                (xm, round_to(b * ym, 0.01)),
+            ]),
+        });
     }
     if p.highways >= 2 {
         let (a, b) = (rng.gen_range(0.55..0.95), rng.gen_range(0.05..0.45));
-        roads.push(Road { kind: "motorway".into(), line: LineString::from(vec![(round_to(a * xm, 0.01), 0.0), (round_to(b * xm, 0.01), ym)]) });
+        roads.push(Road {
+            kind: "motorway".into(),
+            line: LineString::from(vec![
+                (round_to(a * xm, 0.01), 0.0),
+                (round_to(b * xm, 0.01), ym),
+            ]),
+        });
     }
     // Amenity centres and amenities clustered around them.
-    let centres: Vec<(f64, f64)> =
-        (0..p.amenity_centres).map(|_| (rng.gen_range(0.15..0.85) * xm, rng.gen_range(0.15..0.85) * ym)).collect();
+    let centres: Vec<(f64, f64)> = (0..p.amenity_centres)
+        .map(|_| {
+            (
+                rng.gen_range(0.15..0.85) * xm,
+                rng.gen_range(0.15..0.85) * ym,
+            )
+        })
+        .collect();
     const KINDS: [&str; 5] = ["shopping_street", "hospital", "school", "station", "square"];
     let spread = 0.066 * xm.min(ym); // 400 m on the paper's 6 km
     let amenities = (0..p.amenities)
@@ -166,13 +220,23 @@ pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize
             let (cx, cy) = centres[n % centres.len()];
             let x = (cx + spread * normal(&mut rng)).clamp(0.0, xm);
             let y = (cy + spread * normal(&mut rng)).clamp(0.0, ym);
-            Amenity { kind: KINDS[n % KINDS.len()].into(), pos: Point::new(round_to(x, 0.01), round_to(y, 0.01)) }
+            Amenity {
+                kind: KINDS[n % KINDS.len()].into(),
+                pos: Point::new(round_to(x, 0.01), round_to(y, 0.01)),
+            }
         })
         .collect();
     // Buildings: denser and taller near the centres.
     let free: Vec<(f64, f64, f64, f64)> = keep_free
         .iter()
-        .map(|&(i, j)| (i as f64 * grid.l_xy_m, j as f64 * grid.l_xy_m, (i + 1) as f64 * grid.l_xy_m, (j + 1) as f64 * grid.l_xy_m))
+        .map(|&(i, j)| {
+            (
+                i as f64 * grid.l_xy_m,
+                j as f64 * grid.l_xy_m,
+                (i + 1) as f64 * grid.l_xy_m,
+                (j + 1) as f64 * grid.l_xy_m,
+            )
+        })
         .collect();
     let cluster = 0.117 * xm.min(ym); // 700 m
     let mut buildings = Vec::with_capacity(p.buildings);
@@ -181,7 +245,10 @@ pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize
         attempts += 1;
         let (x, y) = if !centres.is_empty() && rng.gen_bool(0.6) {
             let (cx, cy) = centres[rng.gen_range(0..centres.len())];
-            (cx + cluster * normal(&mut rng), cy + cluster * normal(&mut rng))
+            (
+                cx + cluster * normal(&mut rng),
+                cy + cluster * normal(&mut rng),
+            )
         } else {
             (rng.gen_range(0.0..xm), rng.gen_range(0.0..ym))
         };
@@ -193,13 +260,22 @@ pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize
         if x0 < 0.0 || y0 < 0.0 || x1 > xm || y1 > ym {
             continue;
         }
-        if free.iter().any(|&(a, b, c, d)| x0 < c && x1 > a && y0 < d && y1 > b) {
+        if free
+            .iter()
+            .any(|&(a, b, c, d)| x0 < c && x1 > a && y0 < d && y1 > b)
+        {
             continue;
         }
-        let d2 = centres.iter().map(|&(cx, cy)| (cx - x).powi(2) + (cy - y).powi(2)).fold(f64::INFINITY, f64::min);
+        let d2 = centres
+            .iter()
+            .map(|&(cx, cy)| (cx - x).powi(2) + (cy - y).powi(2))
+            .fold(f64::INFINITY, f64::min);
         let boost = 0.3 * libm::exp(-d2 / (2.0 * (0.133 * xm.min(ym)).powi(2)));
         let height = round_to(libm::exp(p.height_mu + boost + p.height_sigma * z), 0.1).max(3.0);
-        buildings.push(Building { footprint: rect(x0, y0, x1, y1), height_m: height });
+        buildings.push(Building {
+            footprint: rect(x0, y0, x1, y1),
+            height_m: height,
+        });
     }
     City {
         districts,
@@ -255,13 +331,20 @@ mod tests {
                 text.push_str(&format!("{:?},{:?};", p.x, p.y));
             }
         }
-        text.bytes().fold(0xcbf29ce484222325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3))
+        text.bytes().fold(0xcbf29ce484222325u64, |h, b| {
+            (h ^ b as u64).wrapping_mul(0x100000001b3)
+        })
     }
 
     #[test]
     fn golden_fingerprint() {
         let c = generate(&grid(), &SyntheticParams::default(), &[(0, 0), (59, 59)]);
-        assert_eq!(fingerprint(&c), GOLDEN, "synthetic city changed: fingerprint {:#x}", fingerprint(&c));
+        assert_eq!(
+            fingerprint(&c),
+            GOLDEN,
+            "synthetic city changed: fingerprint {:#x}",
+            fingerprint(&c)
+        );
     }
 
     const GOLDEN: u64 = 0x5a1573140a7bbfc6;

@@ -94,7 +94,8 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
             let rf = model::fatality_probability(c, e_imp, cols.sheltering[col]);
             fatality[base + col] = model::people_cost(&p.uav, cols.population_km2[col], rf)
                 + model::vehicle_cost(&p.uav, c, cols.traffic_km2[col]);
-            property[base + col] = cols.coverage[col] * model::property_density(h, cols.mu[col], cols.sigma[col]);
+            property[base + col] =
+                cols.coverage[col] * model::property_density(h, cols.mu[col], cols.sigma[col]);
             noise[base + col] = noise_k;
         }
     }
@@ -105,7 +106,12 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
 pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFields {
     let nc = grid.columns();
     let c = &p.constants;
-    let tree: RTree<[f64; 2]> = RTree::bulk_load(city.amenities.iter().map(|a| [a.pos.x(), a.pos.y()]).collect());
+    let tree: RTree<[f64; 2]> = RTree::bulk_load(
+        city.amenities
+            .iter()
+            .map(|a| [a.pos.x(), a.pos.y()])
+            .collect(),
+    );
     let on_road = road_mask(grid, &city.roads, p.road_buffer_m);
     let (mu, sigma, coverage) = local_buildings(grid, city, p);
     let mut f = ColumnFields {
@@ -119,7 +125,11 @@ pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFiel
         on_road,
     };
     // District lookup: first district in file order containing the column centroid.
-    let district_bbox: Vec<_> = city.districts.iter().map(|d| d.area.bounding_rect()).collect();
+    let district_bbox: Vec<_> = city
+        .districts
+        .iter()
+        .map(|d| d.area.bounding_rect())
+        .collect();
     for j in 0..grid.ny {
         for i in 0..grid.nx {
             let col = j * grid.nx + i;
@@ -130,16 +140,26 @@ pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFiel
                 .iter()
                 .zip(&district_bbox)
                 .find(|(d, bb)| {
-                    bb.is_some_and(|b| x >= b.min().x && x <= b.max().x && y >= b.min().y && y <= b.max().y)
-                        && d.area.contains(&pt)
+                    bb.is_some_and(|b| {
+                        x >= b.min().x && x <= b.max().x && y >= b.min().y && y <= b.max().y
+                    }) && d.area.contains(&pt)
                 })
-                .map(|(d, _)| (d.population_density_km2, d.traffic_density_km2, d.sheltering))
+                .map(|(d, _)| {
+                    (
+                        d.population_density_km2,
+                        d.traffic_density_km2,
+                        d.sheltering,
+                    )
+                })
                 .unwrap_or((
                     city.defaults.population_density_km2,
                     city.defaults.traffic_density_km2,
                     city.defaults.sheltering,
                 ));
-            let r_km = tree.nearest_neighbor(&[x, y]).map(|a| ((a[0] - x).hypot(a[1] - y)) / 1000.0).unwrap_or(f64::INFINITY);
+            let r_km = tree
+                .nearest_neighbor(&[x, y])
+                .map(|a| ((a[0] - x).hypot(a[1] - y)) / 1000.0)
+                .unwrap_or(f64::INFINITY);
             let g = model::gravity_factor(c, r_km);
             f.amenity_distance_km[col] = r_km;
             f.population_km2[col] = pop * g;
@@ -162,9 +182,11 @@ pub fn road_mask(grid: &GridSpec, roads: &[crate::city::Road], buffer: f64) -> V
         for seg in road.line.lines() {
             let (a, b) = (seg.start, seg.end);
             let i0 = (((a.x.min(b.x) - buffer) / l - 0.5).floor().max(0.0)) as usize;
-            let i1 = (((a.x.max(b.x) + buffer) / l - 0.5).ceil().max(0.0) as usize).min(grid.nx.saturating_sub(1));
+            let i1 = (((a.x.max(b.x) + buffer) / l - 0.5).ceil().max(0.0) as usize)
+                .min(grid.nx.saturating_sub(1));
             let j0 = (((a.y.min(b.y) - buffer) / l - 0.5).floor().max(0.0)) as usize;
-            let j1 = (((a.y.max(b.y) + buffer) / l - 0.5).ceil().max(0.0) as usize).min(grid.ny.saturating_sub(1));
+            let j1 = (((a.y.max(b.y) + buffer) / l - 0.5).ceil().max(0.0) as usize)
+                .min(grid.ny.saturating_sub(1));
             if a.x.max(b.x) + buffer < 0.0 || a.y.max(b.y) + buffer < 0.0 {
                 continue;
             }
@@ -184,7 +206,11 @@ pub fn road_mask(grid: &GridSpec, roads: &[crate::city::Road], buffer: f64) -> V
 fn point_segment_distance(x: f64, y: f64, a: Coord<f64>, b: Coord<f64>) -> f64 {
     let (dx, dy) = (b.x - a.x, b.y - a.y);
     let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 { (((x - a.x) * dx + (y - a.y) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if len2 > 0.0 {
+        (((x - a.x) * dx + (y - a.y) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (x - (a.x + t * dx)).hypot(y - (a.y + t * dy))
 }
 
@@ -201,33 +227,56 @@ fn local_buildings(grid: &GridSpec, city: &City, p: &RiskParams) -> (Vec<f64>, V
         Some((mu, s, n)) if n >= p.min_fit_buildings && s > 0.0 => (mu, s),
         _ => (p.fallback_mu, p.fallback_sigma),
     };
+    #[derive(Clone, Copy)]
     struct B {
         x: f64,
         y: f64,
         ln_h: f64,
         area: f64,
     }
-    // Bins by centroid cell (clamped to a one-radius margin outside the grid).
+    // Bins by centroid cell (clamped to a one-radius margin outside the grid), stored CSR-style
+    // (one contiguous array sorted by bin + offsets) so that scanning rim bins stays in cache.
     let margin = (r / l).ceil() as i64 + 1;
     let bw = nx as i64 + 2 * margin;
     let bh = ny as i64 + 2 * margin;
-    let mut bins: Vec<Vec<B>> = (0..(bw * bh) as usize).map(|_| Vec::new()).collect();
+    let mut keyed: Vec<(usize, B)> = Vec::with_capacity(city.buildings.len());
     for b in &city.buildings {
-        let Some(c) = b.footprint.centroid() else { continue };
+        let Some(c) = b.footprint.centroid() else {
+            continue;
+        };
         let bi = (c.x() / l).floor() as i64 + margin;
         let bj = (c.y() / l).floor() as i64 + margin;
         if bi < 0 || bj < 0 || bi >= bw || bj >= bh {
             continue;
         }
-        bins[(bj * bw + bi) as usize].push(B { x: c.x(), y: c.y(), ln_h: b.height_m.ln(), area: b.footprint.unsigned_area() });
+        keyed.push((
+            (bj * bw + bi) as usize,
+            B {
+                x: c.x(),
+                y: c.y(),
+                ln_h: b.height_m.ln(),
+                area: b.footprint.unsigned_area(),
+            },
+        ));
     }
+    keyed.sort_by_key(|&(k, _)| k);
+    let nbins = (bw * bh) as usize;
+    let mut offsets = vec![0usize; nbins + 1];
+    for &(k, _) in &keyed {
+        offsets[k + 1] += 1;
+    }
+    for k in 0..nbins {
+        offsets[k + 1] += offsets[k];
+    }
+    let items: Vec<B> = keyed.into_iter().map(|(_, b)| b).collect();
+    let bin = |k: usize| &items[offsets[k]..offsets[k + 1]];
     // Row prefix sums of (count, Σ ln h, Σ ln² h, Σ area) per bin row.
     let stride = (bw + 1) as usize;
     let mut pre = vec![[0.0f64; 4]; (bh as usize) * stride];
     for bj in 0..bh as usize {
         for bi in 0..bw as usize {
             let mut acc = pre[bj * stride + bi];
-            for b in &bins[bj * bw as usize + bi] {
+            for b in bin(bj * bw as usize + bi) {
                 acc[0] += 1.0;
                 acc[1] += b.ln_h;
                 acc[2] += b.ln_h * b.ln_h;
@@ -236,70 +285,89 @@ fn local_buildings(grid: &GridSpec, city: &City, p: &RiskParams) -> (Vec<f64>, V
             pre[bj * stride + bi + 1] = acc;
         }
     }
+    let r2 = r * r;
+    let column_stats = |i: usize, j: usize| -> [f64; 4] {
+        let (cx, cy) = grid.column_centroid(i, j);
+        let mut acc = [0.0f64; 4];
+        let bj0 = (((cy - r) / l).floor() as i64 + margin).max(0);
+        let bj1 = (((cy + r) / l).floor() as i64 + margin).min(bh - 1);
+        for bj in bj0..=bj1 {
+            let y0 = (bj - margin) as f64 * l;
+            let y1 = y0 + l;
+            let dy_near = if cy < y0 {
+                y0 - cy
+            } else if cy > y1 {
+                cy - y1
+            } else {
+                0.0
+            };
+            if dy_near * dy_near > r2 {
+                continue;
+            }
+            let dy_far = (cy - y0).abs().max((cy - y1).abs());
+            // Bins of this row that meet the disc at all.
+            let half_out = (r2 - dy_near * dy_near).sqrt();
+            let bi0 = (((cx - half_out) / l).floor() as i64 + margin).max(0);
+            let bi1 = (((cx + half_out) / l).floor() as i64 + margin).min(bw - 1);
+            // Wholly-inside bins of this row form a contiguous range around cx:
+            // bin [x0, x0 + l] is inside iff cx − half_in ≤ x0 and x0 + l ≤ cx + half_in.
+            let (mut in0, mut in1) = (i64::MAX, i64::MIN);
+            if dy_far * dy_far <= r2 {
+                let half_in = (r2 - dy_far * dy_far).sqrt();
+                in0 = (((cx - half_in) / l).ceil() as i64 + margin).max(bi0);
+                in1 = (((cx + half_in) / l).floor() as i64 - 1 + margin).min(bi1);
+            }
+            let row = bj as usize * stride;
+            if in0 <= in1 {
+                let a = pre[row + in0 as usize];
+                let b = pre[row + in1 as usize + 1];
+                for q in 0..4 {
+                    acc[q] += b[q] - a[q];
+                }
+            }
+            let rim: [(i64, i64); 2] = if in0 <= in1 {
+                [(bi0, in0 - 1), (in1 + 1, bi1)]
+            } else {
+                [(bi0, bi1), (1, 0)]
+            };
+            for bi in rim.iter().flat_map(|&(a, b)| a..=b) {
+                for b in bin(bj as usize * bw as usize + bi as usize) {
+                    let (dx, dy) = (b.x - cx, b.y - cy);
+                    if dx * dx + dy * dy <= r2 {
+                        acc[0] += 1.0;
+                        acc[1] += b.ln_h;
+                        acc[2] += b.ln_h * b.ln_h;
+                        acc[3] += b.area;
+                    }
+                }
+            }
+        }
+        acc
+    };
+    let mut stats = vec![[0.0f64; 4]; nc];
+    {
+        use rayon::prelude::*;
+        stats.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+            for (i, slot) in row.iter_mut().enumerate() {
+                *slot = column_stats(i, j);
+            }
+        });
+    }
     let mut mu = vec![gmu; nc];
     let mut sigma = vec![gsigma; nc];
     let mut coverage = vec![0.0; nc];
     let disc = std::f64::consts::PI * r * r;
-    let r2 = r * r;
-    for j in 0..ny {
-        for i in 0..nx {
-            let (cx, cy) = grid.column_centroid(i, j);
-            let mut acc = [0.0f64; 4];
-            let bj0 = (((cy - r) / l).floor() as i64 + margin).max(0);
-            let bj1 = (((cy + r) / l).floor() as i64 + margin).min(bh - 1);
-            for bj in bj0..=bj1 {
-                let y0 = (bj - margin) as f64 * l;
-                let y1 = y0 + l;
-                let dy_near = if cy < y0 { y0 - cy } else if cy > y1 { cy - y1 } else { 0.0 };
-                if dy_near * dy_near > r2 {
-                    continue;
-                }
-                let dy_far = (cy - y0).abs().max((cy - y1).abs());
-                let bi0 = (((cx - r) / l).floor() as i64 + margin).max(0);
-                let bi1 = (((cx + r) / l).floor() as i64 + margin).min(bw - 1);
-                // Wholly-inside bins of this row form a contiguous range around cx.
-                let half_in = if dy_far * dy_far <= r2 { (r2 - dy_far * dy_far).sqrt() } else { -1.0 };
-                let (mut in0, mut in1) = (i64::MAX, i64::MIN);
-                if half_in >= 0.0 {
-                    // bin [x0, x0+l] inside iff cx-half_in <= x0 and x0+l <= cx+half_in
-                    in0 = (((cx - half_in) / l).ceil() as i64 + margin).max(bi0);
-                    in1 = (((cx + half_in) / l).floor() as i64 - 1 + margin).min(bi1);
-                }
-                let row = bj as usize * stride;
-                if in0 <= in1 {
-                    let a = pre[row + in0 as usize];
-                    let b = pre[row + in1 as usize + 1];
-                    for q in 0..4 {
-                        acc[q] += b[q] - a[q];
-                    }
-                }
-                for bi in bi0..=bi1 {
-                    if in0 <= in1 && bi >= in0 && bi <= in1 {
-                        continue;
-                    }
-                    for b in &bins[bj as usize * bw as usize + bi as usize] {
-                        let (dx, dy) = (b.x - cx, b.y - cy);
-                        if dx * dx + dy * dy <= r2 {
-                            acc[0] += 1.0;
-                            acc[1] += b.ln_h;
-                            acc[2] += b.ln_h * b.ln_h;
-                            acc[3] += b.area;
-                        }
-                    }
-                }
+    for (col, acc) in stats.iter().enumerate() {
+        let n = acc[0];
+        if n >= p.min_fit_buildings as f64 {
+            let m = acc[1] / n;
+            let s = (acc[2] / n - m * m).max(0.0).sqrt();
+            if s > 1e-12 {
+                mu[col] = m;
+                sigma[col] = s;
             }
-            let col = j * nx + i;
-            let n = acc[0];
-            if n >= p.min_fit_buildings as f64 {
-                let m = acc[1] / n;
-                let s = (acc[2] / n - m * m).max(0.0).sqrt();
-                if s > 1e-12 {
-                    mu[col] = m;
-                    sigma[col] = s;
-                }
-            }
-            coverage[col] = (acc[3] / disc).min(1.0);
         }
+        coverage[col] = (acc[3] / disc).min(1.0);
     }
     (mu, sigma, coverage)
 }
@@ -337,7 +405,9 @@ pub fn obstacles(grid: &GridSpec, city: &City, clearance_m: f64) -> Vec<bool> {
 
 /// Columns (i, j) whose square meets `area` with positive area (edge contact does not count).
 pub fn columns_overlapping(grid: &GridSpec, area: &MultiPolygon<f64>) -> Vec<(usize, usize)> {
-    let Some(bb) = area.bounding_rect() else { return Vec::new() };
+    let Some(bb) = area.bounding_rect() else {
+        return Vec::new();
+    };
     let l = grid.l_xy_m;
     let clamp_i = |v: f64, n: usize| -> Option<usize> {
         if v < 0.0 {
@@ -351,7 +421,10 @@ pub fn columns_overlapping(grid: &GridSpec, area: &MultiPolygon<f64>) -> Vec<(us
     if bb.max().x <= 0.0 || bb.max().y <= 0.0 {
         return Vec::new();
     }
-    let (Some(i0), Some(j0)) = (clamp_i((bb.min().x / l).floor(), grid.nx), clamp_i((bb.min().y / l).floor(), grid.ny)) else {
+    let (Some(i0), Some(j0)) = (
+        clamp_i((bb.min().x / l).floor(), grid.nx),
+        clamp_i((bb.min().y / l).floor(), grid.ny),
+    ) else {
         return Vec::new();
     };
     let i1 = (((bb.max().x / l).ceil() as usize).min(grid.nx)).saturating_sub(1);
@@ -360,7 +433,11 @@ pub fn columns_overlapping(grid: &GridSpec, area: &MultiPolygon<f64>) -> Vec<(us
     for j in j0..=j1 {
         for i in i0..=i1 {
             let (x0, y0) = (i as f64 * l, j as f64 * l);
-            if area.0.iter().any(|p| polygon_overlaps_rect(p, x0, y0, x0 + l, y0 + l)) {
+            if area
+                .0
+                .iter()
+                .any(|p| polygon_overlaps_rect(p, x0, y0, x0 + l, y0 + l))
+            {
                 out.push((i, j));
             }
         }
@@ -387,7 +464,12 @@ pub fn polygon_overlaps_rect(poly: &Polygon<f64>, x0: f64, y0: f64, x1: f64, y1:
 fn ring_enters_open_rect(ring: &LineString<f64>, x0: f64, y0: f64, x1: f64, y1: f64) -> bool {
     ring.lines().any(|seg| {
         // Liang–Barsky clip to the closed rectangle, then test the clipped chord's midpoint.
-        let (ax, ay, dx, dy) = (seg.start.x, seg.start.y, seg.end.x - seg.start.x, seg.end.y - seg.start.y);
+        let (ax, ay, dx, dy) = (
+            seg.start.x,
+            seg.start.y,
+            seg.end.x - seg.start.x,
+            seg.end.y - seg.start.y,
+        );
         let (mut t0, mut t1) = (0.0f64, 1.0f64);
         for (pp, q) in [(-dx, ax - x0), (dx, x1 - ax), (-dy, ay - y0), (dy, y1 - ay)] {
             if pp == 0.0 {
@@ -425,7 +507,11 @@ mod tests {
     fn empty_city() -> City {
         City {
             districts: vec![],
-            defaults: DefaultDensities { population_density_km2: 8000.0, traffic_density_km2: 7120.0, sheltering: 0.5 },
+            defaults: DefaultDensities {
+                population_density_km2: 8000.0,
+                traffic_density_km2: 7120.0,
+                sheltering: 0.5,
+            },
             amenities: vec![],
             buildings: vec![],
             roads: vec![],
@@ -461,7 +547,10 @@ mod tests {
     fn building_obstacles_by_height() {
         let g = grid();
         let mut city = empty_city();
-        city.buildings.push(Building { footprint: rect(110.0, 110.0, 120.0, 120.0), height_m: 31.0 });
+        city.buildings.push(Building {
+            footprint: rect(110.0, 110.0, 120.0, 120.0),
+            height_m: 31.0,
+        });
         let obs = obstacles(&g, &city, 0.0);
         let at = |i, j, k| obs[g.index(crate::grid::Voxel::new(i, j, k))];
         assert!(at(1, 1, 0) && at(1, 1, 1) && !at(1, 1, 2));
@@ -488,7 +577,9 @@ mod tests {
         let obs = obstacles(&g, &city, 0.0);
         // Columns i 1..=3, j 1..=2; only layer 1 ([30, 60]) overlaps with positive length.
         for k in 0..4 {
-            let n = (0..g.columns()).filter(|&c| obs[k * g.columns() + c]).count();
+            let n = (0..g.columns())
+                .filter(|&c| obs[k * g.columns() + c])
+                .count();
             assert_eq!(n, if k == 1 { 6 } else { 0 }, "layer {k}");
         }
     }
@@ -497,7 +588,10 @@ mod tests {
     fn gravity_and_districts() {
         let g = grid();
         let mut city = empty_city();
-        city.amenities.push(Amenity { kind: "school".into(), pos: Point::new(50.0, 50.0) });
+        city.amenities.push(Amenity {
+            kind: "school".into(),
+            pos: Point::new(50.0, 50.0),
+        });
         city.districts.push(District {
             name: "west".into(),
             area: rect(0.0, 0.0, 500.0, 1000.0),
@@ -522,7 +616,10 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         for _ in 0..300 {
             let (x, y) = (rng.gen_range(-200.0..1200.0), rng.gen_range(-200.0..1200.0));
-            city.buildings.push(Building { footprint: rect(x, y, x + 8.0, y + 12.0), height_m: rng.gen_range(5.0..80.0) });
+            city.buildings.push(Building {
+                footprint: rect(x, y, x + 8.0, y + 12.0),
+                height_m: rng.gen_range(5.0..80.0),
+            });
         }
         let p = RiskParams::default();
         let (mu, sigma, cov) = local_buildings(&g, &city, &p);
@@ -540,8 +637,13 @@ mod tests {
                     .map(|b| b.height_m)
                     .collect();
                 let col = j * g.nx + i;
-                let want_cov = (near.len() as f64 * 96.0 / (std::f64::consts::PI * 90000.0)).min(1.0);
-                assert!((cov[col] - want_cov).abs() < 1e-9, "coverage at {i},{j}: {} vs {want_cov}", cov[col]);
+                let want_cov =
+                    (near.len() as f64 * 96.0 / (std::f64::consts::PI * 90000.0)).min(1.0);
+                assert!(
+                    (cov[col] - want_cov).abs() < 1e-9,
+                    "coverage at {i},{j}: {} vs {want_cov}",
+                    cov[col]
+                );
                 let (m, s, _) = model::fit_lognormal(near.iter().copied()).unwrap();
                 assert!((mu[col] - m).abs() < 1e-9 && (sigma[col] - s).abs() < 1e-9);
             }
@@ -551,7 +653,10 @@ mod tests {
     #[test]
     fn road_mask_buffer() {
         let g = grid();
-        let road = crate::city::Road { kind: "primary".into(), line: LineString::from(vec![(0.0, 160.0), (1000.0, 160.0)]) };
+        let road = crate::city::Road {
+            kind: "primary".into(),
+            line: LineString::from(vec![(0.0, 160.0), (1000.0, 160.0)]),
+        };
         let m = road_mask(&g, &[road], 20.0);
         // Centroids at y = 150 are 10 m away; y = 250 is 90 m away.
         assert!(m[g.nx]);
@@ -564,18 +669,27 @@ mod tests {
         let g = grid();
         let airspace = Airspace {
             grid: g,
-            frame: crate::geo::GeoFrame::new(crate::geo::LatLonAlt { lat_deg: 1.27, lon_deg: 103.8, alt_m: 0.0 }),
+            frame: crate::geo::GeoFrame::new(crate::geo::LatLonAlt {
+                lat_deg: 1.27,
+                lon_deg: 103.8,
+                alt_m: 0.0,
+            }),
             ceiling_m: 120.0,
             terrain: None,
         };
         let mut city = empty_city();
-        city.buildings.push(Building { footprint: rect(410.0, 410.0, 480.0, 480.0), height_m: 50.0 });
+        city.buildings.push(Building {
+            footprint: rect(410.0, 410.0, 480.0, 480.0),
+            height_m: 50.0,
+        });
         let m = build_risk_map(&airspace, &city, &RiskParams::default());
         for idx in 0..g.len() {
             if m.obstacle[idx] {
                 assert!(m.total[idx].is_infinite());
             } else {
-                assert!(m.total[idx].is_finite() && m.total[idx] >= 0.0 && m.total[idx] <= 1.0 + 1e-12);
+                assert!(
+                    m.total[idx].is_finite() && m.total[idx] >= 0.0 && m.total[idx] <= 1.0 + 1e-12
+                );
             }
         }
         // Fatality grows with height (impact energy); noise only in layer 0 (15 m ≤ 40 m).
