@@ -1,0 +1,695 @@
+//! Exact minimum-risk planners over a voxel cost grid (SPEC §4–5): Dijkstra and A*.
+//!
+//! Plain functions over a per-voxel cost slice, no I/O. `cost[idx]` is the cost of entering the
+//! voxel of flat index `idx` (the grid's `(k·ny + j)·nx + i` order, e.g. [`RiskMap::total`]);
+//! `+inf` or NaN marks an obstacle, which is never entered; a negative cost is an error.
+//!
+//! Objectives ([`Objective`], SPEC §4), λ = [`Query::distance_weight`] per metre:
+//! - `Vertex`: Σ cost of the voxels entered (start excluded) + λ·length.
+//! - `Exposure`: Σ over edges ½(c(u)+c(v))·length/cruise speed + λ·length.
+//! - `Distance`: the shortest path (metres), ties among shortest paths broken exactly toward the
+//!   least or most risky (vertex risk sum). λ has no effect on it.
+//!
+//! Edge lengths are the true anisotropic step lengths ([`GridSpec::step_length`]), moves are the
+//! 26 neighbours. [`dijkstra`] and [`astar`] return the same optimum (to rounding, ≤ 1e-9
+//! relative; for `Distance` the length is exact in integer units, see `search.rs`). For repeated
+//! searches on one map (the EDA planners) use a [`Workspace`] with a validated [`CostField`],
+//! and [`Workspace::astar_restricted`] to confine the search to a [`VoxelMask`].
+//!
+//! Design and benchmark numbers: `src/planner/README.md`.
+//!
+//! [`RiskMap::total`]: crate::risk::map::RiskMap::total
+
+mod queue;
+mod search;
+#[cfg(test)]
+mod tests;
+
+use crate::grid::{GridSpec, Voxel};
+use search::{
+    All, Bits, Edge, ExposureEdge, F64State, Geometry, LexState, LowerBound, Outcome, VertexEdge,
+    Zero,
+};
+use std::fmt;
+use thiserror::Error;
+
+/// What a path costs (SPEC §4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Objective {
+    /// Σ cost of the voxels entered (the paper's Eq. 20/24; start excluded).
+    Vertex,
+    /// Σ ½(c(u)+c(v))·edge length / cruise speed: risk × time.
+    Exposure {
+        /// Cruise speed, m/s (> 0).
+        cruise_speed_mps: f64,
+    },
+    /// Shortest path, risk only breaks ties.
+    Distance {
+        /// Which shortest path to prefer.
+        tie: Tie,
+    },
+}
+
+impl Default for Objective {
+    fn default() -> Self {
+        Objective::Vertex
+    }
+}
+
+/// Tie rule of the distance objective among equally short paths.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Tie {
+    /// The least risky shortest path (default).
+    #[default]
+    LeastRisk,
+    /// The most risky shortest path.
+    MostRisk,
+}
+
+/// A planning request.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Query {
+    /// First voxel of the path.
+    pub start: Voxel,
+    /// Last voxel of the path.
+    pub goal: Voxel,
+    /// What to minimise.
+    pub objective: Objective,
+    /// λ: cost added per metre flown (≥ 0), for `Vertex` and `Exposure`.
+    pub distance_weight: f64,
+}
+
+impl Query {
+    /// A query with λ = 0.
+    pub fn new(start: Voxel, goal: Voxel, objective: Objective) -> Query {
+        Query {
+            start,
+            goal,
+            objective,
+            distance_weight: 0.0,
+        }
+    }
+
+    /// The same query with distance weight λ (per metre).
+    pub fn with_distance_weight(mut self, lambda: f64) -> Query {
+        self.distance_weight = lambda;
+        self
+    }
+}
+
+/// A found path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanResult {
+    /// Voxels from start to goal, both included; consecutive voxels are one of the 26 moves.
+    pub path: Vec<Voxel>,
+    /// The objective value of `path` (for `Distance`: its length in metres).
+    pub cost: f64,
+    /// Voxels expanded (popped and not stale; A* re-expansions counted).
+    pub expanded: usize,
+    /// True: both planners here are exact.
+    pub optimal: bool,
+}
+
+/// Which end of a path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Endpoint {
+    /// The start voxel.
+    Start,
+    /// The goal voxel.
+    Goal,
+}
+
+impl fmt::Display for Endpoint {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Endpoint::Start => "start",
+            Endpoint::Goal => "goal",
+        })
+    }
+}
+
+/// Why no plan was made. Every variant carries the voxel concerned, so callers can add its
+/// lat/lon/alt.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlanError {
+    /// An endpoint is not in the grid.
+    #[error("{which} voxel {voxel} is outside the grid of {nx}×{ny}×{nz} voxels (valid indices are 0..{nx}, 0..{ny}, 0..{nz})")]
+    OutsideGrid {
+        /// Start or goal.
+        which: Endpoint,
+        /// The voxel given.
+        voxel: Voxel,
+        /// Grid cells east.
+        nx: usize,
+        /// Grid cells north.
+        ny: usize,
+        /// Grid layers.
+        nz: usize,
+    },
+    /// The start voxel is an obstacle.
+    #[error("start voxel {voxel} is an obstacle (cost {cost}): a building or no-fly zone occupies it, so no path can start there")]
+    StartBlocked {
+        /// The start voxel.
+        voxel: Voxel,
+        /// Its cost (+inf or NaN).
+        cost: f64,
+    },
+    /// The goal voxel is an obstacle.
+    #[error("goal voxel {voxel} is an obstacle (cost {cost}): a building or no-fly zone occupies it, so no path can end there")]
+    GoalBlocked {
+        /// The goal voxel.
+        voxel: Voxel,
+        /// Its cost (+inf or NaN).
+        cost: f64,
+    },
+    /// The goal cannot be reached from the start.
+    #[error("no obstacle-free path from {start} to {goal}: only {reachable_voxels} voxels are reachable from the start, of {free_voxels} free voxels ({total_voxels} in the grid){restricted}",
+        restricted = if *.restricted { " within the search mask" } else { "" })]
+    NoPath {
+        /// The start voxel.
+        start: Voxel,
+        /// The goal voxel.
+        goal: Voxel,
+        /// Voxels reachable from the start (start included).
+        reachable_voxels: usize,
+        /// Non-obstacle voxels in the grid.
+        free_voxels: usize,
+        /// Voxels in the grid.
+        total_voxels: usize,
+        /// True when the search was confined to a [`VoxelMask`].
+        restricted: bool,
+    },
+    /// A voxel has a negative cost.
+    #[error("voxel {voxel} has cost {value}: costs must be ≥ 0 (+inf or NaN marks an obstacle)")]
+    InvalidCost {
+        /// The voxel.
+        voxel: Voxel,
+        /// Its cost.
+        value: f64,
+    },
+    /// The cost slice does not match the grid.
+    #[error("cost grid has {got} values but the {nx}×{ny}×{nz} grid has {expected} voxels")]
+    CostLength {
+        /// nx·ny·nz.
+        expected: usize,
+        /// Length of the slice.
+        got: usize,
+        /// Grid cells east.
+        nx: usize,
+        /// Grid cells north.
+        ny: usize,
+        /// Grid layers.
+        nz: usize,
+    },
+    /// A voxel mask does not match the grid.
+    #[error("voxel mask has {got} entries but the grid has {expected} voxels")]
+    MaskLength {
+        /// nx·ny·nz.
+        expected: usize,
+        /// Mask length.
+        got: usize,
+    },
+    /// A query parameter is out of range.
+    #[error("{what} = {value} is invalid: it must be a finite number {rule}")]
+    InvalidParameter {
+        /// The parameter.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// The rule broken.
+        rule: &'static str,
+    },
+    /// Too many voxels for the planner's 32-bit voxel indices.
+    #[error("grid of {voxels} voxels is too large for the planner (at most {max})")]
+    TooLarge {
+        /// Voxels in the grid.
+        voxels: usize,
+        /// The limit.
+        max: usize,
+    },
+}
+
+/// Largest grid the planner accepts (voxel indices are `u32` in the queue; lengths must fit
+/// the integer label of the distance objective).
+pub const MAX_VOXELS: usize = 1 << 31;
+
+/// A cost slice checked once against its grid (no negative cost), with the minimum free-voxel
+/// cost (for A*) and the number of free voxels. Build it once and reuse it for many searches.
+#[derive(Debug, Clone, Copy)]
+pub struct CostField<'a> {
+    grid: GridSpec,
+    cost: &'a [f64],
+    min_free: f64,
+    free: usize,
+}
+
+impl<'a> CostField<'a> {
+    /// Check `cost` against `grid`: right length, every value ≥ 0, +inf or NaN (obstacle).
+    pub fn new(grid: &GridSpec, cost: &'a [f64]) -> Result<CostField<'a>, PlanError> {
+        let n = grid.len();
+        if n > MAX_VOXELS {
+            return Err(PlanError::TooLarge {
+                voxels: n,
+                max: MAX_VOXELS,
+            });
+        }
+        if cost.len() != n {
+            return Err(PlanError::CostLength {
+                expected: n,
+                got: cost.len(),
+                nx: grid.nx,
+                ny: grid.ny,
+                nz: grid.nz,
+            });
+        }
+        let mut min_free = f64::INFINITY;
+        let mut free = 0usize;
+        for (idx, &c) in cost.iter().enumerate() {
+            if c < 0.0 {
+                return Err(PlanError::InvalidCost {
+                    voxel: grid.voxel(idx),
+                    value: c,
+                });
+            }
+            if c < f64::INFINITY {
+                free += 1;
+                min_free = min_free.min(c);
+            }
+        }
+        Ok(CostField {
+            grid: *grid,
+            cost,
+            min_free: if free > 0 { min_free } else { 0.0 },
+            free,
+        })
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &GridSpec {
+        &self.grid
+    }
+
+    /// The costs.
+    pub fn cost(&self) -> &'a [f64] {
+        self.cost
+    }
+
+    /// Minimum cost over the free voxels (0 when there is none).
+    pub fn min_free_cost(&self) -> f64 {
+        self.min_free
+    }
+
+    /// Number of free (finite-cost) voxels.
+    pub fn free_voxels(&self) -> usize {
+        self.free
+    }
+}
+
+/// A set of voxels, one bit each, for [`Workspace::astar_restricted`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct VoxelMask {
+    bits: Vec<u64>,
+    len: usize,
+}
+
+impl VoxelMask {
+    /// A mask of `len` voxels, all set to `value`.
+    pub fn new(len: usize, value: bool) -> VoxelMask {
+        let mut m = VoxelMask {
+            bits: vec![if value { u64::MAX } else { 0 }; len.div_ceil(64)],
+            len,
+        };
+        m.trim();
+        m
+    }
+
+    /// From one bool per voxel.
+    pub fn from_bools(allowed: &[bool]) -> VoxelMask {
+        let mut m = VoxelMask::new(allowed.len(), false);
+        for (idx, _) in allowed.iter().enumerate().filter(|(_, &a)| a) {
+            m.bits[idx >> 6] |= 1 << (idx & 63);
+        }
+        m
+    }
+
+    fn trim(&mut self) {
+        if self.len % 64 != 0 {
+            if let Some(last) = self.bits.last_mut() {
+                *last &= (1u64 << (self.len % 64)) - 1;
+            }
+        }
+    }
+
+    /// Number of voxels.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// True when the mask covers no voxel.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Is voxel `idx` in the set?
+    #[inline]
+    pub fn get(&self, idx: usize) -> bool {
+        (self.bits[idx >> 6] >> (idx & 63)) & 1 != 0
+    }
+
+    /// Put voxel `idx` in or out of the set.
+    #[inline]
+    pub fn set(&mut self, idx: usize, value: bool) {
+        let w = &mut self.bits[idx >> 6];
+        if value {
+            *w |= 1 << (idx & 63);
+        } else {
+            *w &= !(1 << (idx & 63));
+        }
+    }
+
+    /// Number of voxels in the set.
+    pub fn count(&self) -> usize {
+        self.bits.iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    /// The raw 64-voxel words (voxel `idx` is bit `idx % 64` of word `idx / 64`).
+    pub fn words_mut(&mut self) -> &mut [u64] {
+        &mut self.bits
+    }
+}
+
+/// Which exact algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Algorithm {
+    /// Dijkstra, stops when the goal is settled.
+    #[default]
+    Dijkstra,
+    /// A* with an admissible, consistent heuristic.
+    AStar,
+}
+
+/// Reusable search state: repeated searches on grids of the same size do not reallocate.
+///
+/// Per-voxel memory: 9 bytes (`f64` label + 1-byte parent direction) for `Vertex`/`Exposure`,
+/// 16 bytes (`u128` label, no parent) for `Distance`; plus the queue, which holds the search
+/// frontier (16 bytes per entry for the radix heap).
+#[derive(Debug, Default)]
+pub struct Workspace {
+    f64s: F64State,
+    lex: LexState,
+}
+
+impl Workspace {
+    /// An empty workspace (allocates on first use).
+    pub fn new() -> Workspace {
+        Workspace::default()
+    }
+
+    /// Exact Dijkstra.
+    pub fn dijkstra(&mut self, field: &CostField<'_>, q: &Query) -> Result<PlanResult, PlanError> {
+        self.plan(field, q, Algorithm::Dijkstra, None)
+    }
+
+    /// Exact A*.
+    pub fn astar(&mut self, field: &CostField<'_>, q: &Query) -> Result<PlanResult, PlanError> {
+        self.plan(field, q, Algorithm::AStar, None)
+    }
+
+    /// Exact A* that may enter only voxels of `allowed` (and free): the start and the goal are
+    /// always open (SPEC §5, EDA planners).
+    pub fn astar_restricted(
+        &mut self,
+        field: &CostField<'_>,
+        q: &Query,
+        allowed: &VoxelMask,
+    ) -> Result<PlanResult, PlanError> {
+        self.plan(field, q, Algorithm::AStar, Some(allowed))
+    }
+
+    /// Any algorithm, optionally restricted to a mask.
+    pub fn plan(
+        &mut self,
+        field: &CostField<'_>,
+        q: &Query,
+        algorithm: Algorithm,
+        allowed: Option<&VoxelMask>,
+    ) -> Result<PlanResult, PlanError> {
+        let grid = field.grid;
+        let cost = field.cost;
+        check_query(&grid, cost, q)?;
+        if let Some(m) = allowed {
+            if m.len() != grid.len() {
+                return Err(PlanError::MaskLength {
+                    expected: grid.len(),
+                    got: m.len(),
+                });
+            }
+        }
+        let (s, g) = (grid.index(q.start), grid.index(q.goal));
+        let geo = Geometry::new(&grid);
+        let astar = algorithm == Algorithm::AStar;
+        let lam = q.distance_weight;
+        let goal_c = (q.goal.i, q.goal.j, q.goal.k);
+
+        macro_rules! with_admit {
+            ($admit:ident => $body:expr) => {
+                match allowed {
+                    None => {
+                        let $admit = All;
+                        $body
+                    }
+                    Some(m) => {
+                        let $admit = Bits {
+                            bits: &m.bits,
+                            goal: g,
+                        };
+                        $body
+                    }
+                }
+            };
+        }
+
+        let (outcome, path_idx) = match q.objective {
+            Objective::Vertex | Objective::Exposure { .. } => {
+                let ws = &mut self.f64s;
+                let outcome = match q.objective {
+                    Objective::Vertex => {
+                        let e = VertexEdge::new(&geo, lam);
+                        let h = LowerBound::new(&geo, goal_c, field.min_free, lam);
+                        with_admit!(a => if astar { ws.run(&geo, cost, s, g, &e, &h, &a) } else { ws.run(&geo, cost, s, g, &e, &Zero, &a) })
+                    }
+                    Objective::Exposure { cruise_speed_mps } => {
+                        let e = ExposureEdge::new(&geo, cruise_speed_mps, lam);
+                        let h = LowerBound::new(
+                            &geo,
+                            goal_c,
+                            0.0,
+                            field.min_free / cruise_speed_mps + lam,
+                        );
+                        with_admit!(a => if astar { ws.run(&geo, cost, s, g, &e, &h, &a) } else { ws.run(&geo, cost, s, g, &e, &Zero, &a) })
+                    }
+                    Objective::Distance { .. } => unreachable!(),
+                };
+                let path = match outcome {
+                    Outcome::Found { .. } => ws.path(&geo, g),
+                    Outcome::Exhausted => Vec::new(),
+                };
+                (outcome, path)
+            }
+            Objective::Distance { tie } => {
+                let ws = &mut self.lex;
+                let outcome = match tie {
+                    Tie::LeastRisk => {
+                        with_admit!(a => ws.run::<false, _>(&geo, cost, s, g, astar, &a))
+                    }
+                    Tie::MostRisk => {
+                        with_admit!(a => ws.run::<true, _>(&geo, cost, s, g, astar, &a))
+                    }
+                };
+                let path = match (&outcome, tie) {
+                    (Outcome::Found { .. }, Tie::LeastRisk) => ws.path::<false>(&geo, cost, s, g),
+                    (Outcome::Found { .. }, Tie::MostRisk) => ws.path::<true>(&geo, cost, s, g),
+                    _ => Vec::new(),
+                };
+                (outcome, path)
+            }
+        };
+        match outcome {
+            Outcome::Found {
+                cost_bits,
+                expanded,
+            } => {
+                let path: Vec<Voxel> = path_idx.iter().map(|&idx| grid.voxel(idx)).collect();
+                let value = match q.objective {
+                    // The search label is bit-identical to the recomputation along the path.
+                    Objective::Vertex | Objective::Exposure { .. } => {
+                        f64::from_bits(cost_bits as u64)
+                    }
+                    Objective::Distance { .. } => path_length_m(&grid, &path),
+                };
+                Ok(PlanResult {
+                    path,
+                    cost: value,
+                    expanded,
+                    optimal: true,
+                })
+            }
+            Outcome::Exhausted => {
+                let reachable_voxels = match q.objective {
+                    Objective::Distance { .. } => self.lex.reached(),
+                    _ => self.f64s.reached(),
+                };
+                Err(PlanError::NoPath {
+                    start: q.start,
+                    goal: q.goal,
+                    reachable_voxels,
+                    free_voxels: field.free,
+                    total_voxels: grid.len(),
+                    restricted: allowed.is_some(),
+                })
+            }
+        }
+    }
+
+    /// Bytes currently held by the workspace (per-voxel arrays and queue capacity).
+    pub fn bytes_reserved(&self) -> usize {
+        self.f64s.dist.capacity() * 8
+            + self.f64s.parent.capacity()
+            + self.f64s.heap.capacity_bytes()
+            + self.lex.label.capacity() * 16
+            + self.lex.radix.capacity_bytes()
+            + self.lex.heap.capacity() * std::mem::size_of::<(u128, u32)>()
+    }
+
+    /// Largest number of queue entries held during the last `Vertex`/`Exposure` search.
+    pub fn queue_peak(&self) -> usize {
+        self.f64s.heap.peak()
+    }
+}
+
+fn check_query(grid: &GridSpec, cost: &[f64], q: &Query) -> Result<(), PlanError> {
+    for (which, v) in [(Endpoint::Start, q.start), (Endpoint::Goal, q.goal)] {
+        if !(v.i < grid.nx && v.j < grid.ny && v.k < grid.nz) {
+            return Err(PlanError::OutsideGrid {
+                which,
+                voxel: v,
+                nx: grid.nx,
+                ny: grid.ny,
+                nz: grid.nz,
+            });
+        }
+    }
+    let cs = cost[grid.index(q.start)];
+    if !(cs < f64::INFINITY) {
+        return Err(PlanError::StartBlocked {
+            voxel: q.start,
+            cost: cs,
+        });
+    }
+    let cg = cost[grid.index(q.goal)];
+    if !(cg < f64::INFINITY) {
+        return Err(PlanError::GoalBlocked {
+            voxel: q.goal,
+            cost: cg,
+        });
+    }
+    if !(q.distance_weight.is_finite() && q.distance_weight >= 0.0) {
+        return Err(PlanError::InvalidParameter {
+            what: "distance weight",
+            value: q.distance_weight,
+            rule: "≥ 0",
+        });
+    }
+    if let Objective::Exposure { cruise_speed_mps } = q.objective {
+        if !(cruise_speed_mps.is_finite() && cruise_speed_mps > 0.0) {
+            return Err(PlanError::InvalidParameter {
+                what: "cruise speed (m/s)",
+                value: cruise_speed_mps,
+                rule: "> 0",
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Exact Dijkstra from `q.start` to `q.goal` (stops when the goal is settled).
+pub fn dijkstra(grid: &GridSpec, cost: &[f64], q: &Query) -> Result<PlanResult, PlanError> {
+    Workspace::new().dijkstra(&CostField::new(grid, cost)?, q)
+}
+
+/// Exact A* from `q.start` to `q.goal`; same optimum as [`dijkstra`].
+pub fn astar(grid: &GridSpec, cost: &[f64], q: &Query) -> Result<PlanResult, PlanError> {
+    Workspace::new().astar(&CostField::new(grid, cost)?, q)
+}
+
+/// Searches confined to a set of voxels (the EDA planners' inner loop).
+pub mod restricted {
+    use super::*;
+
+    /// Exact A* that enters only voxels with `allowed[idx]` (start and goal are always open).
+    /// For many searches on one map, build a [`CostField`] once and call
+    /// [`Workspace::astar_restricted`] on a reused [`Workspace`].
+    pub fn astar(
+        grid: &GridSpec,
+        cost: &[f64],
+        q: &Query,
+        allowed: &[bool],
+    ) -> Result<PlanResult, PlanError> {
+        Workspace::new().astar_restricted(
+            &CostField::new(grid, cost)?,
+            q,
+            &VoxelMask::from_bools(allowed),
+        )
+    }
+}
+
+/// Length of a voxel path in metres (Σ step lengths).
+pub fn path_length_m(grid: &GridSpec, path: &[Voxel]) -> f64 {
+    path.windows(2).map(|w| step(grid, w[0], w[1]).1).sum()
+}
+
+/// Vertex risk of a path: Σ cost of the voxels entered (start excluded).
+pub fn path_risk(grid: &GridSpec, cost: &[f64], path: &[Voxel]) -> f64 {
+    path.iter().skip(1).map(|&v| cost[grid.index(v)]).sum()
+}
+
+fn step(grid: &GridSpec, a: Voxel, b: Voxel) -> (usize, f64) {
+    assert!(
+        GridSpec::is_move(a, b),
+        "{a} → {b} is not one of the 26 moves"
+    );
+    let (di, dj, dk) = (
+        b.i as i64 - a.i as i64,
+        b.j as i64 - a.j as i64,
+        b.k as i64 - a.k as i64,
+    );
+    (search::dir_index(di, dj, dk), grid.step_length(di, dj, dk))
+}
+
+/// The objective value of `path` (start..=goal) recomputed from the costs, with the same
+/// arithmetic as the planners (so it equals [`PlanResult::cost`]). For `Distance` it is the
+/// length in metres and `lambda` is ignored. Panics if two consecutive voxels are not a move.
+pub fn path_cost(
+    grid: &GridSpec,
+    cost: &[f64],
+    path: &[Voxel],
+    objective: Objective,
+    lambda: f64,
+) -> f64 {
+    let geo = Geometry::new(grid);
+    let sum = |e: &dyn Edge| {
+        let mut acc = 0.0f64;
+        for w in path.windows(2) {
+            let (d, _) = step(grid, w[0], w[1]);
+            acc += e.w(cost[grid.index(w[0])], cost[grid.index(w[1])], d);
+        }
+        acc
+    };
+    match objective {
+        Objective::Vertex => sum(&VertexEdge::new(&geo, lambda)),
+        Objective::Exposure { cruise_speed_mps } => {
+            sum(&ExposureEdge::new(&geo, cruise_speed_mps, lambda))
+        }
+        Objective::Distance { .. } => path_length_m(grid, path),
+    }
+}

@@ -1,0 +1,177 @@
+//! Priority queues for the exact planners.
+//!
+//! [`RadixHeap`] is a monotone priority queue (Ahuja, Mehlhorn, Orlin, Tarjan 1990): every key
+//! pushed must be ≥ the last key popped, which is exactly Dijkstra's situation (edge weights are
+//! non-negative, so a relaxed label is never below the label being expanded). Keys are integers;
+//! a non-negative `f64` is used through its IEEE-754 bit pattern, whose unsigned order is the
+//! numeric order for all non-negative floats (including +0, subnormals and +inf).
+//!
+//! Why a radix heap rather than a binary heap: an item moves between buckets at most
+//! `bits(key)` times and only ever towards bucket 0, so a push is O(1) (one `Vec::push`, no
+//! sift-up) and a pop is amortised O(log C) with sequential, cache-friendly scans of one
+//! bucket. On the 26-connected grids of the benchmark it is measured faster than
+//! `std::collections::BinaryHeap` (see `src/planner/README.md`). Stale entries (a voxel pushed
+//! again with a better label) are left in place and skipped by the caller ("lazy deletion").
+//!
+//! Bucket vectors keep their capacity across searches, so a reused
+//! [`Workspace`](super::Workspace) does not reallocate.
+
+/// An unsigned integer key usable by [`RadixHeap`].
+pub(crate) trait RadixKey: Copy + Ord + std::fmt::Debug {
+    /// Number of buckets: bits + 1.
+    const BUCKETS: usize;
+    /// The smallest key.
+    const ZERO: Self;
+    /// Bucket of `self` relative to the last popped key: 0 when equal, else the index of the
+    /// highest differing bit plus one.
+    fn bucket(self, last: Self) -> usize;
+}
+
+impl RadixKey for u64 {
+    const BUCKETS: usize = 65;
+    const ZERO: Self = 0;
+    #[inline(always)]
+    fn bucket(self, last: Self) -> usize {
+        (64 - (self ^ last).leading_zeros()) as usize
+    }
+}
+
+impl RadixKey for u128 {
+    const BUCKETS: usize = 129;
+    const ZERO: Self = 0;
+    #[inline(always)]
+    fn bucket(self, last: Self) -> usize {
+        (128 - (self ^ last).leading_zeros()) as usize
+    }
+}
+
+/// A monotone radix heap of `(key, voxel index)` entries.
+#[derive(Debug)]
+pub(crate) struct RadixHeap<K: RadixKey> {
+    buckets: Vec<Vec<(K, u32)>>,
+    last: K,
+    len: usize,
+    peak: usize,
+}
+
+impl<K: RadixKey> Default for RadixHeap<K> {
+    fn default() -> Self {
+        RadixHeap {
+            buckets: (0..K::BUCKETS).map(|_| Vec::new()).collect(),
+            last: K::ZERO,
+            len: 0,
+            peak: 0,
+        }
+    }
+}
+
+impl<K: RadixKey> RadixHeap<K> {
+    /// Empty the heap (keeping the bucket capacity) and reset the monotone floor to 0.
+    pub(crate) fn clear(&mut self) {
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        self.last = K::ZERO;
+        self.len = 0;
+        self.peak = 0;
+    }
+
+    /// Push an entry. A key below the last popped one is raised to it: this only happens by an
+    /// ulp or so, from rounding in an A* heuristic (see `search.rs`), never in Dijkstra.
+    #[inline(always)]
+    pub(crate) fn push(&mut self, key: K, item: u32) {
+        let key = key.max(self.last);
+        let b = key.bucket(self.last);
+        // SAFETY-free: bucket() < BUCKETS by construction.
+        self.buckets[b].push((key, item));
+        self.len += 1;
+        if self.len > self.peak {
+            self.peak = self.len;
+        }
+    }
+
+    /// Pop an entry of minimum key.
+    #[inline]
+    pub(crate) fn pop(&mut self) -> Option<(K, u32)> {
+        if self.len == 0 {
+            return None;
+        }
+        if self.buckets[0].is_empty() {
+            let i = self
+                .buckets
+                .iter()
+                .position(|b| !b.is_empty())
+                .expect("len > 0");
+            let mut moved = std::mem::take(&mut self.buckets[i]);
+            let min = moved.iter().map(|e| e.0).min().expect("non-empty");
+            self.last = min;
+            for &(k, v) in &moved {
+                let b = k.bucket(min);
+                debug_assert!(b < i);
+                self.buckets[b].push((k, v));
+            }
+            moved.clear();
+            // Give the (now empty) allocation back so its capacity is reused.
+            self.buckets[i] = moved;
+        }
+        self.len -= 1;
+        self.buckets[0].pop()
+    }
+
+    /// Largest number of entries held at once since the last `clear`.
+    pub(crate) fn peak(&self) -> usize {
+        self.peak
+    }
+
+    /// Bytes currently reserved by the buckets.
+    pub(crate) fn capacity_bytes(&self) -> usize {
+        self.buckets
+            .iter()
+            .map(|b| b.capacity() * std::mem::size_of::<(K, u32)>())
+            .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn radix_heap_pops_in_order(incs in proptest::collection::vec((0u64..1000, 0u8..4), 1..200)) {
+            // Simulate Dijkstra: pushes are always >= the last pop.
+            let mut h = RadixHeap::<u64>::default();
+            let mut reference = std::collections::BinaryHeap::new();
+            let mut last = 0u64;
+            for (n, &(inc, pops)) in incs.iter().enumerate() {
+                h.push(last + inc, n as u32);
+                reference.push(std::cmp::Reverse(last + inc));
+                for _ in 0..pops {
+                    match (h.pop(), reference.pop()) {
+                        (Some((k, _)), Some(std::cmp::Reverse(r))) => { prop_assert_eq!(k, r); prop_assert!(k >= last); last = k; }
+                        (None, None) => {}
+                        (a, b) => prop_assert!(false, "{:?} vs {:?}", a, b),
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn f64_bits_are_ordered() {
+        let xs = [0.0f64, 1e-300, 0.5, 1.0, 1.5, 1e10, f64::INFINITY];
+        for w in xs.windows(2) {
+            assert!(w[0].to_bits() < w[1].to_bits());
+        }
+        let mut h = RadixHeap::<u128>::default();
+        for (n, k) in [5u128 << 64, 3, (3u128 << 64) | 7, 1 << 100]
+            .into_iter()
+            .enumerate()
+        {
+            h.push(k, n as u32);
+        }
+        let order: Vec<u32> = std::iter::from_fn(|| h.pop().map(|e| e.1)).collect();
+        assert_eq!(order, vec![1, 2, 0, 3]);
+    }
+}

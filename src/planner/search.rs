@@ -1,0 +1,735 @@
+//! The search cores shared by Dijkstra and A* (and the restricted A* of the EDA planners).
+//!
+//! Two label types:
+//! - `vertex` / `exposure`: an `f64` label stored as its bit pattern in a `u64` (non-negative
+//!   floats order like their bits), a 1-byte parent direction per voxel, a [`RadixHeap`] of u64
+//!   keys. 9 bytes per voxel.
+//! - `distance`: an exact lexicographic label `(length, ±risk)` packed in a `u128`: the high 64
+//!   bits are the path length in integer units of 2^-p m (every step length rounded once to
+//!   that grid, so all orderings of the same steps sum to *exactly* the same length, and a
+//!   tie is a tie), the low 63 bits are the vertex risk sum (`f64` bits, complemented for
+//!   `most-risk`). No parent array: the path is recovered by finding, at each voxel, a
+//!   neighbour whose label relaxes to exactly this voxel's label (the length strictly decreases,
+//!   so this terminates). 16 bytes per voxel.
+//!
+//! Neighbour loop: the 26 flat-index offsets, step lengths and per-move edge coefficients are
+//! precomputed; a 6-bit "which faces of the grid does this voxel touch" code selects a 26-bit mask
+//! of in-grid moves from a 64-entry table, so interior voxels run a plain 0..26 loop and no move
+//! needs a coordinate bounds check. Indices are then in range by construction and read unchecked.
+
+use super::queue::RadixHeap;
+use crate::grid::{GridSpec, MOVES};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Parent byte: the low 5 bits are the move index (0..26) by which the voxel was reached, 26 for
+/// the start, 31 for "not reached"; bit 7 is "closed" (expanded).
+pub(crate) const UNREACHED: u8 = 31;
+pub(crate) const ROOT: u8 = 26;
+pub(crate) const CLOSED: u8 = 0x80;
+const DIR_BITS: u8 = 0x1F;
+const FULL: u32 = (1 << 26) - 1;
+
+/// Index in [`MOVES`] of the move (di, dj, dk).
+#[inline]
+pub(crate) fn dir_index(di: i64, dj: i64, dk: i64) -> usize {
+    let t = ((dk + 1) * 9 + (dj + 1) * 3 + (di + 1)) as usize;
+    if t < 13 {
+        t
+    } else {
+        t - 1
+    }
+}
+
+/// Precomputed move tables for one grid.
+#[derive(Debug, Clone)]
+pub(crate) struct Geometry {
+    pub nx: usize,
+    pub ny: usize,
+    pub nz: usize,
+    /// Flat-index offset of each move.
+    pub off: [isize; 26],
+    /// Step length of each move, metres.
+    pub len: [f64; 26],
+    /// Step length of each move in integer units of `1/scale` metres.
+    pub lenq: [u64; 26],
+    /// In-grid move mask for each boundary code.
+    valid: [u32; 64],
+}
+
+impl Geometry {
+    pub(crate) fn new(grid: &GridSpec) -> Geometry {
+        let (nx, ny) = (grid.nx as isize, grid.ny as isize);
+        let mut off = [0isize; 26];
+        let mut len = [0f64; 26];
+        for (d, &(di, dj, dk)) in MOVES.iter().enumerate() {
+            off[d] = (dk as isize * ny + dj as isize) * nx + di as isize;
+            len[d] = grid.step_length(di as i64, dj as i64, dk as i64);
+        }
+        // Units: the longest step maps into [2^31, 2^32), a power-of-two scale so that cell
+        // sizes that are (dyadic) integers, like 100 m and 30 m, give exact integer steps.
+        let longest = len.iter().copied().fold(0.0, f64::max);
+        let p = 31 - longest.log2().floor() as i32;
+        let scale = 2f64.powi(p);
+        let lenq = len.map(|l| (l * scale).round() as u64);
+        let mut valid = [0u32; 64];
+        for (code, slot) in valid.iter_mut().enumerate() {
+            let mut m = 0u32;
+            for (d, &(di, dj, dk)) in MOVES.iter().enumerate() {
+                let blocked = (di < 0 && code & 1 != 0)
+                    || (di > 0 && code & 2 != 0)
+                    || (dj < 0 && code & 4 != 0)
+                    || (dj > 0 && code & 8 != 0)
+                    || (dk < 0 && code & 16 != 0)
+                    || (dk > 0 && code & 32 != 0);
+                if !blocked {
+                    m |= 1 << d;
+                }
+            }
+            *slot = m;
+        }
+        Geometry {
+            nx: grid.nx,
+            ny: grid.ny,
+            nz: grid.nz,
+            off,
+            len,
+            lenq,
+            valid,
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn coords(&self, idx: usize) -> (usize, usize, usize) {
+        let i = idx % self.nx;
+        let r = idx / self.nx;
+        (i, r % self.ny, r / self.ny)
+    }
+
+    /// Mask of the moves that stay inside the grid from (i, j, k).
+    #[inline(always)]
+    pub(crate) fn valid_mask(&self, i: usize, j: usize, k: usize) -> u32 {
+        let code = (i == 0) as usize
+            | ((i + 1 == self.nx) as usize) << 1
+            | ((j == 0) as usize) << 2
+            | ((j + 1 == self.ny) as usize) << 3
+            | ((k == 0) as usize) << 4
+            | ((k + 1 == self.nz) as usize) << 5;
+        self.valid[code]
+    }
+}
+
+/// Exact shortest length, on the *empty* 26-connected grid with the given step lengths, of a
+/// displacement (dx, dy, dz) ≥ 0. `cls` = lengths of the steps with (horizontal axis, horizontal
+/// diagonal, vertical, axis + vertical, diagonal + vertical). Since it is a true graph distance on
+/// a supergraph of every obstacle grid (same edge weights), it is an admissible and exactly
+/// consistent heuristic for the length.
+///
+/// Derivation: w.l.o.g. every step's components are 0 or the sign of the displacement. With p
+/// horizontal-diagonal steps (p ≤ b = min(dx, dy)) there are q = dx + dy − 2p horizontal-axis
+/// steps; the dz vertical components go greedily to the cheapest of: a diagonal step (+E−B), an
+/// axis step (+C−A), a pure vertical step (+Z). The cost is piecewise linear in p, so its minimum
+/// over [0, b] is at an end or a breakpoint: p = dz, p = dx + dy − dz, p = (dx + dy − dz)/2.
+macro_rules! empty_grid_length {
+    ($name:ident, $t:ty) => {
+        #[inline]
+        pub(crate) fn $name(dx: usize, dy: usize, dz: usize, cls: &[$t; 5]) -> $t {
+            let (a, b) = if dx >= dy { (dx, dy) } else { (dy, dx) };
+            let [la, lb, lz, lc, le] = *cls;
+            let mut incs = [(le - lb, 0usize), (lc - la, 1usize), (lz, 2usize)];
+            // Sort the three increments (ascending).
+            if incs[0].0 > incs[1].0 {
+                incs.swap(0, 1);
+            }
+            if incs[1].0 > incs[2].0 {
+                incs.swap(1, 2);
+            }
+            if incs[0].0 > incs[1].0 {
+                incs.swap(0, 1);
+            }
+            let eval = |p: usize| -> $t {
+                let q = a + b - 2 * p;
+                let caps = [p, q, usize::MAX];
+                let mut left = dz;
+                let mut total = (p as $t) * lb + (q as $t) * la;
+                for &(inc, which) in &incs {
+                    let take = left.min(caps[which]);
+                    total += (take as $t) * inc;
+                    left -= take;
+                }
+                total
+            };
+            let s = (a + b) as i64 - dz as i64;
+            let cands = [
+                0i64,
+                b as i64,
+                dz as i64,
+                s,
+                s.div_euclid(2),
+                s.div_euclid(2) + 1,
+            ];
+            let mut best = eval(b);
+            for c in cands {
+                let p = c.clamp(0, b as i64) as usize;
+                let v = eval(p);
+                if v < best {
+                    best = v;
+                }
+            }
+            best
+        }
+    };
+}
+empty_grid_length!(empty_len_f64, f64);
+empty_grid_length!(empty_len_u64, u64);
+
+fn classes<T: Copy>(t: &[T; 26]) -> [T; 5] {
+    [
+        t[dir_index(1, 0, 0)],
+        t[dir_index(1, 1, 0)],
+        t[dir_index(0, 0, 1)],
+        t[dir_index(1, 0, 1)],
+        t[dir_index(1, 1, 1)],
+    ]
+}
+
+// ---------------------------------------------------------------------------------------------
+// Voxel admission (restricted searches)
+
+/// Which voxels a search may enter besides the finite-cost test.
+pub(crate) trait Admit {
+    fn admits(&self, v: usize) -> bool;
+}
+
+/// Every finite-cost voxel.
+pub(crate) struct All;
+impl Admit for All {
+    #[inline(always)]
+    fn admits(&self, _v: usize) -> bool {
+        true
+    }
+}
+
+/// Only voxels whose bit is set, plus the goal (always open).
+pub(crate) struct Bits<'a> {
+    pub bits: &'a [u64],
+    pub goal: usize,
+}
+impl Admit for Bits<'_> {
+    #[inline(always)]
+    fn admits(&self, v: usize) -> bool {
+        v == self.goal || (self.bits[v >> 6] >> (v & 63)) & 1 != 0
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// f64 objectives
+
+/// Edge weight of the f64 objectives; used by the search and by `path_cost`, so both compute
+/// bit-identical sums.
+pub(crate) trait Edge {
+    fn w(&self, cu: f64, cv: f64, d: usize) -> f64;
+}
+
+/// Vertex objective: cost of the voxel entered + λ·length.
+pub(crate) struct VertexEdge {
+    pub lam: [f64; 26],
+}
+impl Edge for VertexEdge {
+    #[inline(always)]
+    fn w(&self, _cu: f64, cv: f64, d: usize) -> f64 {
+        cv + self.lam[d]
+    }
+}
+
+/// Exposure objective: ½(c(u)+c(v))·length/speed + λ·length.
+pub(crate) struct ExposureEdge {
+    pub coef: [f64; 26],
+    pub lam: [f64; 26],
+}
+impl Edge for ExposureEdge {
+    #[inline(always)]
+    fn w(&self, cu: f64, cv: f64, d: usize) -> f64 {
+        (cu + cv) * self.coef[d] + self.lam[d]
+    }
+}
+
+impl VertexEdge {
+    pub(crate) fn new(geo: &Geometry, lambda: f64) -> Self {
+        VertexEdge {
+            lam: geo.len.map(|l| lambda * l),
+        }
+    }
+}
+impl ExposureEdge {
+    pub(crate) fn new(geo: &Geometry, speed: f64, lambda: f64) -> Self {
+        ExposureEdge {
+            coef: geo.len.map(|l| 0.5 * l / speed),
+            lam: geo.len.map(|l| lambda * l),
+        }
+    }
+}
+
+/// A* heuristic of the f64 objectives.
+pub(crate) trait Heuristic {
+    fn h(&self, i: usize, j: usize, k: usize) -> f64;
+}
+
+/// h = 0 (Dijkstra).
+pub(crate) struct Zero;
+impl Heuristic for Zero {
+    #[inline(always)]
+    fn h(&self, _: usize, _: usize, _: usize) -> f64 {
+        0.0
+    }
+}
+
+/// h = per_step · (Chebyshev steps to go) + per_metre · (empty-grid metres to go). Both terms are
+/// consistent lower bounds of their part of the cost, so their sum is too.
+pub(crate) struct LowerBound {
+    pub goal: (usize, usize, usize),
+    pub per_step: f64,
+    pub per_metre: f64,
+    pub cls: [f64; 5],
+}
+impl LowerBound {
+    pub(crate) fn new(
+        geo: &Geometry,
+        goal: (usize, usize, usize),
+        per_step: f64,
+        per_metre: f64,
+    ) -> Self {
+        LowerBound {
+            goal,
+            per_step,
+            per_metre,
+            cls: classes(&geo.len),
+        }
+    }
+}
+impl Heuristic for LowerBound {
+    #[inline(always)]
+    fn h(&self, i: usize, j: usize, k: usize) -> f64 {
+        let dx = i.abs_diff(self.goal.0);
+        let dy = j.abs_diff(self.goal.1);
+        let dz = k.abs_diff(self.goal.2);
+        let steps = dx.max(dy).max(dz) as f64;
+        let metres = if self.per_metre > 0.0 {
+            empty_len_f64(dx, dy, dz, &self.cls)
+        } else {
+            0.0
+        };
+        self.per_step * steps + self.per_metre * metres
+    }
+}
+
+/// Result of a search core.
+pub(crate) enum Outcome {
+    Found { cost_bits: u128, expanded: usize },
+    Exhausted,
+}
+
+/// Scratch state of the f64 searches.
+#[derive(Debug, Default)]
+pub(crate) struct F64State {
+    pub dist: Vec<u64>,
+    pub parent: Vec<u8>,
+    pub heap: RadixHeap<u64>,
+}
+
+impl F64State {
+    /// Dijkstra (with `Zero`) or A* (closed set, no re-opening: the heuristics are consistent).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn run<E: Edge, H: Heuristic, A: Admit>(
+        &mut self,
+        geo: &Geometry,
+        cost: &[f64],
+        start: usize,
+        goal: usize,
+        edge: &E,
+        heur: &H,
+        admit: &A,
+    ) -> Outcome {
+        let n = cost.len();
+        // The distance array is not reset: a voxel's distance is meaningful only once its parent
+        // byte says it is reached, and resetting the parent bytes is 8× cheaper.
+        if self.dist.len() != n {
+            self.dist.clear();
+            self.dist.resize(n, 0);
+        }
+        self.parent.clear();
+        self.parent.resize(n, UNREACHED);
+        self.heap.clear();
+        let dist = &mut self.dist[..];
+        let parent = &mut self.parent[..];
+        let heap = &mut self.heap;
+        dist[start] = 0f64.to_bits();
+        parent[start] = ROOT;
+        let (si, sj, sk) = geo.coords(start);
+        heap.push(heur.h(si, sj, sk).to_bits(), start as u32);
+        let mut expanded = 0usize;
+        while let Some((_, u)) = heap.pop() {
+            let u = u as usize;
+            let pu = parent[u];
+            if pu & CLOSED != 0 {
+                continue;
+            }
+            parent[u] = pu | CLOSED;
+            expanded += 1;
+            if u == goal {
+                return Outcome::Found {
+                    cost_bits: dist[u] as u128,
+                    expanded,
+                };
+            }
+            let du = f64::from_bits(dist[u]);
+            let cu = cost[u];
+            let (i, j, k) = geo.coords(u);
+            let mut relax = |d: usize| {
+                let v = (u as isize + geo.off[d]) as usize;
+                // SAFETY: `d` is an in-grid move from `u` (interior voxel or set bit of the
+                // valid-move mask), so `v < n` = the length of `cost`, `dist` and `parent`.
+                let pv = unsafe { *parent.get_unchecked(v) };
+                if pv & CLOSED != 0 {
+                    return;
+                }
+                let cv = unsafe { *cost.get_unchecked(v) };
+                // Obstacles: +inf and NaN both fail this test.
+                if !(cv < f64::INFINITY) || !admit.admits(v) {
+                    return;
+                }
+                let nd = (du + edge.w(cu, cv, d)).to_bits();
+                let dv = unsafe { dist.get_unchecked_mut(v) };
+                if pv == UNREACHED || nd < *dv {
+                    *dv = nd;
+                    unsafe { *parent.get_unchecked_mut(v) = d as u8 };
+                    let (di, dj, dk) = MOVES[d];
+                    let hv = heur.h(
+                        (i as isize + di as isize) as usize,
+                        (j as isize + dj as isize) as usize,
+                        (k as isize + dk as isize) as usize,
+                    );
+                    let key = if hv == 0.0 {
+                        nd
+                    } else {
+                        (f64::from_bits(nd) + hv).to_bits()
+                    };
+                    heap.push(key, v as u32);
+                }
+            };
+            let mask = geo.valid_mask(i, j, k);
+            if mask == FULL {
+                for d in 0..26 {
+                    relax(d);
+                }
+            } else {
+                let mut bits = mask;
+                while bits != 0 {
+                    let d = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    relax(d);
+                }
+            }
+        }
+        Outcome::Exhausted
+    }
+
+    /// The path start..=goal from the parent directions.
+    pub(crate) fn path(&self, geo: &Geometry, goal: usize) -> Vec<usize> {
+        let mut path = vec![goal];
+        let mut v = goal;
+        loop {
+            let d = self.parent[v] & DIR_BITS;
+            if d == ROOT {
+                break;
+            }
+            v = (v as isize - geo.off[d as usize]) as usize;
+            path.push(v);
+        }
+        path.reverse();
+        path
+    }
+
+    /// Number of voxels reached by the last search.
+    pub(crate) fn reached(&self) -> usize {
+        self.parent
+            .iter()
+            .filter(|&&p| p & DIR_BITS != UNREACHED)
+            .count()
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Distance objective: exact lexicographic (length, ±risk)
+
+const INF_BITS: u64 = 0x7FF0_0000_0000_0000;
+const LO63: u128 = (1 << 63) - 1;
+const GOAL_FLAG: u128 = 1 << 63;
+
+#[inline(always)]
+fn enc<const MOST: bool>(risk: f64) -> u128 {
+    let b = risk.to_bits();
+    (if MOST { INF_BITS - b } else { b }) as u128
+}
+#[inline(always)]
+fn dec<const MOST: bool>(lo: u128) -> f64 {
+    let e = (lo & LO63) as u64;
+    f64::from_bits(if MOST { INF_BITS - e } else { e })
+}
+/// Label of the path extended by move `d` into a voxel of cost `cv`.
+#[inline(always)]
+pub(crate) fn lex_relax<const MOST: bool>(geo: &Geometry, label: u128, cv: f64, d: usize) -> u128 {
+    let len = (label >> 64) as u64 + geo.lenq[d];
+    ((len as u128) << 64) | enc::<MOST>(dec::<MOST>(label) + cv)
+}
+
+/// Scratch state of the distance-objective searches.
+#[derive(Debug, Default)]
+pub(crate) struct LexState {
+    pub label: Vec<u128>,
+    pub radix: RadixHeap<u128>,
+    pub heap: BinaryHeap<Reverse<(u128, u32)>>,
+    pub heap_peak: usize,
+}
+
+impl LexState {
+    /// Dijkstra (`astar = false`, radix heap) or A* (`astar = true`, binary heap, re-opening).
+    ///
+    /// A*'s key is `(length + H, goal?, ±risk)`: H is the exact empty-grid length to go (integer,
+    /// consistent); the risk part gets no heuristic, which for `most-risk` means the
+    /// heuristic is only admissible (as if −∞ risk-to-go for every voxel but the goal): hence the
+    /// goal flag (a goal label is popped after every other label of equal primary key), the
+    /// re-opening of improved voxels, and a binary heap (keys are not monotone).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn run<const MOST: bool, A: Admit>(
+        &mut self,
+        geo: &Geometry,
+        cost: &[f64],
+        start: usize,
+        goal: usize,
+        astar: bool,
+        admit: &A,
+    ) -> Outcome {
+        let n = cost.len();
+        self.label.clear();
+        self.label.resize(n, u128::MAX);
+        self.radix.clear();
+        self.heap.clear();
+        self.heap_peak = 0;
+        let label = &mut self.label[..];
+        let cls = classes(&geo.lenq);
+        let goal_c = geo.coords(goal);
+        let hq = |i: usize, j: usize, k: usize| -> u64 {
+            if astar {
+                empty_len_u64(
+                    i.abs_diff(goal_c.0),
+                    j.abs_diff(goal_c.1),
+                    k.abs_diff(goal_c.2),
+                    &cls,
+                )
+            } else {
+                0
+            }
+        };
+        let key_of = |lab: u128, v: usize, h: u64| -> u128 {
+            let primary = ((lab >> 64) as u64 + h) as u128;
+            (primary << 64) | if astar && v == goal { GOAL_FLAG } else { 0 } | (lab & LO63)
+        };
+        label[start] = enc::<MOST>(0.0);
+        let (si, sj, sk) = geo.coords(start);
+        let k0 = key_of(label[start], start, hq(si, sj, sk));
+        if astar {
+            self.heap.push(Reverse((k0, start as u32)));
+        } else {
+            self.radix.push(k0, start as u32);
+        }
+        let mut expanded = 0usize;
+        loop {
+            let popped = if astar {
+                self.heap.pop().map(|Reverse(e)| e)
+            } else {
+                self.radix.pop()
+            };
+            let Some((key, u)) = popped else { break };
+            let u = u as usize;
+            let lu = label[u];
+            let (i, j, k) = geo.coords(u);
+            if key != key_of(lu, u, hq(i, j, k)) {
+                continue; // stale
+            }
+            expanded += 1;
+            if u == goal {
+                return Outcome::Found {
+                    cost_bits: lu,
+                    expanded,
+                };
+            }
+            let mut relax = |d: usize| {
+                let v = (u as isize + geo.off[d]) as usize;
+                // SAFETY: in-grid move, see F64State::run.
+                let cv = unsafe { *cost.get_unchecked(v) };
+                if !(cv < f64::INFINITY) || !admit.admits(v) {
+                    return;
+                }
+                let nl = lex_relax::<MOST>(geo, lu, cv, d);
+                let lv = unsafe { label.get_unchecked_mut(v) };
+                if nl < *lv {
+                    *lv = nl;
+                    let (di, dj, dk) = MOVES[d];
+                    let h = hq(
+                        (i as isize + di as isize) as usize,
+                        (j as isize + dj as isize) as usize,
+                        (k as isize + dk as isize) as usize,
+                    );
+                    let key = key_of(nl, v, h);
+                    if astar {
+                        self.heap.push(Reverse((key, v as u32)));
+                        self.heap_peak = self.heap_peak.max(self.heap.len());
+                    } else {
+                        self.radix.push(key, v as u32);
+                    }
+                }
+            };
+            let mask = geo.valid_mask(i, j, k);
+            let mut bits = mask;
+            while bits != 0 {
+                let d = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                relax(d);
+            }
+        }
+        Outcome::Exhausted
+    }
+
+    /// Recover start..=goal: at each voxel take a reached neighbour whose label relaxes to
+    /// exactly this voxel's label (such a neighbour exists and its label is final, and the
+    /// length part strictly decreases, so this ends at the start).
+    pub(crate) fn path<const MOST: bool>(
+        &self,
+        geo: &Geometry,
+        cost: &[f64],
+        start: usize,
+        goal: usize,
+    ) -> Vec<usize> {
+        let mut path = vec![goal];
+        let mut v = goal;
+        while v != start {
+            let (i, j, k) = geo.coords(v);
+            let mut bits = geo.valid_mask(i, j, k);
+            let mut next = None;
+            while bits != 0 {
+                let d = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let u = (v as isize + geo.off[d]) as usize;
+                let lu = self.label[u];
+                // The move from u to v is the opposite of d: index 25 - d.
+                if lu != u128::MAX && lex_relax::<MOST>(geo, lu, cost[v], 25 - d) == self.label[v] {
+                    next = Some(u);
+                    break;
+                }
+            }
+            v = next.expect("a settled voxel always has a predecessor with a matching label");
+            path.push(v);
+        }
+        path.reverse();
+        path
+    }
+
+    /// Number of voxels reached by the last search.
+    pub(crate) fn reached(&self) -> usize {
+        self.label.iter().filter(|&&l| l != u128::MAX).count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dir_index_matches_moves() {
+        for (d, &(di, dj, dk)) in MOVES.iter().enumerate() {
+            assert_eq!(dir_index(di as i64, dj as i64, dk as i64), d);
+            assert_eq!(MOVES[25 - d], (-di, -dj, -dk));
+        }
+    }
+
+    /// The closed form equals a brute-force Dijkstra on the empty grid.
+    #[test]
+    fn empty_grid_length_is_exact() {
+        for &(lxy, lz) in &[
+            (100.0, 30.0),
+            (1.0, 1.0),
+            (10.0, 50.0),
+            (20.0, 10.0),
+            (1.0, 0.05),
+        ] {
+            let grid = GridSpec {
+                nx: 7,
+                ny: 5,
+                nz: 6,
+                l_xy_m: lxy,
+                l_z_m: lz,
+            };
+            let geo = Geometry::new(&grid);
+            let cls = classes(&geo.lenq);
+            // Bellman-Ford style relaxation from voxel (0,0,0), integer lengths.
+            let n = grid.len();
+            let mut dist = vec![u64::MAX; n];
+            dist[0] = 0;
+            let mut changed = true;
+            while changed {
+                changed = false;
+                for u in 0..n {
+                    if dist[u] == u64::MAX {
+                        continue;
+                    }
+                    let (i, j, k) = geo.coords(u);
+                    let mut bits = geo.valid_mask(i, j, k);
+                    while bits != 0 {
+                        let d = bits.trailing_zeros() as usize;
+                        bits &= bits - 1;
+                        let v = (u as isize + geo.off[d]) as usize;
+                        if dist[u] + geo.lenq[d] < dist[v] {
+                            dist[v] = dist[u] + geo.lenq[d];
+                            changed = true;
+                        }
+                    }
+                }
+            }
+            for v in 0..n {
+                let (i, j, k) = geo.coords(v);
+                assert_eq!(
+                    empty_len_u64(i, j, k, &cls),
+                    dist[v],
+                    "{lxy}/{lz} at {i},{j},{k}"
+                );
+                let f = empty_len_f64(i, j, k, &classes(&geo.len));
+                let scale = geo.lenq[0] as f64 / geo.len[0];
+                assert!((f - dist[v] as f64 / scale).abs() <= 1e-6 * f.max(1.0));
+            }
+        }
+    }
+
+    #[test]
+    fn boundary_masks() {
+        let grid = GridSpec {
+            nx: 3,
+            ny: 1,
+            nz: 2,
+            l_xy_m: 1.0,
+            l_z_m: 1.0,
+        };
+        let geo = Geometry::new(&grid);
+        // (0,0,0): can move +i and +k only: (1,0,0), (0,0,1), (1,0,1).
+        assert_eq!(geo.valid_mask(0, 0, 0).count_ones(), 3);
+        assert_eq!(geo.valid_mask(1, 0, 1).count_ones(), 5);
+        let g2 = GridSpec {
+            nx: 4,
+            ny: 4,
+            nz: 4,
+            l_xy_m: 1.0,
+            l_z_m: 1.0,
+        };
+        assert_eq!(Geometry::new(&g2).valid_mask(1, 2, 1), FULL);
+    }
+}

@@ -1,0 +1,584 @@
+use super::*;
+use proptest::prelude::*;
+
+fn g(nx: usize, ny: usize, nz: usize, l_xy_m: f64, l_z_m: f64) -> GridSpec {
+    GridSpec {
+        nx,
+        ny,
+        nz,
+        l_xy_m,
+        l_z_m,
+    }
+}
+
+fn v(i: usize, j: usize, k: usize) -> Voxel {
+    Voxel::new(i, j, k)
+}
+
+const OBJECTIVES: [Objective; 4] = [
+    Objective::Vertex,
+    Objective::Exposure {
+        cruise_speed_mps: 10.0,
+    },
+    Objective::Distance {
+        tie: Tie::LeastRisk,
+    },
+    Objective::Distance { tie: Tie::MostRisk },
+];
+
+fn rel_eq(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
+}
+
+/// Path checks common to every result.
+fn check_path(grid: &GridSpec, cost: &[f64], q: &Query, r: &PlanResult) {
+    assert_eq!(r.path.first(), Some(&q.start));
+    assert_eq!(r.path.last(), Some(&q.goal));
+    for w in r.path.windows(2) {
+        assert!(
+            GridSpec::is_move(w[0], w[1]),
+            "{} -> {} is not a move",
+            w[0],
+            w[1]
+        );
+    }
+    for &p in &r.path {
+        assert!(cost[grid.index(p)].is_finite(), "path enters obstacle {p}");
+    }
+    let recomputed = path_cost(grid, cost, &r.path, q.objective, q.distance_weight);
+    assert!(
+        rel_eq(recomputed, r.cost),
+        "path_cost {recomputed} != reported {}",
+        r.cost
+    );
+    assert!(r.optimal);
+}
+
+#[test]
+fn corridor_3x1x1() {
+    let grid = g(3, 1, 1, 100.0, 30.0);
+    let cost = vec![1.0, 2.0, 4.0];
+    let q = Query::new(v(0, 0, 0), v(2, 0, 0), Objective::Vertex);
+    for r in [
+        dijkstra(&grid, &cost, &q).unwrap(),
+        astar(&grid, &cost, &q).unwrap(),
+    ] {
+        assert_eq!(r.path, vec![v(0, 0, 0), v(1, 0, 0), v(2, 0, 0)]);
+        assert_eq!(r.cost, 6.0); // entered voxels only: 2 + 4
+    }
+    let q = q.with_distance_weight(0.01);
+    assert!((dijkstra(&grid, &cost, &q).unwrap().cost - 8.0).abs() < 1e-12);
+    let q = Query::new(
+        v(0, 0, 0),
+        v(2, 0, 0),
+        Objective::Exposure {
+            cruise_speed_mps: 10.0,
+        },
+    );
+    // ½(1+2)·100/10 + ½(2+4)·100/10 = 15 + 30
+    assert!((astar(&grid, &cost, &q).unwrap().cost - 45.0).abs() < 1e-12);
+    let q = Query::new(
+        v(0, 0, 0),
+        v(2, 0, 0),
+        Objective::Distance {
+            tie: Tie::LeastRisk,
+        },
+    );
+    assert_eq!(astar(&grid, &cost, &q).unwrap().cost, 200.0);
+}
+
+#[test]
+fn start_equals_goal() {
+    let grid = g(2, 2, 2, 1.0, 1.0);
+    let cost = vec![1.0; 8];
+    for obj in OBJECTIVES {
+        let q = Query::new(v(1, 1, 1), v(1, 1, 1), obj);
+        let r = astar(&grid, &cost, &q).unwrap();
+        assert_eq!(r.path, vec![v(1, 1, 1)]);
+        assert_eq!(r.cost, 0.0);
+    }
+}
+
+/// A wall across the grid with one gap: the path must go through the gap.
+#[test]
+fn wall_with_gap() {
+    let grid = g(5, 5, 1, 10.0, 10.0);
+    let mut cost = vec![1.0; 25];
+    for j in 0..5 {
+        if j != 4 {
+            cost[grid.index(v(2, j, 0))] = f64::INFINITY;
+        }
+    }
+    cost[grid.index(v(2, 0, 0))] = f64::NAN; // NaN is an obstacle too
+    for obj in OBJECTIVES {
+        let q = Query::new(v(0, 0, 0), v(4, 0, 0), obj);
+        let d = dijkstra(&grid, &cost, &q).unwrap();
+        let a = astar(&grid, &cost, &q).unwrap();
+        check_path(&grid, &cost, &q, &d);
+        check_path(&grid, &cost, &q, &a);
+        assert!(d.path.contains(&v(2, 4, 0)), "{obj:?}: {:?}", d.path);
+        assert!(rel_eq(d.cost, a.cost));
+    }
+    // Vertex: shortest in steps is 8 moves (up 4 diagonally-ish, then down); each entered costs 1.
+    let q = Query::new(v(0, 0, 0), v(4, 0, 0), Objective::Vertex);
+    assert_eq!(dijkstra(&grid, &cost, &q).unwrap().cost, 8.0);
+    // Distance: (0,0)→(2,4) needs 4 steps, 2 diagonal + 2 straight, and the same back.
+    let q = Query::new(
+        v(0, 0, 0),
+        v(4, 0, 0),
+        Objective::Distance {
+            tie: Tie::LeastRisk,
+        },
+    );
+    let len = dijkstra(&grid, &cost, &q).unwrap().cost;
+    assert!(
+        (len - 2.0 * (2.0 * 10.0 * 2f64.sqrt() + 20.0)).abs() < 1e-9,
+        "{len}"
+    );
+}
+
+#[test]
+fn distance_on_empty_grid_is_the_straight_line() {
+    let grid = g(9, 6, 4, 100.0, 30.0);
+    let cost = vec![0.5; grid.len()];
+    // Pure diagonal: 3 steps (1,1,1).
+    let q = Query::new(
+        v(0, 0, 0),
+        v(3, 3, 3),
+        Objective::Distance {
+            tie: Tie::LeastRisk,
+        },
+    );
+    for r in [
+        dijkstra(&grid, &cost, &q).unwrap(),
+        astar(&grid, &cost, &q).unwrap(),
+    ] {
+        assert_eq!(r.path, vec![v(0, 0, 0), v(1, 1, 1), v(2, 2, 2), v(3, 3, 3)]);
+        assert!((r.cost - 3.0 * grid.step_length(1, 1, 1)).abs() < 1e-9);
+    }
+    // Along one axis: a straight row.
+    let q = Query::new(
+        v(0, 2, 1),
+        v(8, 2, 1),
+        Objective::Distance { tie: Tie::MostRisk },
+    );
+    let r = astar(&grid, &cost, &q).unwrap();
+    assert_eq!(r.path, (0..9).map(|i| v(i, 2, 1)).collect::<Vec<_>>());
+    assert!((r.cost - 800.0).abs() < 1e-9);
+    // General displacement: the length is the empty-grid optimum (5 diag-h + 3 axis ... )
+    let q = Query::new(
+        v(0, 0, 0),
+        v(8, 5, 3),
+        Objective::Distance {
+            tie: Tie::LeastRisk,
+        },
+    );
+    let r = dijkstra(&grid, &cost, &q).unwrap();
+    let expect = 3.0 * grid.step_length(1, 1, 1) + 2.0 * grid.step_length(1, 1, 0) + 3.0 * 100.0;
+    assert!((r.cost - expect).abs() < 1e-9, "{} vs {expect}", r.cost);
+}
+
+#[test]
+fn tie_rules_bracket_the_risk() {
+    // Many equally short paths from (0,0) to (4,2): all have 2 diagonal + 2 axis steps.
+    let grid = g(5, 3, 1, 1.0, 1.0);
+    let mut cost = vec![1.0; grid.len()];
+    cost[grid.index(v(1, 1, 0))] = 9.0;
+    cost[grid.index(v(3, 1, 0))] = 7.0;
+    cost[grid.index(v(2, 0, 0))] = 0.1;
+    let least = Query::new(
+        v(0, 0, 0),
+        v(4, 2, 0),
+        Objective::Distance {
+            tie: Tie::LeastRisk,
+        },
+    );
+    let most = Query::new(
+        v(0, 0, 0),
+        v(4, 2, 0),
+        Objective::Distance { tie: Tie::MostRisk },
+    );
+    for f in [dijkstra, astar] {
+        let l = f(&grid, &cost, &least).unwrap();
+        let m = f(&grid, &cost, &most).unwrap();
+        assert!(rel_eq(l.cost, m.cost));
+        let (rl, rm) = (
+            path_risk(&grid, &cost, &l.path),
+            path_risk(&grid, &cost, &m.path),
+        );
+        assert!(rl < rm, "{rl} vs {rm}");
+        // Hand-checked: the most risky takes both expensive voxels (9 + 1 + 7 + 1).
+        assert_eq!(rm, 18.0);
+        // and the least risky avoids both (the 0.1 voxel would force the 7 one): 4 × 1.
+        assert_eq!(rl, 4.0, "{:?}", l.path);
+    }
+}
+
+#[test]
+fn error_cases_name_the_voxel() {
+    let grid = g(3, 3, 2, 10.0, 10.0);
+    let mut cost = vec![1.0; grid.len()];
+    cost[grid.index(v(1, 1, 1))] = f64::INFINITY;
+    let e = dijkstra(
+        &grid,
+        &cost,
+        &Query::new(v(1, 1, 1), v(0, 0, 0), Objective::Vertex),
+    )
+    .unwrap_err();
+    assert!(matches!(e, PlanError::StartBlocked { voxel, .. } if voxel == v(1, 1, 1)));
+    assert!(
+        e.to_string().contains("(1, 1, 1)") && e.to_string().contains("obstacle"),
+        "{e}"
+    );
+    let e = astar(
+        &grid,
+        &cost,
+        &Query::new(v(0, 0, 0), v(1, 1, 1), Objective::Vertex),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, PlanError::GoalBlocked { voxel, .. } if voxel == v(1, 1, 1)),
+        "{e}"
+    );
+    let e = astar(
+        &grid,
+        &cost,
+        &Query::new(v(0, 0, 0), v(3, 0, 0), Objective::Vertex),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            PlanError::OutsideGrid {
+                which: Endpoint::Goal,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert!(
+        e.to_string().contains("(3, 0, 0)") && e.to_string().contains("3×3×2"),
+        "{e}"
+    );
+    let e = dijkstra(
+        &grid,
+        &cost,
+        &Query::new(v(0, 9, 0), v(0, 0, 0), Objective::Vertex),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            PlanError::OutsideGrid {
+                which: Endpoint::Start,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let mut neg = cost.clone();
+    neg[grid.index(v(2, 1, 0))] = -0.5;
+    let e = dijkstra(
+        &grid,
+        &neg,
+        &Query::new(v(0, 0, 0), v(2, 2, 0), Objective::Vertex),
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        PlanError::InvalidCost {
+            voxel: v(2, 1, 0),
+            value: -0.5
+        }
+    );
+    assert!(e.to_string().contains("(2, 1, 0)"), "{e}");
+    let e = dijkstra(
+        &grid,
+        &cost[1..],
+        &Query::new(v(0, 0, 0), v(2, 2, 0), Objective::Vertex),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            PlanError::CostLength {
+                expected: 18,
+                got: 17,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = dijkstra(
+        &grid,
+        &cost,
+        &Query::new(
+            v(0, 0, 0),
+            v(2, 2, 0),
+            Objective::Exposure {
+                cruise_speed_mps: 0.0,
+            },
+        ),
+    )
+    .unwrap_err();
+    assert!(matches!(e, PlanError::InvalidParameter { .. }), "{e}");
+    let e = dijkstra(
+        &grid,
+        &cost,
+        &Query::new(v(0, 0, 0), v(2, 2, 0), Objective::Vertex).with_distance_weight(-1.0),
+    )
+    .unwrap_err();
+    assert!(matches!(e, PlanError::InvalidParameter { .. }), "{e}");
+}
+
+#[test]
+fn no_path_reports_reachable_part() {
+    // Goal boxed in: a full wall at i = 2.
+    let grid = g(4, 3, 2, 10.0, 10.0);
+    let mut cost = vec![1.0; grid.len()];
+    for j in 0..3 {
+        for k in 0..2 {
+            cost[grid.index(v(2, j, k))] = f64::INFINITY;
+        }
+    }
+    for obj in OBJECTIVES {
+        for f in [dijkstra, astar] {
+            let e = f(&grid, &cost, &Query::new(v(0, 0, 0), v(3, 2, 1), obj)).unwrap_err();
+            assert_eq!(
+                e,
+                PlanError::NoPath {
+                    start: v(0, 0, 0),
+                    goal: v(3, 2, 1),
+                    reachable_voxels: 12,
+                    free_voxels: 18,
+                    total_voxels: 24,
+                    restricted: false
+                },
+                "{obj:?}"
+            );
+            assert!(
+                e.to_string().contains("only 12 voxels are reachable"),
+                "{e}"
+            );
+        }
+    }
+}
+
+#[test]
+fn restricted_search_stays_in_the_mask() {
+    let grid = g(6, 6, 1, 10.0, 10.0);
+    let cost = vec![1.0; grid.len()];
+    // Allow only the border ring (plus start/goal, always open).
+    let allowed: Vec<bool> = (0..grid.len())
+        .map(|idx| {
+            let p = grid.voxel(idx);
+            p.i == 0 || p.j == 5 || p.i == 5
+        })
+        .collect();
+    let q = Query::new(v(0, 0, 0), v(5, 0, 0), Objective::Vertex);
+    let r = restricted::astar(&grid, &cost, &q, &allowed).unwrap();
+    check_path(&grid, &cost, &q, &r);
+    for &p in &r.path[..r.path.len() - 1] {
+        assert!(allowed[grid.index(p)], "{p} outside the mask");
+    }
+    // With the mask the path detours: 5 up, 5 across (diagonals at corners), 5 down... = 14 steps.
+    assert!(r.cost > 5.0);
+    let field = CostField::new(&grid, &cost).unwrap();
+    let mut ws = Workspace::new();
+    let mut mask = VoxelMask::new(grid.len(), false);
+    let e = ws.astar_restricted(&field, &q, &mask).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            PlanError::NoPath {
+                restricted: true,
+                reachable_voxels: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    mask.set(grid.index(v(1, 0, 0)), true);
+    mask.set(grid.index(v(2, 1, 0)), true);
+    mask.set(grid.index(v(3, 1, 0)), true);
+    mask.set(grid.index(v(4, 0, 0)), true);
+    assert_eq!(mask.count(), 4);
+    let r = ws.astar_restricted(&field, &q, &mask).unwrap();
+    assert_eq!(
+        r.path,
+        vec![
+            v(0, 0, 0),
+            v(1, 0, 0),
+            v(2, 1, 0),
+            v(3, 1, 0),
+            v(4, 0, 0),
+            v(5, 0, 0)
+        ]
+    );
+    // The same workspace reused without a mask.
+    assert_eq!(ws.astar(&field, &q).unwrap().cost, 5.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Properties on random small grids
+
+fn arb_case() -> impl Strategy<Value = (GridSpec, Vec<f64>, Voxel, Voxel, f64)> {
+    (
+        1usize..7,
+        1usize..7,
+        1usize..5,
+        prop_oneof![Just((100.0, 30.0)), Just((1.0, 1.0)), Just((10.0, 25.0))],
+    )
+        .prop_flat_map(|(nx, ny, nz, (lxy, lz))| {
+            let n = nx * ny * nz;
+            (
+                Just(GridSpec {
+                    nx,
+                    ny,
+                    nz,
+                    l_xy_m: lxy,
+                    l_z_m: lz,
+                }),
+                proptest::collection::vec(
+                    prop_oneof![
+                        6 => 0.0f64..1.0,
+                        1 => Just(0.0),
+                        1 => Just(0.25),
+                        2 => Just(f64::INFINITY),
+                    ],
+                    n,
+                ),
+                (0..nx, 0..ny, 0..nz),
+                (0..nx, 0..ny, 0..nz),
+                prop_oneof![Just(0.0), Just(0.001), 0.0f64..0.1],
+            )
+                .prop_map(|(grid, cost, s, t, lam)| {
+                    (grid, cost, v(s.0, s.1, s.2), v(t.0, t.1, t.2), lam)
+                })
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+
+    #[test]
+    fn astar_equals_dijkstra((grid, mut cost, s, t, lam) in arb_case()) {
+        cost[grid.index(s)] = cost[grid.index(s)].min(0.5);
+        cost[grid.index(t)] = cost[grid.index(t)].min(0.5);
+        for obj in OBJECTIVES {
+            let q = Query::new(s, t, obj).with_distance_weight(lam);
+            let d = dijkstra(&grid, &cost, &q);
+            let a = astar(&grid, &cost, &q);
+            match (&d, &a) {
+                (Ok(d), Ok(a)) => {
+                    check_path(&grid, &cost, &q, d);
+                    check_path(&grid, &cost, &q, a);
+                    prop_assert!(rel_eq(d.cost, a.cost), "{:?}: dijkstra {} astar {}", obj, d.cost, a.cost);
+                    if let Objective::Distance { tie } = obj {
+                        // Same tie-broken risk too.
+                        let (rd, ra) = (path_risk(&grid, &cost, &d.path), path_risk(&grid, &cost, &a.path));
+                        prop_assert!(rel_eq(rd, ra) || (rd - ra).abs() < 1e-12, "{:?} risk {} vs {}", tie, rd, ra);
+                    }
+                }
+                (Err(PlanError::NoPath { reachable_voxels: x, .. }), Err(PlanError::NoPath { reachable_voxels: y, .. })) => {
+                    prop_assert_eq!(x, y);
+                }
+                _ => prop_assert!(false, "{:?} vs {:?}", d, a),
+            }
+        }
+    }
+
+    #[test]
+    fn restricted_equals_masked_costs((grid, mut cost, s, t, lam) in arb_case(), seed in 0u64..1000) {
+        cost[grid.index(s)] = cost[grid.index(s)].min(0.5);
+        cost[grid.index(t)] = cost[grid.index(t)].min(0.5);
+        let allowed: Vec<bool> = (0..grid.len()).map(|i| (i as u64 * 2654435761 + seed) % 5 != 0).collect();
+        let masked: Vec<f64> = (0..grid.len())
+            .map(|i| if allowed[i] || i == grid.index(s) || i == grid.index(t) { cost[i] } else { f64::INFINITY })
+            .collect();
+        let field = CostField::new(&grid, &cost).unwrap();
+        let mask = VoxelMask::from_bools(&allowed);
+        let mut ws = Workspace::new();
+        for obj in OBJECTIVES {
+            let q = Query::new(s, t, obj).with_distance_weight(lam);
+            let r = ws.astar_restricted(&field, &q, &mask);
+            let d = dijkstra(&grid, &masked, &q);
+            match (&r, &d) {
+                (Ok(r), Ok(d)) => {
+                    check_path(&grid, &masked, &q, r);
+                    prop_assert!(rel_eq(r.cost, d.cost), "{:?}: {} vs {}", obj, r.cost, d.cost);
+                }
+                (Err(PlanError::NoPath { .. }), Err(PlanError::NoPath { .. })) => {}
+                _ => prop_assert!(false, "{:?} vs {:?}", r, d),
+            }
+        }
+    }
+
+    #[test]
+    fn optimum_matches_brute_force((grid, mut cost, s, t, lam) in arb_case()) {
+        cost[grid.index(s)] = cost[grid.index(s)].min(0.5);
+        cost[grid.index(t)] = cost[grid.index(t)].min(0.5);
+        for obj in [Objective::Vertex, Objective::Exposure { cruise_speed_mps: 7.0 }] {
+            let q = Query::new(s, t, obj).with_distance_weight(lam);
+            let best = bellman_ford(&grid, &cost, &q);
+            match dijkstra(&grid, &cost, &q) {
+                Ok(r) => prop_assert!(rel_eq(r.cost, best), "{:?}: {} vs brute {}", obj, r.cost, best),
+                Err(_) => prop_assert!(best.is_infinite()),
+            }
+        }
+    }
+
+    #[test]
+    fn tie_rules_same_length_ordered_risk((grid, mut cost, s, t, _lam) in arb_case()) {
+        cost[grid.index(s)] = cost[grid.index(s)].min(0.5);
+        cost[grid.index(t)] = cost[grid.index(t)].min(0.5);
+        let ql = Query::new(s, t, Objective::Distance { tie: Tie::LeastRisk });
+        let qm = Query::new(s, t, Objective::Distance { tie: Tie::MostRisk });
+        if let (Ok(l), Ok(m)) = (dijkstra(&grid, &cost, &ql), astar(&grid, &cost, &qm)) {
+            prop_assert!(rel_eq(l.cost, m.cost));
+            prop_assert!(path_risk(&grid, &cost, &l.path) <= path_risk(&grid, &cost, &m.path) + 1e-12);
+            // The shortest length equals a brute-force shortest path.
+            let qd = Query::new(s, t, Objective::Vertex).with_distance_weight(1.0);
+            let zero: Vec<f64> = cost.iter().map(|&c| if c.is_finite() { 0.0 } else { c }).collect();
+            prop_assert!(rel_eq(bellman_ford(&grid, &zero, &qd), l.cost));
+        }
+    }
+}
+
+/// Reference optimum by Bellman-Ford relaxation (f64 objectives).
+fn bellman_ford(grid: &GridSpec, cost: &[f64], q: &Query) -> f64 {
+    let n = grid.len();
+    let mut dist = vec![f64::INFINITY; n];
+    dist[grid.index(q.start)] = 0.0;
+    for _ in 0..n {
+        let mut changed = false;
+        for u in 0..n {
+            if !dist[u].is_finite() {
+                continue;
+            }
+            let pu = grid.voxel(u);
+            for (pv, len) in grid.neighbours(pu) {
+                let vi = grid.index(pv);
+                let cv = cost[vi];
+                if !cv.is_finite() {
+                    continue;
+                }
+                let w = match q.objective {
+                    Objective::Vertex => cv,
+                    Objective::Exposure { cruise_speed_mps } => {
+                        0.5 * (cost[u] + cv) * len / cruise_speed_mps
+                    }
+                    Objective::Distance { .. } => unreachable!(),
+                } + q.distance_weight * len;
+                if dist[u] + w < dist[vi] * (1.0 - 1e-15) {
+                    dist[vi] = dist[u] + w;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    dist[grid.index(q.goal)]
+}
