@@ -11,5 +11,6 @@ pub mod geo;
 pub mod grid;
 pub mod mission;
 pub mod npy;
+pub mod planner;
 pub mod risk;
 pub mod scenario;
