@@ -96,7 +96,8 @@ pub fn impact_energy(u: &UavProfile, c: &Constants, h_m: f64) -> f64 {
 
 /// Probability of fatality for a person hit, R_f^p (Eq. 6), with sheltering S_c ∈ (0, 1].
 pub fn fatality_probability(c: &Constants, e_imp_j: f64, sheltering: f64) -> f64 {
-    1.0 / (1.0 + (c.alpha_j / c.beta_j).sqrt() * (c.beta_j / e_imp_j).powf(1.0 / (4.0 * sheltering)))
+    1.0 / (1.0
+        + (c.alpha_j / c.beta_j).sqrt() * (c.beta_j / e_imp_j).powf(1.0 / (4.0 * sheltering)))
 }
 
 /// Fatality cost for people, C_r_p = P_crash · S_hit · σ_p · R_f^p (Eq. 7), σ_p in people/km².
@@ -134,7 +135,8 @@ pub fn property_density(h_m: f64, mu: f64, sigma: f64) -> f64 {
 
 /// The noise weight ϖ such that the level at h_thr equals `noise_at_threshold_db`.
 pub fn noise_weight(c: &Constants) -> f64 {
-    c.noise_at_threshold_db * (c.noise_threshold_m.powi(2) + c.noise_offset_m.powi(2)) / c.noise_level_db
+    c.noise_at_threshold_db * (c.noise_threshold_m.powi(2) + c.noise_offset_m.powi(2))
+        / c.noise_level_db
 }
 
 /// Noise cost C_r_n(h) = ϖ L_h / (h² + d²) for h ≤ h_thr, else 0 (Eqs. 15–17).
@@ -175,7 +177,12 @@ mod tests {
     #[test]
     fn impact_speed_reference_values() {
         let (u, c) = p4();
-        for (h, v) in [(15.0, 16.8295), (45.0, 28.1017), (75.0, 35.0078), (105.0, 40.0075)] {
+        for (h, v) in [
+            (15.0, 16.8295),
+            (45.0, 28.1017),
+            (75.0, 35.0078),
+            (105.0, 40.0075),
+        ] {
             assert_relative_eq!(impact_speed(&u, &c, h), v, epsilon = 5e-4);
         }
         assert_relative_eq!(terminal_speed(&u, &c), 62.569, epsilon = 5e-4);
@@ -184,7 +191,12 @@ mod tests {
     #[test]
     fn fatality_probability_reference_values() {
         let (u, c) = p4();
-        for (h, rf) in [(15.0, 0.013787), (45.0, 0.022811), (75.0, 0.028258), (105.0, 0.032164)] {
+        for (h, rf) in [
+            (15.0, 0.013787),
+            (45.0, 0.022811),
+            (75.0, 0.028258),
+            (105.0, 0.032164),
+        ] {
             let e = impact_energy(&u, &c, h);
             assert_relative_eq!(fatality_probability(&c, e, 0.5), rf, epsilon = 5e-7);
         }
@@ -193,7 +205,11 @@ mod tests {
     #[test]
     fn vehicle_cost_reference_value() {
         let (u, c) = p4();
-        assert_relative_eq!(vehicle_cost(&u, &c, 7120.0), 2.18292e-9, max_relative = 1e-5);
+        assert_relative_eq!(
+            vehicle_cost(&u, &c, 7120.0),
+            2.18292e-9,
+            max_relative = 1e-5
+        );
     }
 
     #[test]
@@ -226,7 +242,9 @@ mod tests {
         assert!(property_density(45.0, mu, s) < mode_cap);
         // Density integrates to ~1.
         let dx = 0.01;
-        let total: f64 = (1..20000).map(|i| lognormal_pdf(i as f64 * dx, mu, s) * dx).sum();
+        let total: f64 = (1..20000)
+            .map(|i| lognormal_pdf(i as f64 * dx, mu, s) * dx)
+            .sum();
         assert_relative_eq!(total, 1.0, epsilon = 1e-3);
     }
 
