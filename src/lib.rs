@@ -11,3 +11,6 @@ pub mod geo;
 pub mod grid;
 pub mod mission;
 pub mod risk;
+
+#[cfg(test)]
+mod geo_ref_test;
