@@ -7,10 +7,12 @@
 
 pub mod airspace;
 pub mod city;
+pub mod export;
 pub mod geo;
 pub mod grid;
 pub mod mission;
 pub mod risk;
+pub mod waypoints;
 
 #[cfg(test)]
 mod geo_ref_test;

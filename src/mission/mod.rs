@@ -6,6 +6,9 @@
 use crate::geo::LatLonAlt;
 use serde::{Deserialize, Serialize};
 
+pub mod build;
+pub mod check;
+
 /// MAV_CMD values used by riskroute.
 pub mod cmd {
     /// MAV_CMD_NAV_WAYPOINT.
@@ -26,6 +29,22 @@ pub mod cmd {
     pub const NAV_FENCE_POLYGON_VERTEX_EXCLUSION: u16 = 5002;
     /// MAV_CMD_NAV_RALLY_POINT.
     pub const NAV_RALLY_POINT: u16 = 5100;
+
+    /// The MAV_CMD name without its `MAV_CMD_` prefix (`NAV_WAYPOINT`), or `CMD_<n>`.
+    pub fn name(command: u16) -> std::borrow::Cow<'static, str> {
+        match command {
+            NAV_WAYPOINT => "NAV_WAYPOINT".into(),
+            NAV_RETURN_TO_LAUNCH => "NAV_RETURN_TO_LAUNCH".into(),
+            NAV_LAND => "NAV_LAND".into(),
+            NAV_TAKEOFF => "NAV_TAKEOFF".into(),
+            DO_CHANGE_SPEED => "DO_CHANGE_SPEED".into(),
+            NAV_FENCE_RETURN_POINT => "NAV_FENCE_RETURN_POINT".into(),
+            NAV_FENCE_POLYGON_VERTEX_INCLUSION => "NAV_FENCE_POLYGON_VERTEX_INCLUSION".into(),
+            NAV_FENCE_POLYGON_VERTEX_EXCLUSION => "NAV_FENCE_POLYGON_VERTEX_EXCLUSION".into(),
+            NAV_RALLY_POINT => "NAV_RALLY_POINT".into(),
+            n => format!("CMD_{n}").into(),
+        }
+    }
 }
 
 /// The altitude reference of a mission (SPEC §7).
@@ -42,6 +61,25 @@ pub enum AltFrame {
 }
 
 impl AltFrame {
+    /// The frame of a non-INT MAV_FRAME number (3, 10, 0), if it is one of the three.
+    pub fn from_mav_frame(frame: u8) -> Option<AltFrame> {
+        match frame {
+            3 => Some(AltFrame::Relative),
+            10 => Some(AltFrame::Terrain),
+            0 => Some(AltFrame::Amsl),
+            _ => None,
+        }
+    }
+
+    /// The lowercase name (`relative`, `terrain`, `amsl`), as the CLI and `.plan` use it.
+    pub fn name(self) -> &'static str {
+        match self {
+            AltFrame::Relative => "relative",
+            AltFrame::Terrain => "terrain",
+            AltFrame::Amsl => "amsl",
+        }
+    }
+
     /// The non-INT MAV_FRAME number (as `.plan` and `.waypoints` files carry it).
     pub fn mav_frame(self) -> u8 {
         match self {
@@ -128,4 +166,53 @@ pub struct Mission {
     pub fence: Vec<FencePolygon>,
     /// Rally points (altitude relative to home).
     pub rally: Vec<LatLonAlt>,
+}
+
+fn same_f64(a: f64, b: f64) -> bool {
+    a == b || (a.is_nan() && b.is_nan())
+}
+
+impl MissionItem {
+    /// Equality that treats NaN params (the "unset" value) as equal to each other.
+    pub fn same_as(&self, o: &MissionItem) -> bool {
+        self.command == o.command
+            && self.frame == o.frame
+            && self
+                .params
+                .iter()
+                .zip(&o.params)
+                .all(|(&a, &b)| same_f64(a, b))
+            && same_f64(self.lat_deg, o.lat_deg)
+            && same_f64(self.lon_deg, o.lon_deg)
+            && same_f64(self.alt_m, o.alt_m)
+            && self.autocontinue == o.autocontinue
+    }
+}
+
+impl Mission {
+    /// Equality that treats NaN params as equal (`==` cannot: NaN ≠ NaN). Used by round-trip
+    /// tests and by read-back verification.
+    pub fn same_as(&self, o: &Mission) -> bool {
+        self.home == o.home
+            && self.items.len() == o.items.len()
+            && self.items.iter().zip(&o.items).all(|(a, b)| a.same_as(b))
+            && self.frame == o.frame
+            && same_f64(self.ceiling_m, o.ceiling_m)
+            && same_f64(self.cruise_speed_mps, o.cruise_speed_mps)
+            && self.fence == o.fence
+            && self.rally == o.rally
+    }
+
+    /// AMSL altitude of a positional item when the frame allows it without terrain data
+    /// (relative: home + alt; amsl: alt); None for the terrain frame or items without a position.
+    pub fn item_amsl(&self, item: &MissionItem) -> Option<f64> {
+        if !item.has_position() {
+            return None;
+        }
+        match AltFrame::from_mav_frame(item.frame)? {
+            AltFrame::Relative => Some(self.home.alt_m + item.alt_m),
+            AltFrame::Amsl => Some(item.alt_m),
+            AltFrame::Terrain => None,
+        }
+    }
 }

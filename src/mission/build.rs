@@ -1,0 +1,616 @@
+//! From a voxel path to a [`Mission`] (SPEC §7): simplification, WGS84 positions, altitudes per
+//! frame, geofence, and the ceiling checks. A mission that would break the ceiling is refused with
+//! an error naming the item and by how much; nothing is clamped.
+//!
+//! Layout: NAV_TAKEOFF (at the start column, to the first waypoint's altitude) → optional
+//! DO_CHANGE_SPEED → one NAV_WAYPOINT per simplified point (the first is the start voxel, straight
+//! above the takeoff) → NAV_LAND at the destination column on the ground, or NAV_RETURN_TO_LAUNCH.
+//! Home (not an item) is the start column's centroid on the ground, AMSL.
+//!
+//! Fence: the grid boundary as the inclusion polygon; every no-fly zone that blocks the whole
+//! height of the airspace (no floor, or floor ≤ 0; no ceiling, or ceiling ≥ the airspace ceiling)
+//! as an exclusion polygon. **Decision:** a zone with a height band is not written to the fence —
+//! autopilot polygon fences are 2D, so an exclusion would forbid the legal airspace under or over
+//! the band; such zones are enforced by the obstacle voxels and the simplifier's polygon guard.
+
+use crate::airspace::Airspace;
+use crate::city::NoFlyZone;
+use crate::geo::LatLonAlt;
+use crate::grid::{GridSpec, Voxel, MAX_CEILING_M};
+use crate::mission::check::{altitude_in_frame, check_mission, CheckContext, Violations};
+use crate::mission::{cmd, AltFrame, FencePolygon, Mission, MissionItem, MAV_FRAME_MISSION};
+use crate::risk::map::RiskMap;
+use crate::waypoints::{simplify, Simplify, SimplifyError, Vertical, WaypointReport};
+use geo::Winding;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// How the mission ends (`--end`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum End {
+    /// NAV_LAND at the destination column (default).
+    #[default]
+    Land,
+    /// NAV_RETURN_TO_LAUNCH (the return leg is flown at the autopilot's RTL altitude).
+    Rtl,
+}
+
+/// Options of [`build_mission`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MissionOptions {
+    /// Altitude frame of the positional items (`--frame`).
+    pub frame: AltFrame,
+    /// NAV_WAYPOINT acceptance radius (param2), metres (`--acceptance-radius`).
+    pub acceptance_radius_m: f64,
+    /// Land or RTL at the end (`--end`).
+    pub end: End,
+    /// Cruise ground speed in m/s for a DO_CHANGE_SPEED right after takeoff; None = no item.
+    pub change_speed: Option<f64>,
+    /// Waypoint simplification (`--simplify`).
+    pub simplify: Simplify,
+    /// Cruise speed written to the mission (QGC `cruiseSpeed`), m/s. When `change_speed` is set
+    /// the mission uses that instead.
+    pub cruise_speed_mps: f64,
+}
+
+impl Default for MissionOptions {
+    fn default() -> Self {
+        MissionOptions {
+            frame: AltFrame::Relative,
+            acceptance_radius_m: 2.0,
+            end: End::Land,
+            change_speed: None,
+            simplify: Simplify::Collinear,
+            cruise_speed_mps: 10.0,
+        }
+    }
+}
+
+/// Why no mission was built.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum MissionError {
+    /// The path is empty.
+    #[error("the voxel path is empty")]
+    EmptyPath,
+    /// A path voxel is outside the grid.
+    #[error("path voxel {index} {voxel} is outside the {nx}×{ny}×{nz} grid")]
+    OutsideGrid {
+        /// Position on the path.
+        index: usize,
+        /// The voxel.
+        voxel: Voxel,
+        /// Grid shape.
+        nx: usize,
+        /// Grid shape.
+        ny: usize,
+        /// Grid shape.
+        nz: usize,
+    },
+    /// Two consecutive voxels are not one of the 26 moves.
+    #[error("path voxels {index} {a} and {} {b} are not neighbours (not one of the 26 moves)", index + 1)]
+    NotAMove {
+        /// Position of `a` on the path.
+        index: usize,
+        /// From.
+        a: Voxel,
+        /// To.
+        b: Voxel,
+    },
+    /// A path voxel is an obstacle.
+    #[error("path voxel {index} {voxel} is an obstacle")]
+    ObstacleOnPath {
+        /// Position on the path.
+        index: usize,
+        /// The voxel.
+        voxel: Voxel,
+    },
+    /// The airspace ceiling is above the legal maximum.
+    #[error("the airspace ceiling {0} m is above the 120 m maximum above ground")]
+    CeilingTooHigh(f64),
+    /// The grid's top reaches above the ceiling.
+    #[error("the grid's top layer reaches {top} m above ground, above the {ceiling} m ceiling (voxel layer {layer})")]
+    GridAboveCeiling {
+        /// nz · l_z, metres.
+        top: f64,
+        /// Ceiling, metres.
+        ceiling: f64,
+        /// The first layer (0-based) whose top is above the ceiling.
+        layer: usize,
+    },
+    /// An option is out of range.
+    #[error("{0}")]
+    BadOption(String),
+    /// Simplification failed.
+    #[error(transparent)]
+    Simplify(#[from] SimplifyError),
+    /// The mission breaks a safety rule (ceiling, fence, obstacle…): one line per violation.
+    #[error("mission refused:\n{0}")]
+    Refused(Violations),
+}
+
+fn validate(
+    air: &Airspace,
+    map: &RiskMap,
+    path: &[Voxel],
+    opts: &MissionOptions,
+) -> Result<(), MissionError> {
+    let g: &GridSpec = &air.grid;
+    if !(air.ceiling_m.is_finite() && air.ceiling_m <= MAX_CEILING_M) {
+        return Err(MissionError::CeilingTooHigh(air.ceiling_m));
+    }
+    let top = g.nz as f64 * g.l_z_m;
+    if top > air.ceiling_m + 1e-9 {
+        let layer = (0..g.nz)
+            .find(|&k| (k + 1) as f64 * g.l_z_m > air.ceiling_m + 1e-9)
+            .unwrap_or(g.nz - 1);
+        return Err(MissionError::GridAboveCeiling {
+            top,
+            ceiling: air.ceiling_m,
+            layer,
+        });
+    }
+    if !(opts.acceptance_radius_m.is_finite() && opts.acceptance_radius_m >= 0.0) {
+        return Err(MissionError::BadOption(format!(
+            "acceptance radius must be ≥ 0 m, got {}",
+            opts.acceptance_radius_m
+        )));
+    }
+    if let Some(s) = opts.change_speed {
+        if !(s.is_finite() && s > 0.0) {
+            return Err(MissionError::BadOption(format!(
+                "cruise speed for DO_CHANGE_SPEED must be > 0 m/s, got {s}"
+            )));
+        }
+    }
+    if !(opts.cruise_speed_mps.is_finite() && opts.cruise_speed_mps > 0.0) {
+        return Err(MissionError::BadOption(format!(
+            "cruise speed must be > 0 m/s, got {}",
+            opts.cruise_speed_mps
+        )));
+    }
+    if path.is_empty() {
+        return Err(MissionError::EmptyPath);
+    }
+    for (index, &voxel) in path.iter().enumerate() {
+        if !g.contains(voxel.i as i64, voxel.j as i64, voxel.k as i64) {
+            return Err(MissionError::OutsideGrid {
+                index,
+                voxel,
+                nx: g.nx,
+                ny: g.ny,
+                nz: g.nz,
+            });
+        }
+        if map.is_obstacle(voxel) {
+            return Err(MissionError::ObstacleOnPath { index, voxel });
+        }
+    }
+    for (index, w) in path.windows(2).enumerate() {
+        if !GridSpec::is_move(w[0], w[1]) {
+            return Err(MissionError::NotAMove {
+                index,
+                a: w[0],
+                b: w[1],
+            });
+        }
+    }
+    Ok(())
+}
+
+/// True when a no-fly zone blocks the whole height of the airspace, so a 2D exclusion fence
+/// represents it exactly.
+pub fn zone_is_full_height(z: &NoFlyZone, ceiling_m: f64) -> bool {
+    z.floor_m.is_none_or(|f| f <= 0.0) && z.ceiling_m.is_none_or(|c| c >= ceiling_m)
+}
+
+/// The geofence of an airspace: the grid boundary (inclusion) and the full-height no-fly zones
+/// (exclusion), clockwise, not closed, (lat, lon).
+pub fn fence_for(air: &Airspace, zones: &[NoFlyZone]) -> Vec<FencePolygon> {
+    let mut fence = vec![FencePolygon {
+        inclusion: true,
+        vertices: air.boundary_latlon(),
+    }];
+    for z in zones
+        .iter()
+        .filter(|z| zone_is_full_height(z, air.ceiling_m))
+    {
+        let mut ring = z.area.exterior().clone();
+        ring.make_cw_winding();
+        let mut pts: Vec<(f64, f64)> = ring.coords().map(|c| (c.x, c.y)).collect();
+        if pts.len() > 1 && pts.first() == pts.last() {
+            pts.pop();
+        }
+        let vertices = pts
+            .into_iter()
+            .map(|(e, n)| {
+                let (lon, lat) = air.frame.local_to_lonlat(e, n);
+                (lat, lon)
+            })
+            .collect();
+        fence.push(FencePolygon {
+            inclusion: false,
+            vertices,
+        });
+    }
+    fence
+}
+
+/// Build the mission for a voxel path. See the module docs for the layout; the result has passed
+/// [`check_mission`] with the airspace and the risk map's obstacles as context.
+pub fn build_mission(
+    airspace: &Airspace,
+    map: &RiskMap,
+    city_no_fly: &[NoFlyZone],
+    path: &[Voxel],
+    opts: &MissionOptions,
+) -> Result<(Mission, WaypointReport), MissionError> {
+    validate(airspace, map, path, opts)?;
+    let vertical = match opts.frame {
+        AltFrame::Terrain => Vertical::AboveGround,
+        AltFrame::Relative | AltFrame::Amsl => Vertical::Amsl,
+    };
+    let wps = simplify(airspace, map, city_no_fly, path, opts.simplify, vertical)?;
+    let start = path[0];
+    let goal = *path.last().unwrap();
+    let home: LatLonAlt = airspace.column_ground(start.i, start.j);
+    let frame = opts.frame;
+    let pos_frame = frame.mav_frame();
+    let alt_of = |v: Voxel| {
+        altitude_in_frame(
+            frame,
+            home,
+            airspace.ground_amsl(v.i, v.j),
+            airspace.grid.layer_altitude(v.k),
+        )
+    };
+
+    let mut items = Vec::with_capacity(wps.len() + 3);
+    items.push(MissionItem {
+        command: cmd::NAV_TAKEOFF,
+        frame: pos_frame,
+        params: [0.0, 0.0, 0.0, f64::NAN],
+        lat_deg: home.lat_deg,
+        lon_deg: home.lon_deg,
+        alt_m: alt_of(wps[0]),
+        autocontinue: true,
+    });
+    if let Some(speed) = opts.change_speed {
+        items.push(MissionItem {
+            command: cmd::DO_CHANGE_SPEED,
+            frame: MAV_FRAME_MISSION,
+            params: [1.0, speed, -1.0, 0.0],
+            lat_deg: 0.0,
+            lon_deg: 0.0,
+            alt_m: 0.0,
+            autocontinue: true,
+        });
+    }
+    for &v in &wps {
+        let p = airspace.voxel_position(v);
+        items.push(MissionItem {
+            command: cmd::NAV_WAYPOINT,
+            frame: pos_frame,
+            params: [0.0, opts.acceptance_radius_m, 0.0, f64::NAN],
+            lat_deg: p.lat_deg,
+            lon_deg: p.lon_deg,
+            alt_m: alt_of(v),
+            autocontinue: true,
+        });
+    }
+    match opts.end {
+        End::Land => {
+            let g = airspace.column_ground(goal.i, goal.j);
+            items.push(MissionItem {
+                command: cmd::NAV_LAND,
+                frame: pos_frame,
+                params: [0.0, 0.0, 0.0, f64::NAN],
+                lat_deg: g.lat_deg,
+                lon_deg: g.lon_deg,
+                alt_m: altitude_in_frame(frame, home, g.alt_m, 0.0),
+                autocontinue: true,
+            });
+        }
+        End::Rtl => items.push(MissionItem {
+            command: cmd::NAV_RETURN_TO_LAUNCH,
+            frame: MAV_FRAME_MISSION,
+            params: [0.0; 4],
+            lat_deg: 0.0,
+            lon_deg: 0.0,
+            alt_m: 0.0,
+            autocontinue: true,
+        }),
+    }
+    let mission = Mission {
+        home,
+        items,
+        frame,
+        ceiling_m: airspace.ceiling_m,
+        cruise_speed_mps: opts.change_speed.unwrap_or(opts.cruise_speed_mps),
+        fence: fence_for(airspace, city_no_fly),
+        rally: Vec::new(),
+    };
+    let ctx = CheckContext {
+        airspace,
+        obstacles: Some(&map.obstacle),
+    };
+    check_mission(&mission, Some(&ctx)).map_err(|v| MissionError::Refused(Violations(v)))?;
+    let report = WaypointReport::new(airspace, map, path, wps, opts.simplify, vertical);
+    Ok((mission, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::city::Terrain;
+    use crate::mission::check::ViolationKind;
+    use crate::waypoints::tests::flat_airspace;
+
+    fn free_map(air: &Airspace) -> RiskMap {
+        RiskMap::from_raw_costs(air.grid, vec![0.1; air.grid.len()])
+    }
+
+    fn line_path(k: usize) -> Vec<Voxel> {
+        (0..6).map(|i| Voxel::new(i, 1, k)).collect()
+    }
+
+    #[test]
+    fn layout_and_altitudes_on_flat_ground() {
+        let air = flat_airspace(6, 4, 4, 100.0, 30.0);
+        let map = free_map(&air);
+        let opts = MissionOptions {
+            change_speed: Some(8.0),
+            ..Default::default()
+        };
+        let (m, rep) = build_mission(&air, &map, &[], &line_path(1), &opts).unwrap();
+        let cmds: Vec<u16> = m.items.iter().map(|i| i.command).collect();
+        assert_eq!(
+            cmds,
+            vec![
+                cmd::NAV_TAKEOFF,
+                cmd::DO_CHANGE_SPEED,
+                cmd::NAV_WAYPOINT,
+                cmd::NAV_WAYPOINT,
+                cmd::NAV_LAND
+            ]
+        );
+        assert_eq!(
+            rep.waypoints,
+            vec![Voxel::new(0, 1, 1), Voxel::new(5, 1, 1)]
+        );
+        assert_eq!(m.items[0].alt_m, 45.0);
+        assert_eq!(m.items[2].alt_m, 45.0);
+        assert_eq!(m.items[4].alt_m, 0.0);
+        assert_eq!(m.items[1].params, [1.0, 8.0, -1.0, 0.0]);
+        assert_eq!(m.items[2].params[1], 2.0);
+        assert_eq!(m.cruise_speed_mps, 8.0);
+        assert_eq!(m.fence.len(), 1);
+        assert!(m.fence[0].inclusion);
+        assert_eq!(m.home, air.column_ground(0, 1));
+        let (m, _) = build_mission(
+            &air,
+            &map,
+            &[],
+            &line_path(1),
+            &MissionOptions {
+                end: End::Rtl,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(m.items.last().unwrap().command, cmd::NAV_RETURN_TO_LAUNCH);
+        assert_eq!(m.items.last().unwrap().frame, MAV_FRAME_MISSION);
+    }
+
+    fn terrain(air: &Airspace, f: impl Fn(usize, usize) -> (f64, f64, f64)) -> Terrain {
+        let g = air.grid;
+        let mut t = Terrain {
+            centroid_amsl_m: vec![],
+            min_amsl_m: vec![],
+            max_amsl_m: vec![],
+        };
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let (c, lo, hi) = f(i, j);
+                t.centroid_amsl_m.push(c);
+                t.min_amsl_m.push(lo);
+                t.max_amsl_m.push(hi);
+            }
+        }
+        t
+    }
+
+    #[test]
+    fn terrain_falling_away_under_a_segment_is_refused_in_relative_frame() {
+        // Flat 100 m plateau, but column 3 has a ravine: its lowest ground is 80 m. A leg at
+        // 100 + 105 = 205 m AMSL over it is 125 m above the ravine floor: 5 m over the ceiling.
+        let mut air = flat_airspace(6, 4, 4, 100.0, 30.0);
+        air.terrain = Some(terrain(&air, |i, _| {
+            if i == 3 {
+                (100.0, 80.0, 100.0)
+            } else {
+                (100.0, 100.0, 100.0)
+            }
+        }));
+        let map = free_map(&air);
+        let err =
+            build_mission(&air, &map, &[], &line_path(3), &MissionOptions::default()).unwrap_err();
+        let MissionError::Refused(v) = &err else {
+            panic!("{err}")
+        };
+        let c: Vec<_> =
+            v.0.iter()
+                .filter(|v| matches!(v.kind, ViolationKind::Ceiling { .. }))
+                .collect();
+        assert!(!c.is_empty(), "{err}");
+        let ViolationKind::Ceiling { excess_m } = c[0].kind else {
+            unreachable!()
+        };
+        assert!((excess_m - 5.0).abs() < 1e-6, "{excess_m}");
+        // The message names the item (item 3 = second NAV_WAYPOINT, the end of the leg).
+        assert!(err.to_string().contains("item 3 (NAV_WAYPOINT)"), "{err}");
+        assert!(err.to_string().contains("by 5.0 m"), "{err}");
+        // One layer lower it flies: 75 + 20 = 95 m above the ravine.
+        assert!(build_mission(&air, &map, &[], &line_path(2), &MissionOptions::default()).is_ok());
+        // Terrain-following frame: heights stay 105 m above the ground beneath.
+        let opts = MissionOptions {
+            frame: AltFrame::Terrain,
+            ..Default::default()
+        };
+        let (m, _) = build_mission(&air, &map, &[], &line_path(3), &opts).unwrap();
+        assert_eq!(m.items[1].alt_m, 105.0);
+        assert_eq!(m.items[1].frame, 10);
+        // AMSL frame behaves like relative.
+        let opts = MissionOptions {
+            frame: AltFrame::Amsl,
+            ..Default::default()
+        };
+        assert!(matches!(
+            build_mission(&air, &map, &[], &line_path(3), &opts),
+            Err(MissionError::Refused(_))
+        ));
+    }
+
+    #[test]
+    fn takeoff_over_a_pit_is_refused() {
+        // The start column's ground dips 20 m inside the column: climbing to 105 m above its
+        // centroid means 125 m above its lowest point.
+        let mut air = flat_airspace(6, 4, 4, 100.0, 30.0);
+        air.terrain = Some(terrain(&air, |i, j| {
+            if (i, j) == (0, 1) {
+                (50.0, 30.0, 50.0)
+            } else {
+                (50.0, 50.0, 50.0)
+            }
+        }));
+        let map = free_map(&air);
+        let err =
+            build_mission(&air, &map, &[], &line_path(3), &MissionOptions::default()).unwrap_err();
+        assert!(err.to_string().contains("item 1 (NAV_TAKEOFF)"), "{err}");
+    }
+
+    #[test]
+    fn relative_altitudes_follow_terrain_differences() {
+        let mut air = flat_airspace(6, 4, 4, 100.0, 30.0);
+        air.terrain = Some(terrain(&air, |i, _| {
+            let g = 10.0 + i as f64;
+            (g, g - 0.5, g + 0.5)
+        }));
+        let map = free_map(&air);
+        let (m, _) = build_mission(
+            &air,
+            &map,
+            &[],
+            &line_path(1),
+            &MissionOptions {
+                simplify: Simplify::None,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(m.home.alt_m, 10.0);
+        // Waypoint over column i: ground 10 + i, 45 m above it → relative 45 + i.
+        for (n, it) in m.items[1..7].iter().enumerate() {
+            assert!((it.alt_m - (45.0 + n as f64)).abs() < 1e-9);
+        }
+        assert!((m.items[7].alt_m - 5.0).abs() < 1e-9); // land on ground 15 m, home 10 m
+        let (m, _) = build_mission(
+            &air,
+            &map,
+            &[],
+            &line_path(1),
+            &MissionOptions {
+                frame: AltFrame::Amsl,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!((m.items[1].alt_m - 55.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bad_airspaces_and_paths_are_refused() {
+        let mut air = flat_airspace(6, 4, 4, 100.0, 30.0);
+        let map = free_map(&air);
+        air.ceiling_m = 150.0;
+        assert_eq!(
+            build_mission(&air, &map, &[], &line_path(1), &MissionOptions::default()),
+            Err(MissionError::CeilingTooHigh(150.0))
+        );
+        air.ceiling_m = 100.0; // 4 layers of 30 m reach 120 m
+        let e =
+            build_mission(&air, &map, &[], &line_path(1), &MissionOptions::default()).unwrap_err();
+        assert!(
+            matches!(e, MissionError::GridAboveCeiling { layer: 3, .. }),
+            "{e}"
+        );
+        air.ceiling_m = 120.0;
+        assert_eq!(
+            build_mission(&air, &map, &[], &[], &MissionOptions::default()),
+            Err(MissionError::EmptyPath)
+        );
+        let gap = vec![Voxel::new(0, 0, 0), Voxel::new(2, 0, 0)];
+        assert!(matches!(
+            build_mission(&air, &map, &[], &gap, &MissionOptions::default()),
+            Err(MissionError::NotAMove { .. })
+        ));
+        let mut blocked = map.clone();
+        let idx = air.grid.index(Voxel::new(2, 1, 1));
+        blocked.obstacle[idx] = true;
+        blocked.total[idx] = f64::INFINITY;
+        assert!(matches!(
+            build_mission(
+                &air,
+                &blocked,
+                &[],
+                &line_path(1),
+                &MissionOptions::default()
+            ),
+            Err(MissionError::ObstacleOnPath { index: 2, .. })
+        ));
+    }
+
+    #[test]
+    fn fence_has_full_height_zones_only() {
+        let air = flat_airspace(6, 4, 4, 100.0, 30.0);
+        let sq = |x0: f64| {
+            geo::Polygon::new(
+                geo::LineString::from(vec![
+                    (x0, 250.0),
+                    (x0 + 50.0, 250.0),
+                    (x0 + 50.0, 350.0),
+                    (x0, 350.0),
+                    (x0, 250.0),
+                ]),
+                vec![],
+            )
+        };
+        let zones = vec![
+            NoFlyZone {
+                name: "full".into(),
+                area: sq(100.0),
+                floor_m: None,
+                ceiling_m: None,
+            },
+            NoFlyZone {
+                name: "band".into(),
+                area: sq(300.0),
+                floor_m: Some(60.0),
+                ceiling_m: None,
+            },
+        ];
+        let f = fence_for(&air, &zones);
+        assert_eq!(f.len(), 2);
+        assert!(!f[1].inclusion);
+        assert_eq!(f[1].vertices.len(), 4);
+        // Clockwise: signed area in (lon, lat) negative.
+        let v = &f[1].vertices;
+        let area: f64 = (0..v.len())
+            .map(|n| {
+                let (a, b) = (v[n], v[(n + 1) % v.len()]);
+                a.1 * b.0 - b.1 * a.0
+            })
+            .sum();
+        assert!(area < 0.0);
+    }
+}
