@@ -7,6 +7,7 @@
 
 pub mod airspace;
 pub mod city;
+pub mod export;
 pub mod geo;
 pub mod grid;
 pub mod mission;
@@ -14,3 +15,7 @@ pub mod npy;
 pub mod planner;
 pub mod risk;
 pub mod scenario;
+pub mod waypoints;
+
+#[cfg(test)]
+mod geo_ref_test;
