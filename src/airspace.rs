@@ -51,14 +51,22 @@ impl Airspace {
     pub fn voxel_position(&self, v: Voxel) -> LatLonAlt {
         let (e, n, h) = self.grid.centroid(v);
         let (lon, lat) = self.frame.local_to_lonlat(e, n);
-        LatLonAlt { lat_deg: lat, lon_deg: lon, alt_m: self.ground_amsl(v.i, v.j) + h }
+        LatLonAlt {
+            lat_deg: lat,
+            lon_deg: lon,
+            alt_m: self.ground_amsl(v.i, v.j) + h,
+        }
     }
 
     /// WGS84 position of a column centroid on the ground.
     pub fn column_ground(&self, i: usize, j: usize) -> LatLonAlt {
         let (e, n) = self.grid.column_centroid(i, j);
         let (lon, lat) = self.frame.local_to_lonlat(e, n);
-        LatLonAlt { lat_deg: lat, lon_deg: lon, alt_m: self.ground_amsl(i, j) }
+        LatLonAlt {
+            lat_deg: lat,
+            lon_deg: lon,
+            alt_m: self.ground_amsl(i, j),
+        }
     }
 
     /// The grid boundary as (lat, lon) vertices, clockwise from the south-west corner.

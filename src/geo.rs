@@ -17,7 +17,10 @@ pub struct Ellipsoid {
 
 impl Ellipsoid {
     /// The WGS84 ellipsoid.
-    pub const WGS84: Ellipsoid = Ellipsoid { a: 6_378_137.0, f: 1.0 / 298.257_223_563 };
+    pub const WGS84: Ellipsoid = Ellipsoid {
+        a: 6_378_137.0,
+        f: 1.0 / 298.257_223_563,
+    };
 
     /// First eccentricity squared.
     pub fn e2(&self) -> f64 {
@@ -77,7 +80,11 @@ pub fn ecef_to_geodetic(x: Vector3<f64>, ell: Ellipsoid) -> LatLonAlt {
     for _ in 0..5 {
         let sl = lat.sin();
         let n = ell.a / (1.0 - e2 * sl * sl).sqrt();
-        alt = if lat.cos().abs() > 1e-10 { p / lat.cos() - n } else { x.z.abs() / sl.abs() - n * (1.0 - e2) };
+        alt = if lat.cos().abs() > 1e-10 {
+            p / lat.cos() - n
+        } else {
+            x.z.abs() / sl.abs() - n * (1.0 - e2)
+        };
         let next = x.z.atan2(p * (1.0 - e2 * n / (n + alt)));
         if (next - lat).abs() < 1e-15 {
             lat = next;
@@ -90,7 +97,11 @@ pub fn ecef_to_geodetic(x: Vector3<f64>, ell: Ellipsoid) -> LatLonAlt {
     if lat.cos().abs() > 1e-10 {
         alt = p / lat.cos() - n;
     }
-    LatLonAlt { lat_deg: lat.to_degrees(), lon_deg: lon.to_degrees(), alt_m: alt }
+    LatLonAlt {
+        lat_deg: lat.to_degrees(),
+        lon_deg: lon.to_degrees(),
+        alt_m: alt,
+    }
 }
 
 /// A local tangent-plane frame (ENU) anchored at a geodetic origin.
@@ -117,7 +128,12 @@ impl GeoFrame {
             -sl * co, -sl * so, cl,
             cl * co,   cl * so, sl,
         );
-        GeoFrame { origin, origin_ecef: geodetic_to_ecef(origin, ell), rot, ell }
+        GeoFrame {
+            origin,
+            origin_ecef: geodetic_to_ecef(origin, ell),
+            rot,
+            ell,
+        }
     }
 
     /// The frame's origin.
@@ -128,7 +144,11 @@ impl GeoFrame {
     /// Geodetic → local ENU.
     pub fn to_enu(&self, p: LatLonAlt) -> Enu {
         let d = self.rot * (geodetic_to_ecef(p, self.ell) - self.origin_ecef);
-        Enu { east_m: d.x, north_m: d.y, up_m: d.z }
+        Enu {
+            east_m: d.x,
+            north_m: d.y,
+            up_m: d.z,
+        }
     }
 
     /// Local ENU → geodetic.
@@ -140,7 +160,11 @@ impl GeoFrame {
     /// Local east/north (metres) of a lon/lat feature point, as SPEC §1 defines it: the point at
     /// the origin's ground altitude, through ECEF → ENU, up component dropped.
     pub fn lonlat_to_local(&self, lon_deg: f64, lat_deg: f64) -> (f64, f64) {
-        let e = self.to_enu(LatLonAlt { lat_deg, lon_deg, alt_m: self.origin.alt_m });
+        let e = self.to_enu(LatLonAlt {
+            lat_deg,
+            lon_deg,
+            alt_m: self.origin.alt_m,
+        });
         (e.east_m, e.north_m)
     }
 
@@ -149,14 +173,22 @@ impl GeoFrame {
     pub fn local_to_lonlat(&self, east_m: f64, north_m: f64) -> (f64, f64) {
         // Find up such that the geodetic altitude of (east, north, up) equals the origin altitude.
         let mut up = 0.0;
-        let mut g = self.to_geodetic(Enu { east_m, north_m, up_m: up });
+        let mut g = self.to_geodetic(Enu {
+            east_m,
+            north_m,
+            up_m: up,
+        });
         for _ in 0..6 {
             let dz = g.alt_m - self.origin.alt_m;
             if dz.abs() < 1e-9 {
                 break;
             }
             up -= dz;
-            g = self.to_geodetic(Enu { east_m, north_m, up_m: up });
+            g = self.to_geodetic(Enu {
+                east_m,
+                north_m,
+                up_m: up,
+            });
         }
         (g.lon_deg, g.lat_deg)
     }
@@ -165,7 +197,11 @@ impl GeoFrame {
     /// altitude surface (so `height_m` is exactly `alt_m − origin.alt_m` of the result).
     pub fn local_to_geodetic(&self, east_m: f64, north_m: f64, height_m: f64) -> LatLonAlt {
         let (lon, lat) = self.local_to_lonlat(east_m, north_m);
-        LatLonAlt { lat_deg: lat, lon_deg: lon, alt_m: self.origin.alt_m + height_m }
+        LatLonAlt {
+            lat_deg: lat,
+            lon_deg: lon,
+            alt_m: self.origin.alt_m + height_m,
+        }
     }
 }
 
@@ -176,17 +212,40 @@ mod tests {
     #[test]
     fn ecef_reference() {
         // Equator / prime meridian.
-        let x = geodetic_to_ecef(LatLonAlt { lat_deg: 0.0, lon_deg: 0.0, alt_m: 0.0 }, Ellipsoid::WGS84);
+        let x = geodetic_to_ecef(
+            LatLonAlt {
+                lat_deg: 0.0,
+                lon_deg: 0.0,
+                alt_m: 0.0,
+            },
+            Ellipsoid::WGS84,
+        );
         assert!((x.x - 6_378_137.0).abs() < 1e-6 && x.y.abs() < 1e-6 && x.z.abs() < 1e-6);
         // Pole: semi-minor axis.
-        let x = geodetic_to_ecef(LatLonAlt { lat_deg: 90.0, lon_deg: 0.0, alt_m: 0.0 }, Ellipsoid::WGS84);
+        let x = geodetic_to_ecef(
+            LatLonAlt {
+                lat_deg: 90.0,
+                lon_deg: 0.0,
+                alt_m: 0.0,
+            },
+            Ellipsoid::WGS84,
+        );
         assert!((x.z - 6_356_752.314_245).abs() < 1e-3);
     }
 
     #[test]
     fn roundtrip_geodetic() {
-        for &(lat, lon, alt) in &[(1.27, 103.8, 0.0), (51.5, -0.12, 120.0), (78.2, 15.6, 35.0), (-33.9, 151.2, -5.0)] {
-            let p = LatLonAlt { lat_deg: lat, lon_deg: lon, alt_m: alt };
+        for &(lat, lon, alt) in &[
+            (1.27, 103.8, 0.0),
+            (51.5, -0.12, 120.0),
+            (78.2, 15.6, 35.0),
+            (-33.9, 151.2, -5.0),
+        ] {
+            let p = LatLonAlt {
+                lat_deg: lat,
+                lon_deg: lon,
+                alt_m: alt,
+            };
             let q = ecef_to_geodetic(geodetic_to_ecef(p, Ellipsoid::WGS84), Ellipsoid::WGS84);
             assert!((q.lat_deg - lat).abs() < 1e-11);
             assert!((q.lon_deg - lon).abs() < 1e-11);
@@ -196,23 +255,45 @@ mod tests {
 
     #[test]
     fn enu_axes_point_the_right_way() {
-        let f = GeoFrame::new(LatLonAlt { lat_deg: 1.27, lon_deg: 103.8, alt_m: 0.0 });
-        let north = f.to_enu(LatLonAlt { lat_deg: 1.28, lon_deg: 103.8, alt_m: 0.0 });
+        let f = GeoFrame::new(LatLonAlt {
+            lat_deg: 1.27,
+            lon_deg: 103.8,
+            alt_m: 0.0,
+        });
+        let north = f.to_enu(LatLonAlt {
+            lat_deg: 1.28,
+            lon_deg: 103.8,
+            alt_m: 0.0,
+        });
         assert!(north.north_m > 1100.0 && north.east_m.abs() < 1e-6);
-        let east = f.to_enu(LatLonAlt { lat_deg: 1.27, lon_deg: 103.81, alt_m: 0.0 });
+        let east = f.to_enu(LatLonAlt {
+            lat_deg: 1.27,
+            lon_deg: 103.81,
+            alt_m: 0.0,
+        });
         assert!(east.east_m > 1100.0 && east.north_m.abs() < 1.0);
     }
 
     #[test]
     fn local_roundtrip_below_a_millimetre() {
-        let f = GeoFrame::new(LatLonAlt { lat_deg: 69.6, lon_deg: 18.9, alt_m: 12.0 });
-        for &(e, n, h) in &[(0.0, 0.0, 0.0), (6000.0, 6000.0, 105.0), (-10_000.0, 3000.0, 15.0)] {
+        let f = GeoFrame::new(LatLonAlt {
+            lat_deg: 69.6,
+            lon_deg: 18.9,
+            alt_m: 12.0,
+        });
+        for &(e, n, h) in &[
+            (0.0, 0.0, 0.0),
+            (6000.0, 6000.0, 105.0),
+            (-10_000.0, 3000.0, 15.0),
+        ] {
             let g = f.local_to_geodetic(e, n, h);
             let (e2, n2) = f.lonlat_to_local(g.lon_deg, g.lat_deg);
             assert!((e2 - e).abs() < 1e-3 && (n2 - n).abs() < 1e-3, "{e2} {n2}");
             assert!((g.alt_m - 12.0 - h).abs() < 1e-9);
             let back = f.to_geodetic(f.to_enu(g));
-            assert!((back.lat_deg - g.lat_deg).abs() < 1e-10 && (back.alt_m - g.alt_m).abs() < 1e-4);
+            assert!(
+                (back.lat_deg - g.lat_deg).abs() < 1e-10 && (back.alt_m - g.alt_m).abs() < 1e-4
+            );
         }
     }
 }

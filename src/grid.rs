@@ -74,7 +74,9 @@ pub enum GridError {
     #[error("ceiling {0} m is above the 120 m maximum above ground (a scenario may set it lower, never higher)")]
     CeilingTooHigh(f64),
     /// Ceiling below one layer.
-    #[error("ceiling {ceiling} m is lower than one layer ({l_z} m): the grid would have no layers")]
+    #[error(
+        "ceiling {ceiling} m is lower than one layer ({l_z} m): the grid would have no layers"
+    )]
     NoLayers {
         /// Ceiling, metres.
         ceiling: f64,
@@ -143,9 +145,18 @@ impl GridSpec {
         let ny = whole_ratio("north", y_m, l_xy_m)?;
         let nz = (ceiling_m / l_z_m + 1e-9).floor() as usize;
         if nz == 0 {
-            return Err(GridError::NoLayers { ceiling: ceiling_m, l_z: l_z_m });
+            return Err(GridError::NoLayers {
+                ceiling: ceiling_m,
+                l_z: l_z_m,
+            });
         }
-        let spec = GridSpec { nx, ny, nz, l_xy_m, l_z_m };
+        let spec = GridSpec {
+            nx,
+            ny,
+            nz,
+            l_xy_m,
+            l_z_m,
+        };
         spec.check_budget(memory_budget_mib)?;
         Ok(spec)
     }
@@ -200,19 +211,31 @@ impl GridSpec {
     pub fn voxel(&self, idx: usize) -> Voxel {
         let i = idx % self.nx;
         let rest = idx / self.nx;
-        Voxel { i, j: rest % self.ny, k: rest / self.ny }
+        Voxel {
+            i,
+            j: rest % self.ny,
+            k: rest / self.ny,
+        }
     }
 
     /// True when (i, j, k) lies in the grid.
     #[inline]
     pub fn contains(&self, i: i64, j: i64, k: i64) -> bool {
-        i >= 0 && j >= 0 && k >= 0 && (i as usize) < self.nx && (j as usize) < self.ny && (k as usize) < self.nz
+        i >= 0
+            && j >= 0
+            && k >= 0
+            && (i as usize) < self.nx
+            && (j as usize) < self.ny
+            && (k as usize) < self.nz
     }
 
     /// Centroid of a column in local metres (east, north).
     #[inline]
     pub fn column_centroid(&self, i: usize, j: usize) -> (f64, f64) {
-        ((i as f64 + 0.5) * self.l_xy_m, (j as f64 + 0.5) * self.l_xy_m)
+        (
+            (i as f64 + 0.5) * self.l_xy_m,
+            (j as f64 + 0.5) * self.l_xy_m,
+        )
     }
 
     /// Centroid altitude of layer k above local ground, metres (SPEC §1 Decision).
@@ -254,9 +277,17 @@ impl GridSpec {
     /// The in-grid neighbours of `v` under the 26 moves, with step lengths in metres.
     pub fn neighbours(&self, v: Voxel) -> impl Iterator<Item = (Voxel, f64)> + '_ {
         MOVES.iter().filter_map(move |&(di, dj, dk)| {
-            let (i, j, k) = (v.i as i64 + di as i64, v.j as i64 + dj as i64, v.k as i64 + dk as i64);
-            self.contains(i, j, k)
-                .then(|| (Voxel::new(i as usize, j as usize, k as usize), self.step_length(di as i64, dj as i64, dk as i64)))
+            let (i, j, k) = (
+                v.i as i64 + di as i64,
+                v.j as i64 + dj as i64,
+                v.k as i64 + dk as i64,
+            );
+            self.contains(i, j, k).then(|| {
+                (
+                    Voxel::new(i as usize, j as usize, k as usize),
+                    self.step_length(di as i64, dj as i64, dk as i64),
+                )
+            })
         })
     }
 
@@ -319,10 +350,22 @@ mod tests {
 
     #[test]
     fn bad_grids_are_refused() {
-        assert_eq!(GridSpec::from_extent(6000.0, 6000.0, 100.0, 30.0, 150.0, 1024), Err(GridError::CeilingTooHigh(150.0)));
-        assert!(matches!(GridSpec::from_extent(6050.0, 6000.0, 100.0, 30.0, 120.0, 1024), Err(GridError::NotMultiple { .. })));
-        assert!(matches!(GridSpec::from_extent(f64::NAN, 6000.0, 100.0, 30.0, 120.0, 1024), Err(GridError::NotPositive { .. })));
-        assert!(matches!(GridSpec::from_extent(6000.0, 6000.0, 100.0, 30.0, 20.0, 1024), Err(GridError::NoLayers { .. })));
+        assert_eq!(
+            GridSpec::from_extent(6000.0, 6000.0, 100.0, 30.0, 150.0, 1024),
+            Err(GridError::CeilingTooHigh(150.0))
+        );
+        assert!(matches!(
+            GridSpec::from_extent(6050.0, 6000.0, 100.0, 30.0, 120.0, 1024),
+            Err(GridError::NotMultiple { .. })
+        ));
+        assert!(matches!(
+            GridSpec::from_extent(f64::NAN, 6000.0, 100.0, 30.0, 120.0, 1024),
+            Err(GridError::NotPositive { .. })
+        ));
+        assert!(matches!(
+            GridSpec::from_extent(6000.0, 6000.0, 100.0, 30.0, 20.0, 1024),
+            Err(GridError::NoLayers { .. })
+        ));
         let e = GridSpec::from_extent(600_000.0, 600_000.0, 1.0, 1.0, 120.0, 1024).unwrap_err();
         assert!(e.to_string().contains("MiB"), "{e}");
     }

@@ -95,7 +95,10 @@ pub struct MissionItem {
 impl MissionItem {
     /// True when the command carries a position/altitude (NAV_* commands with x/y/z).
     pub fn has_position(&self) -> bool {
-        matches!(self.command, cmd::NAV_WAYPOINT | cmd::NAV_TAKEOFF | cmd::NAV_LAND)
+        matches!(
+            self.command,
+            cmd::NAV_WAYPOINT | cmd::NAV_TAKEOFF | cmd::NAV_LAND
+        )
     }
 }
 

@@ -16,7 +16,11 @@ pub struct Weights {
 
 impl Default for Weights {
     fn default() -> Self {
-        Weights { fatality: 0.5, property: 0.25, noise: 0.25 }
+        Weights {
+            fatality: 0.5,
+            property: 0.25,
+            noise: 0.25,
+        }
     }
 }
 
@@ -28,7 +32,11 @@ impl Weights {
 
     /// Check SPEC §3: each in [0, 1], finite, summing to 1 (to 1e-9).
     pub fn validate(&self) -> Result<(), String> {
-        for (name, w) in [("fatality", self.fatality), ("property", self.property), ("noise", self.noise)] {
+        for (name, w) in [
+            ("fatality", self.fatality),
+            ("property", self.property),
+            ("noise", self.noise),
+        ] {
             if !w.is_finite() || !(0.0..=1.0).contains(&w) {
                 return Err(format!("weight {name} = {w} is outside [0, 1]"));
             }
@@ -79,7 +87,9 @@ impl RiskMap {
         weights: Weights,
     ) -> RiskMap {
         let n = grid.len();
-        assert!(fatality.len() == n && property.len() == n && noise.len() == n && obstacle.len() == n);
+        assert!(
+            fatality.len() == n && property.len() == n && noise.len() == n && obstacle.len() == n
+        );
         let mut maxima = [0.0f64; 3];
         for idx in 0..n {
             if obstacle[idx] {
@@ -89,7 +99,16 @@ impl RiskMap {
             maxima[1] = maxima[1].max(property[idx]);
             maxima[2] = maxima[2].max(noise[idx]);
         }
-        let mut map = RiskMap { grid, total: Vec::new(), fatality, property, noise, obstacle, weights, maxima };
+        let mut map = RiskMap {
+            grid,
+            total: Vec::new(),
+            fatality,
+            property,
+            noise,
+            obstacle,
+            weights,
+            maxima,
+        };
         map.total = map.weighted_total(weights);
         map
     }
@@ -104,7 +123,9 @@ impl RiskMap {
                 if self.obstacle[idx] {
                     f64::INFINITY
                 } else {
-                    a[0] * om[0] * self.fatality[idx] + a[1] * om[1] * self.property[idx] + a[2] * om[2] * self.noise[idx]
+                    a[0] * om[0] * self.fatality[idx]
+                        + a[1] * om[1] * self.property[idx]
+                        + a[2] * om[2] * self.noise[idx]
                 }
             })
             .collect()
@@ -114,8 +135,15 @@ impl RiskMap {
     /// unknown and left at 0 (fatality metrics then read 0).
     pub fn from_raw_costs(grid: GridSpec, costs: Vec<f64>) -> RiskMap {
         let obstacle: Vec<bool> = costs.iter().map(|c| !c.is_finite()).collect();
-        let total: Vec<f64> = costs.iter().map(|&c| if c.is_finite() { c } else { f64::INFINITY }).collect();
-        let max = total.iter().copied().filter(|c| c.is_finite()).fold(0.0, f64::max);
+        let total: Vec<f64> = costs
+            .iter()
+            .map(|&c| if c.is_finite() { c } else { f64::INFINITY })
+            .collect();
+        let max = total
+            .iter()
+            .copied()
+            .filter(|c| c.is_finite())
+            .fold(0.0, f64::max);
         let n = grid.len();
         RiskMap {
             grid,
@@ -124,7 +152,11 @@ impl RiskMap {
             property: vec![0.0; n],
             noise: vec![0.0; n],
             obstacle,
-            weights: Weights { fatality: 1.0, property: 0.0, noise: 0.0 },
+            weights: Weights {
+                fatality: 1.0,
+                property: 0.0,
+                noise: 0.0,
+            },
             maxima: [max, 0.0, 0.0],
         }
     }
