@@ -3,6 +3,12 @@
 //! Every geometry here is in **local metres** (east, north) of the grid's ENU frame; the loaders
 //! convert lon/lat with [`crate::geo::GeoFrame::lonlat_to_local`]. No risk math, no geodesy.
 
+pub mod error;
+pub mod geojson_in;
+
+pub use error::ImportError;
+pub use geojson_in::CityParts;
+
 use geo::{LineString, MultiPolygon, Point, Polygon};
 
 /// A district with average densities (SPEC §2).
