@@ -5,6 +5,7 @@
 
 pub mod error;
 pub mod geojson_in;
+pub mod geojson_out;
 
 pub use error::ImportError;
 pub use geojson_in::CityParts;
