@@ -10,4 +10,5 @@ pub mod city;
 pub mod geo;
 pub mod grid;
 pub mod mission;
+pub mod render;
 pub mod risk;
