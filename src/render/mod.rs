@@ -105,6 +105,10 @@ pub fn render_layer(
     )
 }
 
+/// A path for [`render_paths`]: (legend label, polyline in local metres, colour index into
+/// [`PATH_PALETTE`]).
+pub type LabelledPath<'a> = (&'a str, Vec<(f64, f64)>, usize);
+
 /// A top view comparing several paths (`(label, polyline in local metres, colour index)`) over
 /// one layer or the max projection (the paper's Fig. 12). Colours from [`PATH_PALETTE`].
 pub fn render_paths(
@@ -113,7 +117,7 @@ pub fn render_paths(
     view: LayerView,
     title: &str,
     city: &City,
-    paths: &[(&str, Vec<(f64, f64)>, usize)],
+    paths: &[LabelledPath],
     legend_label: &str,
 ) -> Result<Vec<u8>, RenderError> {
     let specs: Vec<PathSpec> = paths
