@@ -13,6 +13,7 @@ pub mod grid;
 pub mod mission;
 pub mod npy;
 pub mod planner;
+pub mod render;
 pub mod risk;
 pub mod scenario;
 pub mod waypoints;

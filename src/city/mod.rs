@@ -3,6 +3,15 @@
 //! Every geometry here is in **local metres** (east, north) of the grid's ENU frame; the loaders
 //! convert lon/lat with [`crate::geo::GeoFrame::lonlat_to_local`]. No risk math, no geodesy.
 
+pub mod error;
+pub mod geojson_in;
+pub mod geojson_out;
+pub mod osm;
+pub mod terrain;
+
+pub use error::ImportError;
+pub use geojson_in::CityParts;
+
 use geo::{LineString, MultiPolygon, Point, Polygon};
 
 pub mod synthetic;
