@@ -2,8 +2,9 @@
 
 use super::io::OutputSet;
 use super::scenario_input::{self, Loaded};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
+use riskroute::render::render_layer;
 use riskroute::risk::build::build_risk_map;
 use riskroute::risk::RiskMap;
 use std::fmt::Write as _;
@@ -28,7 +29,7 @@ pub fn run(args: RiskMapArgs) -> Result<()> {
     let map = build_risk_map(&loaded.airspace, &loaded.city, &loaded.scenario.risk);
     let build_ms = t.elapsed().as_secs_f64() * 1e3;
     let mut out = OutputSet::new();
-    add_risk_outputs(&mut out, &loaded, &map)?;
+    add_risk_outputs(&mut out, &loaded, &map, None)?;
     out.commit(&args.out)?;
     print!("{}", summary_table(&map));
     println!(
@@ -43,8 +44,15 @@ pub fn run(args: RiskMapArgs) -> Result<()> {
     Ok(())
 }
 
-/// The risk-map files: `.npy` layers, `risk.json`, and (when available) the city and pictures.
-pub fn add_risk_outputs(out: &mut OutputSet, loaded: &Loaded, map: &RiskMap) -> Result<()> {
+/// The risk-map files: `.npy` layers, `risk.json`, `city.geojson` and the pictures (one PNG per
+/// layer of the total cost, one per category for the lowest layer), with `path` (local metres)
+/// drawn on every picture when given.
+pub fn add_risk_outputs(
+    out: &mut OutputSet,
+    loaded: &Loaded,
+    map: &RiskMap,
+    path: Option<&[(f64, f64)]>,
+) -> Result<()> {
     let g = map.grid;
     let shape = [g.nz as u64, g.ny as u64, g.nx as u64];
     out.add("risk.npy", riskroute::npy::encode_f64(&shape, &map.total));
@@ -66,6 +74,50 @@ pub fn add_risk_outputs(out: &mut OutputSet, loaded: &Loaded, map: &RiskMap) -> 
         "risk.json",
         serde_json::to_string_pretty(&risk_json(loaded, map))? + "\n",
     );
+    out.add(
+        "city.geojson",
+        riskroute::city::geojson_out::city_to_geojson(&loaded.city, &loaded.airspace.frame),
+    );
+    let name = &loaded.scenario.name;
+    for k in 0..g.nz {
+        let title = format!("{name}: total risk");
+        let png = render_layer(
+            map,
+            &map.total,
+            k,
+            &title,
+            &loaded.city,
+            path,
+            "C_total (normalised)",
+        )
+        .with_context(|| format!("rendering layer {k}"))?;
+        out.add(format!("risk_layer{k}.png"), png);
+    }
+    for (file, values, what, label) in [
+        (
+            "risk_fatality_layer0.png",
+            &map.fatality,
+            "fatality",
+            "expected fatalities per flight hour",
+        ),
+        (
+            "risk_property_layer0.png",
+            &map.property,
+            "property damage",
+            "C_r_pd (unnormalised)",
+        ),
+        (
+            "risk_noise_layer0.png",
+            &map.noise,
+            "noise",
+            "C_r_n (unnormalised)",
+        ),
+    ] {
+        let title = format!("{name}: {what}");
+        let png = render_layer(map, values, 0, &title, &loaded.city, path, label)
+            .with_context(|| format!("rendering {file}"))?;
+        out.add(file, png);
+    }
     Ok(())
 }
 

@@ -168,7 +168,9 @@ pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize
     ];
     // Roads: an arterial grid and diagonal highways.
     let mut roads = Vec::new();
-    let mut x = p.arterial_spacing_m;
+    // Arterials run along column-centroid lines so that the road mask (centroid within the
+    // buffer) sees them at any cell size.
+    let mut x = p.arterial_spacing_m + grid.l_xy_m / 2.0;
     while x < xm {
         roads.push(Road {
             kind: "primary".into(),
@@ -176,7 +178,7 @@ pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize
         });
         x += p.arterial_spacing_m;
     }
-    let mut y = p.arterial_spacing_m;
+    let mut y = p.arterial_spacing_m + grid.l_xy_m / 2.0;
     while y < ym {
         roads.push(Road {
             kind: "primary".into(),
@@ -347,7 +349,7 @@ mod tests {
         );
     }
 
-    const GOLDEN: u64 = 0x5a1573140a7bbfc6;
+    const GOLDEN: u64 = 0x7a6d7873315d7d8;
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(16))]
