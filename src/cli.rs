@@ -22,4 +22,7 @@ pub struct Cli {
 pub enum Command {
     /// Build the 3D risk map of a scenario and write it (npy, json, geojson, PNG) into --out.
     RiskMap(app::risk_map::RiskMapArgs),
+    /// Plan the minimum-risk path; with --out, write the mission (.plan, .waypoints, GeoJSON),
+    /// path.json, pictures and the risk map.
+    Plan(app::plan::PlanArgs),
 }

@@ -10,6 +10,7 @@ pub mod city;
 pub mod export;
 pub mod geo;
 pub mod grid;
+pub mod metrics;
 pub mod mission;
 pub mod npy;
 pub mod planner;

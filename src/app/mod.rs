@@ -3,6 +3,7 @@
 
 pub mod city_files;
 pub mod io;
+pub mod plan;
 pub mod risk_map;
 pub mod scenario_input;
 
@@ -107,5 +108,6 @@ pub fn init_logging(verbose: u8) {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::RiskMap(args) => risk_map::run(args),
+        Command::Plan(args) => plan::run(args),
     }
 }

@@ -1,0 +1,499 @@
+//! `riskroute plan`: scenario (or raw cost grid) → risk map → planner → metrics, and with
+//! `--out` the mission files (.plan, .waypoints, GeoJSON), path.json, pictures and the risk map.
+
+use super::io::{self, OutputSet};
+use super::risk_map::add_risk_outputs;
+use super::scenario_input::{self, Loaded};
+use super::{classify, ClassExt, ExitClass};
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+use riskroute::grid::{GridSpec, Voxel};
+use riskroute::metrics::PathMetrics;
+use riskroute::mission::build::{build_mission, End, MissionOptions};
+use riskroute::mission::check::CheckContext;
+use riskroute::mission::{AltFrame, Mission};
+use riskroute::planner::{self, Objective, PlanError, PlanResult, Query, Tie};
+use riskroute::render::{render_paths, render_profile, LayerView};
+use riskroute::risk::build::{build_risk_map, columns_overlapping};
+use riskroute::risk::{RiskMap, Weights};
+use riskroute::waypoints::{path_max_risk, Simplify, WaypointReport};
+use serde_json::json;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Planner choice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PlannerKind {
+    /// Exact Dijkstra (radix heap), stops when the goal is settled.
+    Dijkstra,
+    /// Exact A* with an admissible, consistent heuristic; same cost as Dijkstra.
+    Astar,
+}
+
+impl PlannerKind {
+    fn name(self) -> &'static str {
+        match self {
+            PlannerKind::Dijkstra => "dijkstra",
+            PlannerKind::Astar => "astar",
+        }
+    }
+}
+
+/// Objective choice (SPEC §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ObjectiveKind {
+    /// Σ C_total over the voxels entered (paper Eq. 20/24).
+    Vertex,
+    /// Σ ½(C(u)+C(v)) · edge length / cruise speed: risk × time.
+    Exposure,
+    /// Shortest obstacle-free path; risk only breaks ties (--tie).
+    Distance,
+}
+
+/// Tie rule for `--objective distance`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TieKind {
+    /// Least risky of the shortest paths.
+    LeastRisk,
+    /// Most risky of the shortest paths.
+    MostRisk,
+}
+
+/// Waypoint simplification.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SimplifyKind {
+    /// Every voxel centroid is a waypoint.
+    None,
+    /// Drop centroids where the direction does not change.
+    Collinear,
+    /// Straight segments through free, low-risk voxels only (exact 3D traversal).
+    LineOfSight,
+}
+
+/// Altitude frame of the mission.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FrameKind {
+    /// Above home (MAV_FRAME_GLOBAL_RELATIVE_ALT).
+    Relative,
+    /// Above the terrain below (MAV_FRAME_GLOBAL_TERRAIN_ALT).
+    Terrain,
+    /// Above mean sea level (MAV_FRAME_GLOBAL).
+    Amsl,
+}
+
+/// End of the mission.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EndKind {
+    /// NAV_LAND at the destination.
+    Land,
+    /// NAV_RETURN_TO_LAUNCH.
+    Rtl,
+}
+
+/// Flags of `plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// Scenario file (TOML; see missions/README.md). Default: the embedded paper case.
+    #[arg(long, value_name = "FILE", conflicts_with = "cost_grid")]
+    pub scenario: Option<PathBuf>,
+    /// Plan on a raw cost grid instead: a .npy of shape (nz, ny, nx), float64 or float32,
+    /// +inf or NaN = obstacle; optional sidecar FILE.json with l_xy_m and l_z_m (metres,
+    /// default 1). Writes path.json only (no mission: a raw grid has no place on Earth).
+    #[arg(long, value_name = "FILE.npy")]
+    pub cost_grid: Option<PathBuf>,
+    /// Planner.
+    #[arg(long, value_enum, default_value = "dijkstra")]
+    pub planner: PlannerKind,
+    /// What the path minimises.
+    #[arg(long, value_enum, default_value = "vertex")]
+    pub objective: ObjectiveKind,
+    /// Tie rule among the shortest paths of --objective distance.
+    #[arg(long, value_enum, default_value = "least-risk")]
+    pub tie: TieKind,
+    /// Distance weight λ: cost added per metre flown (≥ 0), for vertex and exposure.
+    #[arg(long, value_name = "PER_METRE", default_value_t = 0.0)]
+    pub distance_weight: f64,
+    /// Risk categories that make up the cost, comma-separated (fatality,property,noise); their
+    /// scenario weights are renormalised to sum to 1 (the paper's Table 2 ablation).
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub risks: Option<Vec<String>>,
+    /// Start voxel i,j,k (overrides the scenario's route.from).
+    #[arg(long, value_name = "I,J,K")]
+    pub from: Option<String>,
+    /// Goal voxel i,j,k (overrides the scenario's route.to).
+    #[arg(long, value_name = "I,J,K")]
+    pub to: Option<String>,
+    /// Output folder for the mission files, path.json, pictures and risk map.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Base name of the mission files (default: the scenario name).
+    #[arg(long, value_name = "NAME")]
+    pub name: Option<String>,
+    /// Waypoint simplification.
+    #[arg(long, value_enum, default_value = "collinear")]
+    pub simplify: SimplifyKind,
+    /// For --simplify line-of-sight: highest C_total a shortcut may touch (default: the highest
+    /// voxel risk on the planned path).
+    #[arg(long, value_name = "C_TOTAL")]
+    pub risk_tolerance: Option<f64>,
+    /// Altitude frame of the mission items.
+    #[arg(long, value_enum, default_value = "relative")]
+    pub frame: FrameKind,
+    /// NAV_WAYPOINT acceptance radius, metres.
+    #[arg(long, value_name = "METRES", default_value_t = 2.0)]
+    pub acceptance_radius: f64,
+    /// How the mission ends.
+    #[arg(long, value_enum, default_value = "land")]
+    pub end: EndKind,
+    /// Add a DO_CHANGE_SPEED to the UAV's cruise speed (m/s) right after takeoff.
+    #[arg(long)]
+    pub change_speed: bool,
+}
+
+fn parse_voxel(flag: &str, s: &str) -> Result<[i64; 3]> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let nums: Option<Vec<i64>> = parts.iter().map(|p| p.parse().ok()).collect();
+    match nums {
+        Some(v) if v.len() == 3 => Ok([v[0], v[1], v[2]]),
+        _ => Err(classify(anyhow::anyhow!("{flag} {s:?}: expected three integers i,j,k"), ExitClass::BadInput)),
+    }
+}
+
+fn endpoint(grid: &GridSpec, flag: &str, s: Option<&str>, default: Voxel) -> Result<Voxel> {
+    let Some(s) = s else { return Ok(default) };
+    let [i, j, k] = parse_voxel(flag, s)?;
+    if !grid.contains(i, j, k) {
+        return Err(classify(
+            anyhow::anyhow!(
+                "{flag} ({i}, {j}, {k}) is outside the grid (0..{}, 0..{}, 0..{})",
+                grid.nx,
+                grid.ny,
+                grid.nz
+            ),
+            ExitClass::BadInput,
+        ));
+    }
+    Ok(Voxel::new(i as usize, j as usize, k as usize))
+}
+
+/// Weights restricted to the chosen categories, renormalised.
+pub fn select_weights(base: Weights, risks: &[String]) -> Result<Weights> {
+    let mut w = Weights { fatality: 0.0, property: 0.0, noise: 0.0 };
+    for r in risks {
+        match r.trim() {
+            "fatality" => w.fatality = base.fatality,
+            "property" => w.property = base.property,
+            "noise" => w.noise = base.noise,
+            other => anyhow::bail!("--risks: unknown category {other:?} (use fatality, property, noise)"),
+        }
+    }
+    let s = w.fatality + w.property + w.noise;
+    if s <= 0.0 {
+        anyhow::bail!("--risks {}: the chosen categories all have weight 0", risks.join(","));
+    }
+    Ok(Weights { fatality: w.fatality / s, property: w.property / s, noise: w.noise / s })
+}
+
+/// Run the chosen planner.
+pub fn run_planner(kind: PlannerKind, grid: &GridSpec, cost: &[f64], q: &Query) -> Result<PlanResult, PlanError> {
+    match kind {
+        PlannerKind::Dijkstra => planner::dijkstra(grid, cost, q),
+        PlannerKind::Astar => planner::astar(grid, cost, q),
+    }
+}
+
+/// The planning problem after loading: map, endpoints and where it came from.
+struct Problem {
+    map: RiskMap,
+    loaded: Option<Loaded>,
+    start: Voxel,
+    goal: Voxel,
+    cruise_speed_mps: f64,
+    name: String,
+}
+
+fn load_problem(args: &PlanArgs) -> Result<Problem> {
+    if let Some(path) = &args.cost_grid {
+        let bytes = io::read_file(path).class(ExitClass::BadInput)?;
+        let ([nz, ny, nx], values) = riskroute::npy::decode_cost_grid(&bytes)
+            .with_context(|| path.display().to_string())
+            .class(ExitClass::BadInput)?;
+        let sidecar = path.with_extension("json");
+        let (mut l_xy, mut l_z) = (1.0, 1.0);
+        if sidecar.is_file() {
+            let text = io::read_text(&sidecar).class(ExitClass::BadInput)?;
+            let v: serde_json::Value = serde_json::from_str(&text)
+                .with_context(|| format!("{}: not valid JSON", sidecar.display()))
+                .class(ExitClass::BadInput)?;
+            for (key, slot) in [("l_xy_m", &mut l_xy), ("l_z_m", &mut l_z)] {
+                if let Some(x) = v.get(key) {
+                    match x.as_f64() {
+                        Some(f) if f.is_finite() && f > 0.0 => *slot = f,
+                        _ => {
+                            return Err(classify(
+                                anyhow::anyhow!("{}: {key} = {x}: must be a positive number of metres", sidecar.display()),
+                                ExitClass::BadInput,
+                            ))
+                        }
+                    }
+                }
+            }
+        }
+        let grid = GridSpec { nx, ny, nz, l_xy_m: l_xy, l_z_m: l_z };
+        grid.check_budget(riskroute::scenario::default_memory_budget_mib())
+            .with_context(|| path.display().to_string())
+            .class(ExitClass::BadInput)?;
+        if let Some((idx, v)) = values.iter().enumerate().find(|(_, v)| **v < 0.0) {
+            return Err(classify(
+                anyhow::anyhow!("{}: voxel {} has negative cost {v}: costs must be ≥ 0 (+inf or NaN = obstacle)", path.display(), grid.voxel(idx)),
+                ExitClass::BadInput,
+            ));
+        }
+        let map = RiskMap::from_raw_costs(grid, values);
+        let start = endpoint(&grid, "--from", args.from.as_deref(), Voxel::new(0, 0, 0))?;
+        let goal = endpoint(&grid, "--to", args.to.as_deref(), Voxel::new(nx - 1, ny - 1, nz - 1))?;
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "cost-grid".into());
+        return Ok(Problem { map, loaded: None, start, goal, cruise_speed_mps: 10.0, name });
+    }
+    let loaded = scenario_input::load(args.scenario.as_deref())?;
+    let s = &loaded.scenario;
+    let mut params = s.risk.clone();
+    if let Some(risks) = &args.risks {
+        params.weights = select_weights(params.weights, risks).class(ExitClass::BadInput)?;
+    }
+    let map = build_risk_map(&loaded.airspace, &loaded.city, &params);
+    let (s0, g0) = s.route();
+    let start = endpoint(&s.grid, "--from", args.from.as_deref(), s0)?;
+    let goal = endpoint(&s.grid, "--to", args.to.as_deref(), g0)?;
+    let cruise = params.uav.cruise_speed_mps;
+    let name = s.name.clone();
+    Ok(Problem { map, loaded: Some(loaded), start, goal, cruise_speed_mps: cruise, name })
+}
+
+/// Describe a voxel for messages: indices, and lat/lon/alt when the grid is on the Earth.
+fn describe(loaded: Option<&Loaded>, v: Voxel) -> String {
+    match loaded {
+        Some(l) => {
+            let p = l.airspace.voxel_position(v);
+            format!("{v} at lat {:.6}, lon {:.6}, {:.0} m AMSL", p.lat_deg, p.lon_deg, p.alt_m)
+        }
+        None => v.to_string(),
+    }
+}
+
+fn plan_error(e: PlanError, loaded: Option<&Loaded>) -> anyhow::Error {
+    let where_ = match &e {
+        PlanError::StartBlocked { voxel, .. } => Some(("start", *voxel)),
+        PlanError::GoalBlocked { voxel, .. } => Some(("goal", *voxel)),
+        _ => None,
+    };
+    let msg = match (where_, loaded) {
+        (Some((which, v)), Some(_)) => format!("{e} ({which} {})", describe(loaded, v)),
+        _ => e.to_string(),
+    };
+    let class = match e {
+        PlanError::StartBlocked { .. } | PlanError::GoalBlocked { .. } | PlanError::NoPath { .. } => ExitClass::NoPlan,
+        _ => ExitClass::BadInput,
+    };
+    classify(anyhow::anyhow!(msg), class)
+}
+
+/// Per-column tallest building (metres; 0 where none), for the side profile.
+fn building_heights(loaded: &Loaded) -> Vec<f64> {
+    let g = loaded.airspace.grid;
+    let mut h = vec![0.0f64; g.columns()];
+    for b in &loaded.city.buildings {
+        for (i, j) in columns_overlapping(&g, &b.footprint) {
+            let c = j * g.nx + i;
+            h[c] = h[c].max(b.height_m);
+        }
+    }
+    h
+}
+
+/// Everything `plan` computed, for the summary and the files.
+pub struct PlanOutcome {
+    /// The planner's result.
+    pub result: PlanResult,
+    /// Metrics of the voxel path.
+    pub metrics: PathMetrics,
+    /// Seconds spent planning.
+    pub plan_seconds: f64,
+    /// The mission (scenario input only).
+    pub mission: Option<Mission>,
+    /// Waypoint report (scenario input only).
+    pub waypoints: Option<WaypointReport>,
+    /// Files written.
+    pub files: Vec<String>,
+}
+
+/// Run `plan`.
+pub fn run(args: PlanArgs) -> Result<()> {
+    let outcome = execute(&args)?;
+    print!("{}", summary(&args, &outcome));
+    Ok(())
+}
+
+/// Plan, build the mission and write the files; returns what was done.
+pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
+    if !(args.distance_weight.is_finite() && args.distance_weight >= 0.0) {
+        return Err(classify(anyhow::anyhow!("--distance-weight {}: must be a finite number ≥ 0", args.distance_weight), ExitClass::BadInput));
+    }
+    if !(args.acceptance_radius.is_finite() && args.acceptance_radius > 0.0) {
+        return Err(classify(anyhow::anyhow!("--acceptance-radius {}: must be a positive number of metres", args.acceptance_radius), ExitClass::BadInput));
+    }
+    let p = load_problem(args)?;
+    let objective = match args.objective {
+        ObjectiveKind::Vertex => Objective::Vertex,
+        ObjectiveKind::Exposure => Objective::Exposure { cruise_speed_mps: p.cruise_speed_mps },
+        ObjectiveKind::Distance => Objective::Distance {
+            tie: match args.tie {
+                TieKind::LeastRisk => Tie::LeastRisk,
+                TieKind::MostRisk => Tie::MostRisk,
+            },
+        },
+    };
+    let q = Query::new(p.start, p.goal, objective).with_distance_weight(args.distance_weight);
+    let t = Instant::now();
+    let result = run_planner(args.planner, &p.map.grid, &p.map.total, &q).map_err(|e| plan_error(e, p.loaded.as_ref()))?;
+    let plan_seconds = t.elapsed().as_secs_f64();
+    let metrics = PathMetrics::compute(&p.map, &result.path, p.cruise_speed_mps);
+
+    let mut mission = None;
+    let mut report = None;
+    let mut out = OutputSet::new();
+    let name = args.name.clone().unwrap_or_else(|| p.name.clone());
+    if let Some(loaded) = &p.loaded {
+        let simplify = match args.simplify {
+            SimplifyKind::None => Simplify::None,
+            SimplifyKind::Collinear => Simplify::Collinear,
+            SimplifyKind::LineOfSight => Simplify::LineOfSight {
+                risk_tolerance: args.risk_tolerance.unwrap_or_else(|| path_max_risk(&p.map, &result.path)),
+            },
+        };
+        let opts = MissionOptions {
+            frame: match args.frame {
+                FrameKind::Relative => AltFrame::Relative,
+                FrameKind::Terrain => AltFrame::Terrain,
+                FrameKind::Amsl => AltFrame::Amsl,
+            },
+            acceptance_radius_m: args.acceptance_radius,
+            end: match args.end {
+                EndKind::Land => End::Land,
+                EndKind::Rtl => End::Rtl,
+            },
+            change_speed: args.change_speed.then_some(p.cruise_speed_mps),
+            simplify,
+            cruise_speed_mps: p.cruise_speed_mps,
+        };
+        let (m, rep) = build_mission(&loaded.airspace, &p.map, &loaded.city.no_fly, &result.path, &opts)
+            .class(ExitClass::Safety)?;
+        if args.out.is_some() {
+            let ctx = CheckContext { airspace: &loaded.airspace, obstacles: Some(&p.map.obstacle) };
+            let flown: Vec<_> = rep.waypoints.iter().map(|&v| loaded.airspace.voxel_position(v)).collect();
+            let files = riskroute::export::render(&m, Some(&ctx), Some(&flown))
+                .map_err(|v| classify(anyhow::anyhow!("mission refused: {}", v.to_string().replace('\n', "; ")), ExitClass::Safety))?;
+            out.add(format!("{name}.plan"), files.plan);
+            out.add(format!("{name}.waypoints"), files.waypoints);
+            out.add(format!("{name}.geojson"), files.geojson);
+            add_pictures(&mut out, loaded, &p.map, &result.path, &rep)?;
+            add_risk_outputs(&mut out, loaded, &p.map, Some(&local_polyline(&p.map.grid, &rep.waypoints)))?;
+        }
+        mission = Some(m);
+        report = Some(rep);
+    }
+    let mut files = Vec::new();
+    if let Some(dir) = &args.out {
+        let path_json = json!({
+            "riskroute_version": env!("CARGO_PKG_VERSION"),
+            "name": name,
+            "planner": args.planner.name(),
+            "objective": format!("{:?}", args.objective).to_lowercase(),
+            "tie": format!("{:?}", args.tie),
+            "distance_weight_per_m": args.distance_weight,
+            "start": [p.start.i, p.start.j, p.start.k],
+            "goal": [p.goal.i, p.goal.j, p.goal.k],
+            "path": result.path.iter().map(|v| [v.i, v.j, v.k]).collect::<Vec<_>>(),
+            "cost": result.cost,
+            "optimal": result.optimal,
+            "expanded": result.expanded,
+            "plan_seconds": plan_seconds,
+            "metrics": metrics,
+            "waypoints": report.as_ref().map(|r| r.waypoints.iter().map(|v| [v.i, v.j, v.k]).collect::<Vec<_>>()),
+            "flown_risk_index": report.as_ref().map(|r| r.flown_risk),
+            "weights": p.map.weights,
+        });
+        out.add("path.json", serde_json::to_string_pretty(&path_json)? + "\n");
+        out.commit(dir)?;
+        files = out.names().map(String::from).collect();
+    }
+    Ok(PlanOutcome { result, metrics, plan_seconds, mission, waypoints: report, files })
+}
+
+fn local_polyline(g: &GridSpec, pts: &[Voxel]) -> Vec<(f64, f64)> {
+    pts.iter().map(|&v| g.column_centroid(v.i, v.j)).collect()
+}
+
+fn add_pictures(out: &mut OutputSet, loaded: &Loaded, map: &RiskMap, path: &[Voxel], rep: &WaypointReport) -> Result<()> {
+    let g = map.grid;
+    let top = render_paths(
+        map,
+        &map.total,
+        LayerView::MaxProjection,
+        &format!("{}: planned path over the risk map", loaded.scenario.name),
+        &loaded.city,
+        &[("voxel path", local_polyline(&g, path), 0), ("flown waypoints", local_polyline(&g, &rep.waypoints), 1)],
+        "C_total, max over layers",
+    )
+    .context("rendering the top view")?;
+    out.add("path_top.png", top);
+    let heights = building_heights(loaded);
+    let mut dist = Vec::with_capacity(path.len());
+    let mut alt = Vec::with_capacity(path.len());
+    let mut ground = Vec::with_capacity(path.len());
+    let mut d = 0.0;
+    for (n, &v) in path.iter().enumerate() {
+        if n > 0 {
+            let a = path[n - 1];
+            d += g.l_xy_m * (((v.i as f64 - a.i as f64).powi(2) + (v.j as f64 - a.j as f64).powi(2)).sqrt());
+        }
+        dist.push(d);
+        alt.push(g.layer_altitude(v.k));
+        ground.push((d, heights[v.j * g.nx + v.i]));
+    }
+    let prof = render_profile(&dist, &alt, &ground, loaded.airspace.ceiling_m, &format!("{}: side profile", loaded.scenario.name))
+        .context("rendering the side profile")?;
+    out.add("path_profile.png", prof);
+    Ok(())
+}
+
+/// The one-screen summary.
+pub fn summary(args: &PlanArgs, o: &PlanOutcome) -> String {
+    let m = &o.metrics;
+    let mut s = String::new();
+    let row = |s: &mut String, k: &str, v: String| {
+        let _ = writeln!(s, "  {k:<28} {v}");
+    };
+    let _ = writeln!(s, "plan ({} planner, {:?} objective)", args.planner.name(), args.objective);
+    row(&mut s, "risk index (Σ C_total)", format!("{:.4}", m.risk_index));
+    row(&mut s, "objective cost", format!("{:.6}", o.result.cost));
+    row(&mut s, "distance", format!("{:.3} km", m.distance_km));
+    row(&mut s, "flight time", format!("{:.0} s ({:.1} min)", m.flight_time_s, m.flight_time_s / 60.0));
+    row(&mut s, "expected fatalities", format!("{:.3e} per flight", m.expected_fatalities));
+    row(&mut s, "voxel risk max / mean", format!("{:.4} / {:.4}", m.max_voxel_risk, m.mean_voxel_risk));
+    row(&mut s, "voxels on path", m.voxels.to_string());
+    if let Some(r) = &o.waypoints {
+        row(&mut s, "waypoints", format!("{} (flown risk index {:.4})", r.waypoints.len(), r.flown_risk));
+    }
+    if let Some(mi) = &o.mission {
+        row(&mut s, "mission items", format!("{} ({:?} frame, ceiling {} m)", mi.items.len(), mi.frame, mi.ceiling_m));
+    }
+    row(&mut s, "voxels expanded", o.result.expanded.to_string());
+    row(&mut s, "planning time", format!("{:.2} ms", o.plan_seconds * 1e3));
+    row(&mut s, "optimal", if o.result.optimal { "yes".into() } else { "no".into() });
+    if !o.files.is_empty() {
+        let _ = writeln!(s, "wrote {} files to {}: {}", o.files.len(), args.out.as_ref().unwrap().display(), o.files.join(", "));
+    }
+    s
+}
