@@ -921,29 +921,54 @@ pub(crate) mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
         #[test]
         fn line_of_sight_never_touches_obstacles_or_exceeds_tolerance(
             nx in 3usize..10, ny in 3usize..10, nz in 1usize..4,
             l_xy in prop::sample::select(vec![30.0, 50.0, 100.0, 37.5]),
             l_z in prop::sample::select(vec![10.0, 30.0, 25.0]),
-            seed in any::<u64>(), density in 0.0f64..0.35, tol_frac in 0.3f64..1.0,
+            seed in any::<u64>(), density in 0.0f64..0.35, tol_frac in prop::sample::select(vec![0.3, 0.6, 0.9, 1.0, 1.0]),
+            zone in prop::option::of((0.0f64..1.0, 0.0f64..1.0, 0.05f64..0.5, 0.05f64..0.5)),
         ) {
             let air = flat_airspace(nx, ny, nz, l_xy, l_z);
             let g = air.grid;
             let mut state = seed | 1;
             let mut rnd = || { state ^= state << 13; state ^= state >> 7; state ^= state << 17; (state >> 11) as f64 / (1u64 << 53) as f64 };
             let mut obstacle: Vec<bool> = (0..g.len()).map(|_| rnd() < density).collect();
+            // An optional full-height no-fly rectangle; the columns it overlaps with positive area
+            // are obstacles, as the risk map makes them (SPEC §3).
+            let mut in_zone = vec![false; g.len()];
+            let zones: Vec<NoFlyZone> = zone.map(|(x, y, w, h)| {
+                let (x0, y0) = (x * g.x_m(), y * g.y_m());
+                let (x1, y1) = ((x0 + w * g.x_m()).min(g.x_m()), (y0 + h * g.y_m()).min(g.y_m()));
+                for idx in 0..g.len() {
+                    let v = g.voxel(idx);
+                    let (cx0, cy0) = (v.i as f64 * l_xy, v.j as f64 * l_xy);
+                    if cx0 < x1 && cx0 + l_xy > x0 && cy0 < y1 && cy0 + l_xy > y0 {
+                        obstacle[idx] = true;
+                        in_zone[idx] = true;
+                    }
+                }
+                NoFlyZone {
+                    name: "z".into(),
+                    area: Polygon::new(geo::LineString::from(vec![(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]), vec![]),
+                    floor_m: None,
+                    ceiling_m: None,
+                }
+            }).into_iter().collect();
             let costs: Vec<f64> = (0..g.len()).map(|_| rnd()).collect();
             let s = Voxel::new(0, 0, 0);
             let t = Voxel::new(nx - 1, ny - 1, nz - 1);
+            if in_zone[g.index(s)] || in_zone[g.index(t)] {
+                return Ok(()); // the zone covers the start or the goal: no legal path
+            }
             obstacle[g.index(s)] = false;
             obstacle[g.index(t)] = false;
             let costs: Vec<f64> = costs.iter().zip(&obstacle).map(|(&c, &o)| if o { f64::INFINITY } else { c }).collect();
             let map = RiskMap::from_raw_costs(g, costs);
             let Some(path) = bfs(&g, &obstacle, s, t) else { return Ok(()) };
             let tol = tol_frac * path_max_risk(&map, &path);
-            let w = simplify(&air, &map, &[], &path, Simplify::LineOfSight { risk_tolerance: tol }, Vertical::AboveGround).unwrap();
+            let w = simplify(&air, &map, &zones, &path, Simplify::LineOfSight { risk_tolerance: tol }, Vertical::AboveGround).unwrap();
             prop_assert_eq!(w[0], s);
             prop_assert_eq!(*w.last().unwrap(), t);
             // Waypoints are a subsequence of the path.
@@ -957,8 +982,13 @@ pub(crate) mod tests {
                     let run = &path[pos(sgm[0])..=pos(sgm[1])];
                     drop_collinear(run).len() == 2
                 };
+                let (pa, pb) = (centroid_point(&air, sgm[0], Vertical::AboveGround), centroid_point(&air, sgm[1], Vertical::AboveGround));
+                prop_assert!(segment_hits_no_fly(&air, &zones, pa, pb, Vertical::AboveGround).is_none(), "segment {} → {} meets the no-fly zone", sgm[0], sgm[1]);
                 for v in &touched {
                     prop_assert!(!map.is_obstacle(*v), "segment {} → {} touches obstacle {}", sgm[0], sgm[1], v);
+                    if tol_frac >= 1.0 - 1e-12 || tol >= path_max_risk(&map, &path) {
+                        prop_assert!(map.cost(*v) <= tol);
+                    }
                     if !is_planner_run {
                         prop_assert!(map.cost(*v) <= tol, "segment {} → {} touches {} with cost {} > {}", sgm[0], sgm[1], v, map.cost(*v), tol);
                     }

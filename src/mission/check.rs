@@ -433,14 +433,12 @@ fn check_with_context(m: &Mission, ctx: &CheckContext, out: &mut Out) {
     let column_of = |e: f64, n: f64| -> Option<(usize, usize)> {
         let (u, v) = ((e / g.l_xy_m).floor(), (n / g.l_xy_m).floor());
         (u >= 0.0 && v >= 0.0 && (u as usize) < g.nx && (v as usize) < g.ny)
-            .then(|| (u as usize, v as usize))
+            .then_some((u as usize, v as usize))
     };
     let z_of = |alt: f64| match frame {
         AltFrame::Relative => m.home.alt_m + alt,
         AltFrame::Amsl | AltFrame::Terrain => alt,
     };
-    // Home's own column, for the takeoff climb.
-    let (he, hn) = air.frame.lonlat_to_local(m.home.lon_deg, m.home.lat_deg);
     let mut prev: Option<SegPoint> = None;
     for (idx, it) in m.items.iter().enumerate().filter(|(_, i)| i.has_position()) {
         let (e, n) = air.frame.lonlat_to_local(it.lon_deg, it.lat_deg);
@@ -490,7 +488,6 @@ fn check_with_context(m: &Mission, ctx: &CheckContext, out: &mut Out) {
                     Vertical::AboveGround => 0.0,
                     Vertical::Amsl => m.home.alt_m,
                 };
-                let _ = (he, hn);
                 vec![(
                     SegPoint {
                         z_m: ground,
