@@ -25,4 +25,6 @@ pub enum Command {
     /// Plan the minimum-risk path; with --out, write the mission (.plan, .waypoints, GeoJSON),
     /// path.json, pictures and the risk map.
     Plan(app::plan::PlanArgs),
+    /// Read a QGroundControl .plan back and check it: structure, ceiling, fence.
+    Check(app::check::CheckArgs),
 }

@@ -2,4 +2,5 @@
 
 mod util;
 
+mod plan;
 mod risk_map;

@@ -1,6 +1,7 @@
 //! Glue between the CLI and the library: the only place that uses `anyhow` and does file I/O
 //! for the pipeline's inputs and outputs.
 
+pub mod check;
 pub mod city_files;
 pub mod io;
 pub mod plan;
@@ -109,5 +110,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::RiskMap(args) => risk_map::run(args),
         Command::Plan(args) => plan::run(args),
+        Command::Check(args) => check::run(args),
     }
 }

@@ -1,0 +1,52 @@
+#!/usr/bin/env python3
+"""End to end: `riskroute plan` on the embedded default scenario (and variants), then the pymavlink
+checker `check_plan.py` on what it wrote. The binary comes from $RISKROUTE_BIN (set by
+sitl_scripts/test.sh), else target/debug/riskroute."""
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+BIN = os.environ.get("RISKROUTE_BIN", os.path.join(ROOT, "target", "debug", "riskroute"))
+CHECK = os.path.join(HERE, "check_plan.py")
+
+
+def run(*args, timeout=120):
+    return subprocess.run(list(args), capture_output=True, text=True, timeout=timeout)
+
+
+class PlanThenCheck(unittest.TestCase):
+    def plan_and_check(self, *flags):
+        with tempfile.TemporaryDirectory() as d:
+            out = os.path.join(d, "out")
+            r = run(BIN, "plan", "--out", out, "--name", "m", *flags)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            c = run(sys.executable, CHECK, os.path.join(out, "m.plan"), os.path.join(out, "m.waypoints"))
+            self.assertEqual(c.returncode, 0, c.stdout + c.stderr)
+            self.assertIn("OK", c.stdout)
+            return c.stdout
+
+    def test_default(self):
+        self.plan_and_check()
+
+    def test_line_of_sight_rtl_amsl_speed(self):
+        self.plan_and_check("--simplify", "line-of-sight", "--end", "rtl", "--frame", "amsl", "--change-speed")
+
+    def test_no_simplification_astar(self):
+        self.plan_and_check("--simplify", "none", "--planner", "astar")
+
+    def test_lower_ceiling_is_enforced_by_the_checker(self):
+        with tempfile.TemporaryDirectory() as d:
+            out = os.path.join(d, "out")
+            r = run(BIN, "plan", "--out", out, "--name", "m")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            c = run(sys.executable, CHECK, os.path.join(out, "m.plan"), os.path.join(out, "m.waypoints"), "--ceiling", "60")
+            self.assertNotEqual(c.returncode, 0)
+            self.assertIn("ceiling", c.stdout + c.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -1,0 +1,156 @@
+//! `riskroute plan` and `riskroute check` end to end.
+
+use crate::util::*;
+
+#[test]
+fn default_plan_writes_a_checked_mission() {
+    let d = Dir::new("plan-default");
+    let out = d.join("out");
+    let stdout = ok(&["plan", "--out", path_str(&out)]);
+    for want in ["risk index", "distance", "expected fatalities", "optimal", "yes"] {
+        assert!(stdout.contains(want), "{want} missing from:\n{stdout}");
+    }
+    for f in [
+        "paper-6km.plan",
+        "paper-6km.waypoints",
+        "paper-6km.geojson",
+        "path.json",
+        "path_top.png",
+        "path_profile.png",
+        "risk.npy",
+        "risk_layer0.png",
+        "city.geojson",
+    ] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("paper-6km.plan")).unwrap()).unwrap();
+    assert_eq!(plan["fileType"], "Plan");
+    assert_eq!(plan["mission"]["items"][0]["command"], 22, "takeoff first");
+    let items = plan["mission"]["items"].as_array().unwrap();
+    assert_eq!(items.last().unwrap()["command"], 21, "land last");
+    let path: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("path.json")).unwrap()).unwrap();
+    assert_eq!(path["path"][0], serde_json::json!([0, 0, 0]));
+    assert_eq!(path["path"].as_array().unwrap().last().unwrap(), &serde_json::json!([59, 59, 3]));
+    assert_eq!(path["optimal"], true);
+    let checked = ok(&["check", path_str(&out.join("paper-6km.plan"))]);
+    assert!(checked.contains("OK"), "{checked}");
+}
+
+#[test]
+fn astar_matches_dijkstra_cost() {
+    let d = Dir::new("plan-astar");
+    let cost = |planner: &str| -> f64 {
+        let out = d.join(planner);
+        ok(&["plan", "--planner", planner, "--out", path_str(&out)]);
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("path.json")).unwrap()).unwrap();
+        v["cost"].as_f64().unwrap()
+    };
+    let (a, b) = (cost("dijkstra"), cost("astar"));
+    assert!((a - b).abs() <= 1e-9 * a.abs(), "{a} vs {b}");
+}
+
+#[test]
+fn distance_objective_tie_rules_bracket_the_risk() {
+    let risk = |tie: &str| -> f64 {
+        let s = ok(&["plan", "--objective", "distance", "--tie", tie]);
+        let line = s.lines().find(|l| l.contains("risk index")).unwrap();
+        line.split_whitespace().last().unwrap().parse().unwrap()
+    };
+    let (lo, hi) = (risk("least-risk"), risk("most-risk"));
+    assert!(lo <= hi, "{lo} > {hi}");
+    let risk_based = {
+        let s = ok(&["plan"]);
+        let line = s.lines().find(|l| l.contains("risk index")).unwrap();
+        line.split_whitespace().last().unwrap().parse::<f64>().unwrap()
+    };
+    assert!(risk_based < lo, "risk-based {risk_based} not below distance-only {lo}");
+}
+
+#[test]
+fn blocked_and_bad_endpoints_fail_cleanly() {
+    let d = Dir::new("plan-bad");
+    // A voxel inside a building: find one from the obstacle mask of the default map.
+    let rm = d.join("rm");
+    ok(&["risk-map", "--out", path_str(&rm)]);
+    let bytes = std::fs::read(rm.join("obstacles.npy")).unwrap();
+    let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let data = &bytes[10 + header_len..];
+    let idx = data.iter().position(|&b| b == 1).expect("some obstacle");
+    let (i, j, k) = (idx % 60, (idx / 60) % 60, idx / 3600);
+    let out = d.join("o");
+    let err = fails(&["plan", "--from", &format!("{i},{j},{k}"), "--out", path_str(&out)], 3);
+    assert!(err.contains("start voxel") && err.contains("obstacle") && err.contains("lat "), "{err}");
+    assert!(!out.exists());
+    let err = fails(&["plan", "--to", "60,0,0"], 2);
+    assert!(err.contains("outside the grid"), "{err}");
+    let err = fails(&["plan", "--to", "1,2"], 2);
+    assert!(err.contains("three integers"), "{err}");
+    let err = fails(&["plan", "--risks", "fatality,weather"], 2);
+    assert!(err.contains("weather"), "{err}");
+    let err = fails(&["plan", "--distance-weight", "NaN"], 2);
+    assert!(err.contains("distance-weight"), "{err}");
+}
+
+#[test]
+fn unreachable_goal_reports_reachable_share() {
+    let d = Dir::new("plan-walled");
+    // A 5×5×1 cost grid with a full wall at i = 2.
+    let (nx, ny, nz) = (5u64, 5u64, 1u64);
+    let mut costs = vec![0.1f64; 25];
+    for j in 0..5 {
+        costs[j * 5 + 2] = f64::INFINITY;
+    }
+    let f = d.join("walled.npy");
+    std::fs::write(&f, riskroute::npy::encode_f64(&[nz, ny, nx], &costs)).unwrap();
+    let err = fails(&["plan", "--cost-grid", path_str(&f)], 3);
+    assert!(err.contains("no obstacle-free path") && err.contains("reachable"), "{err}");
+}
+
+#[test]
+fn cost_grid_input_with_sidecar() {
+    let d = Dir::new("plan-grid");
+    let mut costs = vec![1.0f64; 4 * 6 * 8];
+    costs[(6 + 3) * 8 + 4] = f64::NAN; // an obstacle
+    let f = d.join("g.npy");
+    std::fs::write(&f, riskroute::npy::encode_f64(&[1, 6, 8], &costs[..48])).unwrap();
+    d.write("g.json", r#"{"l_xy_m": 10, "l_z_m": 5}"#);
+    let out = d.join("o");
+    let s = ok(&["plan", "--cost-grid", path_str(&f), "--out", path_str(&out)]);
+    assert!(s.contains("optimal"), "{s}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("path.json")).unwrap()).unwrap();
+    assert_eq!(v["path"].as_array().unwrap().last().unwrap(), &serde_json::json!([7, 5, 0]));
+    // Diagonal moves of 10 m cells: 5 diagonals + 2 straight = 5·√200 + 20 m.
+    let km = v["metrics"]["distance_km"].as_f64().unwrap();
+    assert!((km * 1000.0 - (5.0 * 200f64.sqrt() + 20.0)).abs() < 1e-9, "{km}");
+    d.write("bad.npy", "garbage");
+    let err = fails(&["plan", "--cost-grid", path_str(&d.join("bad.npy"))], 2);
+    assert!(err.contains("bad.npy"), "{err}");
+    let neg = d.join("neg.npy");
+    std::fs::write(&neg, riskroute::npy::encode_f64(&[1, 1, 2], &[1.0, -1.0])).unwrap();
+    let err = fails(&["plan", "--cost-grid", path_str(&neg)], 2);
+    assert!(err.contains("negative"), "{err}");
+}
+
+#[test]
+fn check_refuses_broken_plans() {
+    let d = Dir::new("check-bad");
+    let out = d.join("out");
+    ok(&["plan", "--out", path_str(&out)]);
+    let text = std::fs::read_to_string(out.join("paper-6km.plan")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["mission"]["items"][5]["params"][6] = serde_json::json!(131.0);
+    v["mission"]["items"][5]["Altitude"] = serde_json::json!(131.0);
+    let high = d.write("high.plan", &serde_json::to_string(&v).unwrap());
+    let err = fails(&["check", path_str(&high)], 4);
+    assert!(err.contains("item 6") && err.contains("ceiling"), "{err}");
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v.as_object_mut().unwrap().remove("geoFence");
+    let nofence = d.write("nofence.plan", &serde_json::to_string(&v).unwrap());
+    let err = fails(&["check", path_str(&nofence)], 2);
+    assert!(err.contains("geoFence"), "{err}");
+    let junk = d.write("junk.plan", "{not json");
+    fails(&["check", path_str(&junk)], 2);
+}
