@@ -2,5 +2,6 @@
 
 mod util;
 
+mod inputs;
 mod plan;
 mod risk_map;

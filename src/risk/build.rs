@@ -697,4 +697,88 @@ mod tests {
         assert!(m.fatality[3 * c] > m.fatality[0]);
         assert!(m.noise[0] > 0.0 && m.noise[c] == 0.0);
     }
+
+    mod props {
+        use super::*;
+        use geo::{Area, BooleanOps};
+        use proptest::prelude::*;
+
+        fn poly_strategy() -> impl Strategy<Value = Polygon<f64>> {
+            // Triangles and quadrilaterals anywhere around a 600 m grid, some thin, some tiny.
+            prop::collection::vec((-100.0f64..700.0, -100.0f64..700.0), 3..5).prop_filter_map(
+                "degenerate",
+                |pts| {
+                    let mut ring: Vec<(f64, f64)> = pts.clone();
+                    ring.push(pts[0]);
+                    let p = Polygon::new(LineString::from(ring), vec![]);
+                    (p.unsigned_area() > 1.0).then_some(p)
+                },
+            )
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(48))]
+            /// Obstacles are exactly the voxels whose column square meets a footprint with positive
+            /// area (checked by polygon clipping) below the building's top, or a no-fly zone's box.
+            #[test]
+            fn obstacles_exactly_where_buildings_and_zones_are(
+                polys in prop::collection::vec((poly_strategy(), 1.0f64..110.0), 0..6),
+                zone in prop::option::of((poly_strategy(), 0.0f64..60.0, 30.0f64..150.0)),
+            ) {
+                let g = GridSpec::from_extent(600.0, 600.0, 100.0, 30.0, 120.0, 64).unwrap();
+                let mut city = empty_city();
+                for (p, h) in &polys {
+                    city.buildings.push(Building { footprint: MultiPolygon(vec![p.clone()]), height_m: *h });
+                }
+                if let Some((p, f, c)) = &zone {
+                    city.no_fly.push(NoFlyZone { name: "z".into(), area: p.clone(), floor_m: Some(*f), ceiling_m: Some(f + c) });
+                }
+                let obs = obstacles(&g, &city, 0.0);
+                for idx in 0..g.len() {
+                    let v = g.voxel(idx);
+                    let (x0, y0) = (v.i as f64 * 100.0, v.j as f64 * 100.0);
+                    let cell = Rect::new((x0, y0), (x0 + 100.0, y0 + 100.0)).to_polygon();
+                    let meets = |p: &Polygon<f64>| p.intersection(&cell).unsigned_area() > 1e-6;
+                    let bottom = g.layer_bottom(v.k);
+                    let by_building = polys.iter().any(|(p, h)| meets(p) && *h > bottom);
+                    let by_zone = zone.as_ref().is_some_and(|(p, f, c)| {
+                        meets(p) && (f + c).min(bottom + 30.0) - f.max(bottom) > 0.0
+                    });
+                    // Clipping areas below 1e-6 m² are numerically ambiguous; skip those cells.
+                    let ambiguous = polys.iter().map(|(p, _)| p).chain(zone.iter().map(|z| &z.0)).any(|p| {
+                        let a = p.intersection(&cell).unsigned_area();
+                        a > 0.0 && a <= 1e-6
+                    });
+                    if !ambiguous {
+                        prop_assert_eq!(obs[idx], by_building || by_zone, "voxel {}", v);
+                    }
+                }
+            }
+
+            /// Off obstacles every cost is finite and ≥ 0 (total in [0, 1] for weights summing to 1).
+            #[test]
+            fn costs_finite_and_non_negative(seed in 0u64..500, nb in 0usize..200, na in 0usize..10) {
+                let g = GridSpec::from_extent(1500.0, 1500.0, 100.0, 30.0, 120.0, 64).unwrap();
+                let p = crate::city::synthetic::SyntheticParams { seed, buildings: nb, amenities: na, amenity_centres: 2, ..Default::default() };
+                let city = crate::city::synthetic::generate(&g, &p, &[(0, 0)]);
+                let airspace = Airspace {
+                    grid: g,
+                    frame: crate::geo::GeoFrame::new(crate::geo::LatLonAlt { lat_deg: 1.27, lon_deg: 103.8, alt_m: 0.0 }),
+                    ceiling_m: 120.0,
+                    terrain: None,
+                };
+                let m = build_risk_map(&airspace, &city, &RiskParams::default());
+                for idx in 0..g.len() {
+                    if m.obstacle[idx] {
+                        prop_assert!(m.total[idx].is_infinite());
+                    } else {
+                        for v in [m.total[idx], m.fatality[idx], m.property[idx], m.noise[idx]] {
+                            prop_assert!(v.is_finite() && v >= 0.0);
+                        }
+                        prop_assert!(m.total[idx] <= 1.0 + 1e-12);
+                    }
+                }
+            }
+        }
+    }
 }
