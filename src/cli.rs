@@ -22,4 +22,8 @@ pub struct Cli {
 pub enum Command {
     /// Build the 3D risk map of a scenario and write it (npy, json, geojson, PNG) into --out.
     RiskMap(app::risk_map::RiskMapArgs),
+    /// Upload a mission (and optionally fence/rally) over MAVLink and verify it by read-back.
+    Upload(app::upload::UploadArgs),
+    /// Download mission, fence and rally from a vehicle into a JSON Mission.
+    Download(app::upload::DownloadArgs),
 }

@@ -9,6 +9,7 @@ pub mod airspace;
 pub mod city;
 pub mod geo;
 pub mod grid;
+pub mod link;
 pub mod mission;
 pub mod npy;
 pub mod planner;

@@ -5,6 +5,7 @@ pub mod city_files;
 pub mod io;
 pub mod risk_map;
 pub mod scenario_input;
+pub mod upload;
 
 use crate::cli::{Cli, Command};
 
@@ -14,7 +15,13 @@ pub const EXIT_CODES_HELP: &str = "Exit codes:
   1   internal error (a bug: please report it)
   2   bad input: scenario, file, flag or value (the message names it)
   3   no plan: start/goal blocked or unreachable
-  4   safety refusal: the mission would break the ceiling, a fence or an obstacle";
+  4   safety refusal: the mission would break the ceiling, a fence or an obstacle
+  10  upload/download: no HEARTBEAT from the vehicle within --heartbeat-timeout-ms
+  11  upload/download: timeout, the vehicle stopped answering after --retries re-sends
+  12  upload/download: the vehicle refused (NACK); its MAV_MISSION_RESULT name is printed
+  13  upload: verification failed, read-back differs (first differing item printed)
+  14  upload/download: protocol error by the vehicle (e.g. ACCEPTED before the last item)
+  15  upload/download: I/O error (socket, a send that sent nothing)";
 
 /// Classes of failure, each with its exit code.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -83,6 +90,9 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
         if let Some(c) = cause.downcast_ref::<Classified>() {
             return c.class.code();
         }
+        if let Some(e) = cause.downcast_ref::<riskroute::link::LinkError>() {
+            return e.exit_code();
+        }
     }
     1
 }
@@ -107,5 +117,7 @@ pub fn init_logging(verbose: u8) {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::RiskMap(args) => risk_map::run(args),
+        Command::Upload(args) => upload::run_upload(args),
+        Command::Download(args) => upload::run_download(args),
     }
 }

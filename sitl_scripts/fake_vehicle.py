@@ -1,0 +1,354 @@
+#!/usr/bin/env python3
+"""A pymavlink fake vehicle for testing `riskroute upload` on loopback.
+
+MAVLink 2 only. Emulates the vehicle side of the mission protocol (mission, fence, rally:
+upload, download, clear) with ArduPilot or PX4 conventions:
+
+  ArduPilot  requests items with the legacy MISSION_REQUEST (40); seq 0 is home and is replaced
+             by the vehicle's own home on read-back; read-back uses the non-INT frames
+             (6->3, 5->0, 11->10) and altitudes truncated to whole centimetres; a wrong seq gets
+             ACK INVALID_SEQUENCE and the upload goes on; 8 s without an item cancels
+             (ACK OPERATION_CANCELLED); more than --max-items gets NO_SPACE.
+  PX4        requests with MISSION_REQUEST_INT; no home item; a wrong seq is ignored; 5 s without
+             an item drops the transfer; a duplicate last item after completion is re-ACKed.
+
+Fault injection (seeded with --seed): --drop-in/--drop-out percent, --duplicate percent (outgoing
+sent twice), --reorder percent (an outgoing message is held back and sent after the next one, or
+after 50 ms), --delay-ms (every outgoing message), --silent (heartbeats only, never answers the
+mission protocol), --no-heartbeat, --nack RESULT --nack-at SEQ (-1 = answer the COUNT),
+--require-signing KEYFILE (64 hex chars or a passphrase hashed with SHA-256, like MAVProxy),
+--corrupt-readback SEQ (read-back of mission item SEQ differs, to test verification).
+
+Every accepted upload (and clear) is written to --store FILE.json as
+{"autopilot": ..., "mission": [items], "fence": [...], "rally": [...]} with the items exactly as
+received (x/y in degE7). The process exits by itself after --lifetime seconds. When bound it
+prints "READY <port>" on stdout (use --listen 127.0.0.1:0 for a free port).
+"""
+import argparse
+import hashlib
+import json
+import math
+import os
+import random
+import sys
+import time
+
+os.environ["MAVLINK20"] = "1"
+from pymavlink import mavutil  # noqa: E402
+
+mavlink = mavutil.mavlink
+
+TYPES = {0: "mission", 1: "fence", 2: "rally"}
+NON_INT = {5: 0, 6: 3, 11: 10}
+RESULTS = {
+    "ACCEPTED": 0, "ERROR": 1, "UNSUPPORTED_FRAME": 2, "UNSUPPORTED": 3, "NO_SPACE": 4,
+    "INVALID": 5, "INVALID_PARAM1": 6, "INVALID_PARAM2": 7, "INVALID_PARAM3": 8,
+    "INVALID_PARAM4": 9, "INVALID_PARAM5_X": 10, "INVALID_PARAM6_Y": 11, "INVALID_PARAM7": 12,
+    "INVALID_SEQUENCE": 13, "DENIED": 14, "OPERATION_CANCELLED": 15,
+}
+
+
+def load_key(path):
+    text = open(path).read().strip()
+    if len(text) == 64 and all(c in "0123456789abcdefABCDEF" for c in text):
+        return bytes.fromhex(text)
+    return hashlib.sha256(text.encode()).digest()
+
+
+class Vehicle:
+    def __init__(self, a):
+        self.a = a
+        self.ap = a.autopilot == "ardupilot"
+        self.rng = random.Random(a.seed)
+        if a.listen:
+            addr = "udpin:" + a.listen
+        else:
+            addr = a.connect
+        self.conn = mavutil.mavlink_connection(
+            addr, source_system=a.sysid, source_component=a.compid, dialect="common")
+        self.conn.mav.robust_parsing = True
+        if a.require_signing:
+            self.conn.setup_signing(load_key(a.require_signing), sign_outgoing=True,
+                                    allow_unsigned_callback=None, link_id=0)
+        self.resend = (a.resend_ms if a.resend_ms is not None else (1000 if self.ap else 250)) / 1000.0
+        self.stored = {0: [], 1: [], 2: []}
+        self.rx = None  # dict(type, count, items, partner, last_req, last_progress)
+        self.last_done = None
+        self.out = []  # (release_time, msg)
+        self.held = None  # (held_since, msg) for reordering
+        self.home = (473977000, 85456000, 490.0)
+        self.stats = {"in": 0, "dropped_in": 0, "out": 0, "dropped_out": 0, "bad": 0}
+
+    # ---- output with faults ----
+    def send(self, msg):
+        a = self.a
+        copies = 2 if self.rng.uniform(0, 100) < a.duplicate else 1
+        for _ in range(copies):
+            if self.rng.uniform(0, 100) < a.drop_out:
+                self.stats["dropped_out"] += 1
+                continue
+            self.out.append((time.monotonic() + a.delay_ms / 1000.0, msg))
+
+    def flush(self):
+        now = time.monotonic()
+        due = [m for (t, m) in self.out if t <= now]
+        self.out = [(t, m) for (t, m) in self.out if t > now]
+        for m in due:
+            if self.held is None and self.rng.uniform(0, 100) < self.a.reorder:
+                self.held = (now, m)
+                continue
+            self._write(m)
+            if self.held is not None:
+                self._write(self.held[1])
+                self.held = None
+        if self.held is not None and now - self.held[0] > 0.05:
+            self._write(self.held[1])
+            self.held = None
+
+    def _write(self, m):
+        self.stats["out"] += 1
+        try:
+            self.conn.mav.send(m)
+        except OSError:
+            pass  # no peer yet (udpin before the first packet)
+
+    # ---- helpers ----
+    def ack(self, to, mtype, result):
+        self.send(mavlink.MAVLink_mission_ack_message(to[0], to[1], result, mtype))
+
+    def request(self, to, mtype, seq):
+        if self.ap:
+            self.send(mavlink.MAVLink_mission_request_message(to[0], to[1], seq, mtype))
+        else:
+            self.send(mavlink.MAVLink_mission_request_int_message(to[0], to[1], seq, mtype))
+
+    def save(self):
+        if not self.a.store:
+            return
+        doc = {"autopilot": self.a.autopilot}
+        for t, name in TYPES.items():
+            doc[name] = self.stored[t]
+        tmp = self.a.store + ".tmp"
+        with open(tmp, "w") as f:
+            json.dump(doc, f, indent=1)
+        os.replace(tmp, self.a.store)
+
+    def readback(self, mtype, it):
+        r = dict(it)
+        if self.ap:
+            if mtype == 0 and r["seq"] == 0:
+                r["x"], r["y"], r["z"] = self.home
+            r["frame"] = NON_INT.get(r["frame"], r["frame"])
+            r["z"] = math.trunc(r["z"] * 100.0) / 100.0
+            r["autocontinue"] = 1
+        if mtype == 0 and r["seq"] == self.a.corrupt_readback:
+            r["y"] += 1
+        return r
+
+    # ---- protocol ----
+    def on_count(self, src, m):
+        mtype = m.mission_type
+        if self.rx and self.rx["partner"] != src:
+            self.ack(src, mtype, 14 if self.ap else 1)
+            return
+        if self.a.nack and self.a.nack_at < 0:
+            self.ack(src, mtype, RESULTS[self.a.nack])
+            return
+        if m.count > self.a.max_items:
+            self.rx = None
+            self.ack(src, mtype, 4)
+            return
+        if m.count == 0:
+            self.rx = None
+            self.stored[mtype] = []
+            self.save()
+            self.ack(src, mtype, 0)
+            return
+        now = time.monotonic()
+        self.last_done = None
+        self.rx = dict(type=mtype, count=m.count, items=[], partner=src, last_req=now,
+                       last_progress=now)
+        self.request(src, mtype, 0)
+
+    def on_item(self, src, m, is_int):
+        mtype = m.mission_type
+        if is_int:
+            x, y = m.x, m.y
+        elif m.frame in (0, 3, 5, 6, 10, 11):
+            x, y = int(round(m.x * 1e7)), int(round(m.y * 1e7))
+        else:
+            x, y = int(m.x), int(m.y)
+        it = dict(seq=m.seq, frame=m.frame, command=m.command, current=m.current,
+                  autocontinue=m.autocontinue,
+                  params=[m.param1, m.param2, m.param3, m.param4], x=x, y=y, z=m.z)
+        rx = self.rx
+        if rx is None:
+            ld = self.last_done
+            if ld and ld[0] == mtype and m.seq + 1 == ld[1] and ld[2] == src:
+                self.ack(src, mtype, 0)
+            return
+        if rx["type"] != mtype or rx["partner"] != src:
+            return
+        expected = len(rx["items"])
+        if m.seq != expected:
+            if self.ap:
+                self.ack(src, mtype, 13)
+            return
+        if self.a.nack and self.a.nack_at == m.seq:
+            self.rx = None
+            self.ack(src, mtype, RESULTS[self.a.nack])
+            return
+        rx["items"].append(it)
+        now = time.monotonic()
+        rx["last_progress"] = rx["last_req"] = now
+        if len(rx["items"]) == rx["count"]:
+            self.stored[mtype] = rx["items"]
+            self.rx = None
+            self.last_done = (mtype, m.seq + 1, src)
+            self.save()
+            self.ack(src, mtype, 0)
+            return
+        self.request(src, mtype, len(rx["items"]))
+
+    def on_request(self, src, m, is_int):
+        mtype = m.mission_type
+        items = self.stored.get(mtype, [])
+        if m.seq >= len(items):
+            self.ack(src, mtype, 13)
+            return
+        r = self.readback(mtype, items[m.seq])
+        p = r["params"]
+        if is_int:
+            self.send(mavlink.MAVLink_mission_item_int_message(
+                src[0], src[1], r["seq"], r["frame"], r["command"], r["current"],
+                r["autocontinue"], p[0], p[1], p[2], p[3], r["x"], r["y"], r["z"], mtype))
+        else:
+            self.send(mavlink.MAVLink_mission_item_message(
+                src[0], src[1], r["seq"], r["frame"], r["command"], r["current"],
+                r["autocontinue"], p[0], p[1], p[2], p[3], r["x"] / 1e7, r["y"] / 1e7, r["z"],
+                mtype))
+
+    def handle(self, m):
+        t = m.get_type()
+        if t == "BAD_DATA":
+            self.stats["bad"] += 1
+            return
+        self.stats["in"] += 1
+        if self.rng.uniform(0, 100) < self.a.drop_in:
+            self.stats["dropped_in"] += 1
+            return
+        src = (m.get_srcSystem(), m.get_srcComponent())
+        if t == "COMMAND_LONG" and m.target_system == self.a.sysid:
+            if m.command == 520 or (m.command == 512 and int(m.param1) == 148):
+                self.send(mavlink.MAVLink_command_ack_message(m.command, 0))
+                caps = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+                        | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+                        | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+                        | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+                self.send(mavlink.MAVLink_autopilot_version_message(
+                    caps, 0x04050000, 0, 0, 0, b"\0" * 8, b"\0" * 8, b"\0" * 8, 0, 0, 1))
+            return
+        if self.a.silent:
+            return
+        if not t.startswith("MISSION_") or getattr(m, "target_system", self.a.sysid) not in (0, self.a.sysid):
+            return
+        if t == "MISSION_COUNT":
+            self.on_count(src, m)
+        elif t == "MISSION_ITEM_INT":
+            self.on_item(src, m, True)
+        elif t == "MISSION_ITEM":
+            self.on_item(src, m, False)
+        elif t == "MISSION_REQUEST_LIST":
+            n = len(self.stored.get(m.mission_type, []))
+            self.send(mavlink.MAVLink_mission_count_message(src[0], src[1], n, m.mission_type))
+        elif t == "MISSION_REQUEST_INT":
+            self.on_request(src, m, True)
+        elif t == "MISSION_REQUEST":
+            self.on_request(src, m, False)
+        elif t == "MISSION_CLEAR_ALL":
+            if m.mission_type == 255:
+                self.stored = {0: [], 1: [], 2: []}
+            else:
+                self.stored[m.mission_type] = []
+            self.save()
+            self.ack(src, m.mission_type, 0)
+        elif t == "MISSION_ACK":
+            if m.type == 15:
+                self.rx = None
+
+    def timers(self):
+        rx = self.rx
+        if rx is None:
+            return
+        now = time.monotonic()
+        limit = 8.0 if self.ap else 5.0
+        if now - rx["last_progress"] >= limit:
+            self.rx = None
+            if self.ap:
+                self.ack(rx["partner"], rx["type"], 15)
+            return
+        if now - rx["last_req"] >= self.resend:
+            rx["last_req"] = now
+            self.request(rx["partner"], rx["type"], len(rx["items"]))
+
+    def run(self):
+        a = self.a
+        if a.listen:
+            port = self.conn.port.getsockname()[1]
+            print("READY %d" % port, flush=True)
+        else:
+            print("READY", flush=True)
+        end = time.monotonic() + a.lifetime
+        next_hb = 0.0
+        autopilot = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA if self.ap else mavlink.MAV_AUTOPILOT_PX4
+        while time.monotonic() < end:
+            now = time.monotonic()
+            if now >= next_hb and not a.no_heartbeat:
+                next_hb = now + 1.0
+                # heartbeats bypass the fault injection so that the GCS can find us
+                self._write(mavlink.MAVLink_heartbeat_message(
+                    mavlink.MAV_TYPE_QUADROTOR, autopilot, 0, 0, mavlink.MAV_STATE_STANDBY, 3))
+            m = self.conn.recv_match(blocking=True, timeout=0.002)
+            while m is not None:
+                self.handle(m)
+                m = self.conn.recv_match(blocking=False)
+            self.timers()
+            self.flush()
+        self.flush()
+        sys.stderr.write("fake_vehicle: %s\n" % json.dumps(self.stats))
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--listen", help="HOST:PORT to bind (udpin); port 0 picks a free one")
+    g.add_argument("--connect", help="pymavlink address, e.g. udpout:127.0.0.1:14550")
+    p.add_argument("--autopilot", choices=["ardupilot", "px4"], default="ardupilot")
+    p.add_argument("--sysid", type=int, default=1)
+    p.add_argument("--compid", type=int, default=1)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--drop-in", type=float, default=0.0, help="percent of incoming dropped")
+    p.add_argument("--drop-out", type=float, default=0.0, help="percent of outgoing dropped")
+    p.add_argument("--duplicate", type=float, default=0.0, help="percent of outgoing sent twice")
+    p.add_argument("--reorder", type=float, default=0.0, help="percent of outgoing held back")
+    p.add_argument("--delay-ms", type=float, default=0.0)
+    p.add_argument("--resend-ms", type=float, default=None,
+                   help="re-request period (default ArduPilot 1000, PX4 250)")
+    p.add_argument("--silent", action="store_true")
+    p.add_argument("--no-heartbeat", action="store_true")
+    p.add_argument("--nack", choices=sorted(RESULTS), default=None)
+    p.add_argument("--nack-at", type=int, default=-1)
+    p.add_argument("--require-signing", metavar="KEYFILE")
+    p.add_argument("--max-items", type=int, default=700)
+    p.add_argument("--corrupt-readback", type=int, default=-1, metavar="SEQ",
+                   help="report mission item SEQ with its longitude off by 1e-7 deg")
+    p.add_argument("--store", metavar="FILE.json")
+    p.add_argument("--lifetime", type=float, default=60.0)
+    a = p.parse_args()
+    if a.lifetime <= 0 or a.lifetime > 3600:
+        p.error("--lifetime must be in (0, 3600]")
+    Vehicle(a).run()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,186 @@
+#!/usr/bin/env python3
+"""End-to-end tests of `riskroute upload`/`download` against fake_vehicle.py on loopback.
+
+    python3 -m venv /tmp/venv-link && /tmp/venv-link/bin/pip install -r sitl_scripts/requirements-link.txt
+    cargo build
+    RISKROUTE_BIN=target/debug/riskroute /tmp/venv-link/bin/python -m unittest sitl_scripts/test_upload.py -v
+
+Every test binds 127.0.0.1 on a free port, is bounded in time, and kills its vehicle process.
+"""
+import json
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import upload_roundtrip as rt  # noqa: E402
+
+BIN = rt.find_bin()
+FAST = ["--timeout-ms", "300", "--item-timeout-ms", "60", "--heartbeat-timeout-ms", "3000"]
+
+
+def free_udp_port():
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+@unittest.skipUnless(os.path.exists(BIN), "riskroute binary not built (cargo build)")
+class UploadE2E(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="rr-e2e-")
+
+    def roundtrip_ok(self, autopilot, vehicle_args=(), riskroute_args=(), n=20, fence=True, rally=True):
+        m = rt.sample_mission(n)
+        rc, out, err, dt, stored, diffs = rt.roundtrip(
+            BIN, m, autopilot, vehicle_args, riskroute_args, fence, rally, workdir=self.tmp)
+        self.assertEqual(rc, 0, "exit %d\n%s\n%s" % (rc, out, err))
+        self.assertEqual(diffs, [])
+        self.assertIn("verified", out)
+        return dt
+
+    def test_lossless_both_autopilots(self):
+        for ap in ("ardupilot", "px4"):
+            with self.subTest(ap=ap):
+                self.roundtrip_ok(ap, n=50)
+
+    def test_lossy_10_percent_with_duplicates_and_reordering(self):
+        for ap in ("ardupilot", "px4"):
+            for seed in (1, 2):
+                with self.subTest(ap=ap, seed=seed):
+                    self.roundtrip_ok(
+                        ap,
+                        ["--seed", str(seed), "--drop-in", "10", "--drop-out", "10",
+                         "--duplicate", "10", "--reorder", "10", "--resend-ms", "150"],
+                        FAST + ["--retries", "10"])
+
+    def test_lossy_30_percent_with_duplicates_and_reordering(self):
+        for ap in ("ardupilot", "px4"):
+            for seed in (3, 4):
+                with self.subTest(ap=ap, seed=seed):
+                    self.roundtrip_ok(
+                        ap,
+                        ["--seed", str(seed), "--drop-in", "30", "--drop-out", "30",
+                         "--duplicate", "10", "--reorder", "10", "--resend-ms", "150"],
+                        FAST + ["--retries", "25"], n=15)
+
+    def test_silent_vehicle_times_out_within_bound(self):
+        # Bound: heartbeat (<= 1 s) + (retries + 1) * timeout_ms = 1 + 3 * 0.3 s.
+        m = rt.sample_mission(5)
+        rc, out, err, dt, _, _ = rt.roundtrip(
+            BIN, m, "px4", ["--silent"], ["--timeout-ms", "300", "--retries", "2"], workdir=self.tmp)
+        self.assertEqual(rc, 11, err)
+        self.assertLess(dt, 1.0 + 0.9 + 1.5)
+        self.assertIn("timeout", err)
+
+    def test_no_heartbeat(self):
+        m = rt.sample_mission(5)
+        rc, out, err, dt, _, _ = rt.roundtrip(
+            BIN, m, "px4", ["--no-heartbeat"], ["--heartbeat-timeout-ms", "800"], workdir=self.tmp)
+        self.assertEqual(rc, 10, err)
+        self.assertLess(dt, 0.8 + 1.5)
+        self.assertIn("HEARTBEAT", err)
+
+    def test_nack_exits_with_its_name(self):
+        cases = [("NO_SPACE", "-1"), ("UNSUPPORTED_FRAME", "3"), ("DENIED", "0")]
+        for name, at in cases:
+            with self.subTest(nack=name):
+                rc, out, err, _, _, _ = rt.roundtrip(
+                    BIN, rt.sample_mission(8), "px4", ["--nack", name, "--nack-at", at], FAST,
+                    workdir=self.tmp)
+                self.assertEqual(rc, 12, err)
+                self.assertIn("MAV_MISSION_" + name, err)
+                self.assertEqual(len(err.strip().splitlines()), 1, err)
+
+    def test_too_many_items_is_no_space(self):
+        rc, out, err, _, _, _ = rt.roundtrip(
+            BIN, rt.sample_mission(30), "ardupilot", ["--max-items", "10"], FAST, workdir=self.tmp)
+        self.assertEqual(rc, 12, err)
+        self.assertIn("NO_SPACE", err)
+
+    def test_verification_mismatch(self):
+        rc, out, err, _, _, _ = rt.roundtrip(
+            BIN, rt.sample_mission(8), "px4", ["--corrupt-readback", "4"], FAST, workdir=self.tmp)
+        self.assertEqual(rc, 13, err)
+        self.assertIn("item 4", err)
+
+    def test_terrain_frame_refused_for_px4(self):
+        rc, out, err, _, _, _ = rt.roundtrip(
+            BIN, rt.sample_mission(5, frame=10), "px4", [], FAST, workdir=self.tmp)
+        self.assertEqual(rc, 2, err)
+        self.assertIn("PX4", err)
+        # ... and accepted by ArduPilot (frame 11 on the wire, 10 on read-back).
+        rc, out, err, _, stored, diffs = rt.roundtrip(
+            BIN, rt.sample_mission(5, frame=10), "ardupilot", [], FAST, workdir=self.tmp)
+        self.assertEqual((rc, diffs), (0, []), err)
+
+    def test_signing(self):
+        key = os.path.join(self.tmp, "key.txt")
+        with open(key, "w") as f:
+            f.write("correct horse battery staple\n")
+        wrong = os.path.join(self.tmp, "wrong.txt")
+        with open(wrong, "w") as f:
+            f.write("00" * 32 + "\n")
+        m = rt.sample_mission(10)
+        rc, out, err, _, stored, diffs = rt.roundtrip(
+            BIN, m, "ardupilot", ["--require-signing", key], FAST + ["--signing-key", key],
+            fence=True, rally=True, workdir=self.tmp)
+        self.assertEqual((rc, diffs), (0, []), err)
+        # Unsigned GCS: the vehicle drops everything we send.
+        rc, out, err, _, _, _ = rt.roundtrip(
+            BIN, m, "ardupilot", ["--require-signing", key], FAST + ["--retries", "1"],
+            workdir=self.tmp)
+        self.assertEqual(rc, 11, err)
+        # Wrong key: we reject the vehicle's heartbeats.
+        rc, out, err, _, _, _ = rt.roundtrip(
+            BIN, m, "ardupilot", ["--require-signing", key],
+            ["--signing-key", wrong, "--heartbeat-timeout-ms", "1500"], workdir=self.tmp)
+        self.assertEqual(rc, 10, err)
+
+    def test_udpin_and_download(self):
+        port = free_udp_port()
+        mj = os.path.join(self.tmp, "m.json")
+        out_json = os.path.join(self.tmp, "back.json")
+        m = rt.sample_mission(12)
+        with open(mj, "w") as f:
+            json.dump(m, f)
+        with rt.FakeVehicle(["--autopilot", "px4"], listen=False,
+                            connect="udpout:127.0.0.1:%d" % port):
+            rc, out, err, _ = rt.run_riskroute(
+                BIN, ["upload", "--connect", "udpin:127.0.0.1:%d" % port, "--mission-json", mj,
+                      "--fence", "--rally", "--clear"] + FAST)
+            self.assertEqual(rc, 0, err)
+            rc, out, err, _ = rt.run_riskroute(
+                BIN, ["download", "--connect", "udpin:127.0.0.1:%d" % port, "--out", out_json] + FAST)
+            self.assertEqual(rc, 0, err)
+        with open(out_json) as f:
+            back = json.load(f)
+        self.assertEqual(len(back["items"]), len(m["items"]))
+        self.assertEqual(len(back["fence"]), 2)
+        self.assertEqual(len(back["rally"]), 1)
+        for a, b in zip(back["items"], m["items"]):
+            self.assertEqual(a["command"], b["command"])
+            self.assertAlmostEqual(a["lat_deg"], b["lat_deg"], places=7)
+            self.assertAlmostEqual(a["alt_m"], b["alt_m"], places=2)
+
+    def test_bad_input_exits_2_without_io(self):
+        bad = os.path.join(self.tmp, "bad.json")
+        m = rt.sample_mission(5)
+        m["items"][2]["alt_m"] = 500.0  # above the ceiling
+        with open(bad, "w") as f:
+            json.dump(m, f)
+        t0 = time.monotonic()
+        rc, out, err, _ = rt.run_riskroute(BIN, ["upload", "--connect", "udpout:127.0.0.1:9", "--mission-json", bad])
+        self.assertEqual(rc, 2, err)
+        self.assertIn("ceiling", err)
+        self.assertLess(time.monotonic() - t0, 2.0)
+
+
+if __name__ == "__main__":
+    unittest.main()

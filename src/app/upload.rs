@@ -1,0 +1,296 @@
+//! CLI glue for `riskroute upload` and `riskroute download` (SPEC §9). All protocol work is in
+//! `riskroute::link`; this file reads inputs, builds the tokio runtime, draws the progress bar and
+//! prints the final line.
+
+use anyhow::Context;
+use clap::{ArgGroup, Args};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use riskroute::link::driver::{Link, LinkConfig};
+use riskroute::link::proto::{self, ItemInt, MissionType};
+use riskroute::link::transfer::RetryPolicy;
+use riskroute::link::{load_signing_key, LinkError};
+use riskroute::mission::Mission;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+/// Exit codes, shown in `--help` (mapping in [`LinkError::exit_code`]).
+pub const EXIT_CODES_HELP: &str = "\
+Exit codes:
+   0  success (uploaded and verified, unless --no-verify)
+   1  other error (e.g. cannot write the output file)
+   2  bad input (mission, flags, key file); nothing was sent
+  10  no HEARTBEAT from the vehicle within --heartbeat-timeout-ms
+  11  timeout: the vehicle stopped answering after --retries re-sends
+  12  the vehicle refused (NACK); its MAV_MISSION_RESULT name is printed
+  13  verification failed: read-back differs (first differing item printed)
+  14  protocol error by the vehicle (e.g. ACCEPTED before the last item)
+  15  I/O error (socket, send that sent nothing)";
+
+/// Connection flags shared by upload and download.
+#[derive(Args, Debug, Clone)]
+pub struct LinkArgs {
+    /// MAVLink address: udpin:HOST:PORT (listen), udpout:HOST:PORT (send to), tcpout:HOST:PORT,
+    /// tcpin:HOST:PORT.
+    #[arg(long, value_name = "ADDR")]
+    pub connect: String,
+    /// Vehicle system id (default: the first autopilot HEARTBEAT).
+    #[arg(long, value_name = "N")]
+    pub target_system: Option<u8>,
+    /// Vehicle component id (default: from that HEARTBEAT).
+    #[arg(long, value_name = "N")]
+    pub target_component: Option<u8>,
+    /// MAVLink 2 signing key file: 64 hex characters (the 32-byte secret) or a passphrase,
+    /// hashed with SHA-256 like MAVProxy's `signing setup`. Signs everything sent and accepts
+    /// only correctly signed messages.
+    #[arg(long, value_name = "FILE")]
+    pub signing_key: Option<PathBuf>,
+    /// Timeout for MISSION_COUNT / REQUEST_LIST / CLEAR_ALL, ms.
+    #[arg(long, default_value_t = 1500, value_name = "MS")]
+    pub timeout_ms: u64,
+    /// Timeout per mission item, ms.
+    #[arg(long, default_value_t = 250, value_name = "MS")]
+    pub item_timeout_ms: u64,
+    /// Re-sends of one message before giving up (raise on very lossy links).
+    #[arg(long, default_value_t = 5, value_name = "N")]
+    pub retries: u32,
+    /// How long to wait for the vehicle's HEARTBEAT, ms.
+    #[arg(long, default_value_t = 5000, value_name = "MS")]
+    pub heartbeat_timeout_ms: u64,
+}
+
+impl LinkArgs {
+    fn config(&self) -> Result<LinkConfig, LinkError> {
+        let mut c = LinkConfig::new(&self.connect);
+        c.target_system = self.target_system;
+        c.target_component = self.target_component;
+        c.policy = RetryPolicy {
+            timeout_ms: self.timeout_ms,
+            item_timeout_ms: self.item_timeout_ms,
+            retries: self.retries,
+        };
+        if self.timeout_ms == 0 || self.item_timeout_ms == 0 {
+            return Err(LinkError::BadInput("timeouts must be > 0 ms".into()));
+        }
+        c.heartbeat_timeout_ms = self.heartbeat_timeout_ms;
+        if let Some(p) = &self.signing_key {
+            c.signing_key = Some(load_signing_key(p)?);
+        }
+        Ok(c)
+    }
+}
+
+/// `riskroute upload`: send a mission (and optionally fence/rally) and verify it by read-back.
+#[derive(Args, Debug, Clone)]
+#[command(after_help = EXIT_CODES_HELP)]
+#[command(group(ArgGroup::new("source").required(true).args(["plan", "mission_json"])))]
+pub struct UploadArgs {
+    /// Connection.
+    #[command(flatten)]
+    pub link: LinkArgs,
+    /// QGroundControl .plan file to upload.
+    #[arg(long, value_name = "FILE")]
+    pub plan: Option<PathBuf>,
+    /// A riskroute Mission as JSON (serde), for tests.
+    #[arg(long, value_name = "FILE", hide = true)]
+    pub mission_json: Option<PathBuf>,
+    /// Also upload the geofence (inclusion boundary + no-fly exclusions), MISSION_TYPE_FENCE.
+    #[arg(long)]
+    pub fence: bool,
+    /// Also upload the rally points, MISSION_TYPE_RALLY.
+    #[arg(long)]
+    pub rally: bool,
+    /// Send MISSION_CLEAR_ALL for each uploaded type first.
+    #[arg(long)]
+    pub clear: bool,
+    /// Skip the read-back verification.
+    #[arg(long)]
+    pub no_verify: bool,
+}
+
+/// `riskroute download`: read mission, fence and rally from the vehicle.
+#[derive(Args, Debug, Clone)]
+#[command(after_help = EXIT_CODES_HELP)]
+pub struct DownloadArgs {
+    /// Connection.
+    #[command(flatten)]
+    pub link: LinkArgs,
+    /// Output file (.json: a riskroute Mission).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+fn read_mission(args: &UploadArgs) -> Result<Mission, LinkError> {
+    if let Some(p) = &args.mission_json {
+        let text = std::fs::read_to_string(p)
+            .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())))?;
+        return mission_from_json(&text)
+            .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())));
+    }
+    let p = args.plan.as_deref().unwrap_or(Path::new("-"));
+    Err(LinkError::BadInput(format!(
+        "{}: reading .plan files needs riskroute::export::plan_file, not merged into this \
+         build yet; use --mission-json",
+        p.display()
+    )))
+}
+
+/// Parses a serde JSON [`Mission`], reading `null` item params as NaN (serde_json writes NaN
+/// as `null` but cannot read it back into an `f64`).
+pub fn mission_from_json(text: &str) -> Result<Mission, serde_json::Error> {
+    let mut v: serde_json::Value = serde_json::from_str(text)?;
+    let mut nans = Vec::new();
+    if let Some(items) = v.get_mut("items").and_then(|i| i.as_array_mut()) {
+        for (i, it) in items.iter_mut().enumerate() {
+            if let Some(ps) = it.get_mut("params").and_then(|p| p.as_array_mut()) {
+                for (k, p) in ps.iter_mut().enumerate() {
+                    if p.is_null() {
+                        *p = serde_json::Value::from(0.0);
+                        nans.push((i, k));
+                    }
+                }
+            }
+        }
+    }
+    let mut m: Mission = serde_json::from_value(v)?;
+    for (i, k) in nans {
+        m.items[i].params[k] = f64::NAN;
+    }
+    Ok(m)
+}
+
+fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("starting the tokio runtime")
+}
+
+fn progress_bar(label: &str, total: u64) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template("{prefix:>8} [{bar:30}] {pos}/{len} items") {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb.set_prefix(label.to_string());
+    pb
+}
+
+/// Runs `riskroute upload`.
+pub fn run_upload(args: UploadArgs) -> anyhow::Result<()> {
+    let cfg = args.link.config()?;
+    let mission = read_mission(&args)?;
+    // Validate everything we can before any I/O: the autopilot is not known yet, so check
+    // with PX4's stricter rules only for what is autopilot-independent.
+    proto::mission_items(&mission, proto::Autopilot::Generic)?;
+    if args.fence {
+        proto::fence_items(&mission, proto::Autopilot::Generic)?;
+    }
+    if args.rally {
+        proto::rally_items(&mission, proto::Autopilot::Generic)?;
+    }
+    runtime()?.block_on(async move {
+        let link = Link::connect(&cfg).await?;
+        let v = link.vehicle();
+        let ap = v.autopilot;
+        let mut lists: Vec<(MissionType, Vec<ItemInt>)> =
+            vec![(MissionType::Mission, proto::mission_items(&mission, ap)?)];
+        if args.fence {
+            lists.push((MissionType::Fence, proto::fence_items(&mission, ap)?));
+        }
+        if args.rally {
+            lists.push((MissionType::Rally, proto::rally_items(&mission, ap)?));
+        }
+        let mut summary = Vec::new();
+        let mut verified = !args.no_verify;
+        for (ty, items) in &lists {
+            if args.clear {
+                link.clear(*ty, 250).await?;
+            }
+            let pb = progress_bar(&ty.to_string(), items.len() as u64);
+            let r = link
+                .upload_verified(*ty, items, !args.no_verify, &mut |d, _| {
+                    pb.set_position(d as u64)
+                })
+                .await;
+            pb.finish_and_clear();
+            verified &= r?;
+            let home = if *ty == MissionType::Mission && ap == proto::Autopilot::ArduPilot {
+                " incl. home"
+            } else {
+                ""
+            };
+            summary.push(format!("{ty} ({} items{home})", items.len()));
+        }
+        println!(
+            "uploaded {} to system {} component {} ({}) via {}: {}",
+            summary.join(", "),
+            v.system,
+            v.component,
+            ap,
+            cfg.address,
+            if verified {
+                "verified by read-back"
+            } else {
+                "NOT verified (--no-verify)"
+            }
+        );
+        Ok::<(), anyhow::Error>(())
+    })
+}
+
+/// Runs `riskroute download`.
+pub fn run_download(args: DownloadArgs) -> anyhow::Result<()> {
+    let cfg = args.link.config()?;
+    let is_plan = args.out.extension().is_some_and(|e| e == "plan");
+    if is_plan {
+        return Err(LinkError::BadInput(
+            "writing .plan needs riskroute::export::plan_file, not merged into this build yet; \
+             use --out FILE.json"
+                .into(),
+        )
+        .into());
+    }
+    let (mission, v, counts) = runtime()?.block_on(async {
+        let link = Link::connect(&cfg).await?;
+        let v = link.vehicle();
+        let mut lists = Vec::new();
+        for ty in [MissionType::Mission, MissionType::Fence, MissionType::Rally] {
+            let pb = progress_bar(&ty.to_string(), 0);
+            let r = link
+                .download(ty, &mut |d, t| {
+                    pb.set_length(t as u64);
+                    pb.set_position(d as u64)
+                })
+                .await;
+            pb.finish_and_clear();
+            match r {
+                Ok(items) => lists.push(items),
+                // Vehicles without fence/rally support refuse those types.
+                Err(LinkError::Nack(e)) if ty != MissionType::Mission => {
+                    eprintln!("note: {e}; treating the {ty} list as empty");
+                    lists.push(Vec::new());
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        let counts = [lists[0].len(), lists[1].len(), lists[2].len()];
+        let m = proto::items_to_mission(&lists[0], &lists[1], &lists[2], v.autopilot);
+        Ok::<_, LinkError>((m, v, counts))
+    })?;
+    let text = serde_json::to_string_pretty(&mission)?;
+    std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
+    println!(
+        "downloaded mission ({} items), fence ({} items), rally ({} items) from system {} \
+         component {} ({}) to {}",
+        counts[0],
+        counts[1],
+        counts[2],
+        v.system,
+        v.component,
+        v.autopilot,
+        args.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,541 @@
+//! The only code that touches tokio and sockets: connects with the `mavlink` crate (MAVLink 2),
+//! waits for the vehicle's HEARTBEAT, sends ours (MAV_TYPE_GCS) at 1 Hz, optionally signs, and
+//! runs the [`transfer`](super::transfer) state machines.
+//!
+//! Traps of `mavlink` 0.21 handled here: async `recv()` on UDP retries every error forever, so
+//! every wait is bounded by `tokio::time::timeout_at`; on `udpin` a send before the first
+//! received packet returns `Ok(0)` and sends nothing, so we wait for a HEARTBEAT first and
+//! treat `Ok(0)` as a failed send (the heartbeat task alone tolerates it, because with `udpout`
+//! our heartbeat is what tells the vehicle where we are).
+
+use super::error::LinkError;
+use super::proto::{self, Autopilot, ItemInt, MissionType};
+use super::transfer::{
+    Action, Clear, Download, Event, Ids, Outcome, RetryPolicy, Transfer, Upload,
+};
+use mavlink::dialects::common::{
+    MavAutopilot, MavMessage, MavModeFlag, MavState, MavType, HEARTBEAT_DATA,
+};
+use mavlink::{AsyncMavConnection, MavHeader};
+use sha2::{Digest, Sha256};
+use std::future::Future;
+use std::path::Path;
+use std::sync::Arc;
+use tokio::time::{Duration, Instant};
+
+/// Connection settings.
+#[derive(Debug, Clone)]
+pub struct LinkConfig {
+    /// mavlink address: `udpin:HOST:PORT`, `udpout:HOST:PORT`, `tcpout:…`, `tcpin:…`.
+    pub address: String,
+    /// Vehicle system id (None: the first autopilot HEARTBEAT decides).
+    pub target_system: Option<u8>,
+    /// Vehicle component id (None: from that HEARTBEAT).
+    pub target_component: Option<u8>,
+    /// Protocol timeouts and retries.
+    pub policy: RetryPolicy,
+    /// How long to wait for the vehicle's HEARTBEAT, ms.
+    pub heartbeat_timeout_ms: u64,
+    /// MAVLink 2 signing secret: sign everything we send, accept only correctly signed messages.
+    pub signing_key: Option<[u8; 32]>,
+    /// Our system id.
+    pub gcs_system: u8,
+    /// Our component id.
+    pub gcs_component: u8,
+}
+
+impl LinkConfig {
+    /// Defaults for `address`: auto-detect target, protocol timeouts, 5 s heartbeat wait,
+    /// unsigned, GCS ids 255/190.
+    pub fn new(address: &str) -> Self {
+        LinkConfig {
+            address: address.to_string(),
+            target_system: None,
+            target_component: None,
+            policy: RetryPolicy::default(),
+            heartbeat_timeout_ms: 5000,
+            signing_key: None,
+            gcs_system: 255,
+            gcs_component: 190,
+        }
+    }
+}
+
+/// The vehicle we talk to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Vehicle {
+    /// System id.
+    pub system: u8,
+    /// Component id.
+    pub component: u8,
+    /// Conventions, from HEARTBEAT.autopilot.
+    pub autopilot: Autopilot,
+}
+
+/// Reads a signing key file: 64 hex characters are the 32-byte secret itself; anything else is
+/// a passphrase, hashed like MAVProxy's `signing setup` / pymavlink
+/// (`hashlib.sha256(passphrase.encode()).digest()`). Surrounding whitespace (e.g. the trailing
+/// newline) is ignored; an empty file is refused.
+pub fn load_signing_key(path: &Path) -> Result<[u8; 32], LinkError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| LinkError::BadInput(format!("signing key {}: {e}", path.display())))?;
+    signing_key_from_text(&text)
+        .map_err(|e| LinkError::BadInput(format!("signing key {}: {e}", path.display())))
+}
+
+/// See [`load_signing_key`].
+pub fn signing_key_from_text(text: &str) -> Result<[u8; 32], String> {
+    let t = text.trim();
+    if t.is_empty() {
+        return Err("empty key file".into());
+    }
+    if t.len() == 64 && t.bytes().all(|b| b.is_ascii_hexdigit()) {
+        let mut k = [0u8; 32];
+        for (i, k) in k.iter_mut().enumerate() {
+            *k = u8::from_str_radix(&t[2 * i..2 * i + 2], 16).map_err(|e| e.to_string())?;
+        }
+        return Ok(k);
+    }
+    let digest = Sha256::digest(t.as_bytes());
+    let mut k = [0u8; 32];
+    k.copy_from_slice(&digest);
+    Ok(k)
+}
+
+/// What the driver needs from a MAVLink connection; implemented for the `mavlink` crate's
+/// async connection ([`MavConn`]) and, in tests, for in-memory channels.
+pub trait MavTransport: Send + Sync + 'static {
+    /// Sends one message; a send that writes nothing is an error.
+    fn send(&self, msg: &MavMessage) -> impl Future<Output = Result<(), LinkError>> + Send;
+    /// Receives the next message with its sender (system, component). May wait forever; the
+    /// driver always bounds it with a timeout.
+    fn recv(&self) -> impl Future<Output = Result<(u8, u8, MavMessage), LinkError>> + Send;
+}
+
+/// A `mavlink` crate async connection with our header.
+pub struct MavConn {
+    conn: mavlink::AsyncConnection<MavMessage>,
+    header: MavHeader,
+}
+
+impl MavConn {
+    /// Opens `address` (MAVLink 2, signing if `key` is given).
+    pub async fn open(
+        address: &str,
+        gcs_system: u8,
+        gcs_component: u8,
+        key: Option<[u8; 32]>,
+    ) -> Result<Self, LinkError> {
+        let mut conn = mavlink::connect_async::<MavMessage>(address)
+            .await
+            .map_err(|e| LinkError::Io(format!("connect {address}: {e}")))?;
+        conn.set_protocol_version(mavlink::MavlinkVersion::V2);
+        if let Some(k) = key {
+            conn.setup_signing(Some(mavlink::SigningConfig::new(k, 0, true, false)));
+        }
+        Ok(MavConn {
+            conn,
+            header: MavHeader {
+                system_id: gcs_system as u32,
+                component_id: gcs_component,
+                sequence: 0,
+            },
+        })
+    }
+}
+
+impl MavTransport for MavConn {
+    async fn send(&self, msg: &MavMessage) -> Result<(), LinkError> {
+        match self.conn.send(&self.header, msg).await? {
+            0 => Err(LinkError::Io(
+                "send wrote 0 bytes (no peer address yet on udpin)".into(),
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    async fn recv(&self) -> Result<(u8, u8, MavMessage), LinkError> {
+        let (h, m) = self.conn.recv().await?;
+        Ok((h.system_id as u8, h.component_id, m))
+    }
+}
+
+fn gcs_heartbeat() -> MavMessage {
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 0,
+        mavtype: MavType::MAV_TYPE_GCS,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        base_mode: MavModeFlag::empty(),
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    })
+}
+
+/// A connected vehicle: heartbeat task running, target known.
+pub struct Link<T: MavTransport> {
+    t: Arc<T>,
+    ids: Ids,
+    vehicle: Vehicle,
+    policy: RetryPolicy,
+    clock0: Instant,
+    heartbeat: tokio::task::JoinHandle<()>,
+}
+
+impl<T: MavTransport> Drop for Link<T> {
+    fn drop(&mut self) {
+        self.heartbeat.abort();
+    }
+}
+
+impl Link<MavConn> {
+    /// Opens `cfg.address` and waits for the vehicle's HEARTBEAT.
+    pub async fn connect(cfg: &LinkConfig) -> Result<Self, LinkError> {
+        let t = MavConn::open(
+            &cfg.address,
+            cfg.gcs_system,
+            cfg.gcs_component,
+            cfg.signing_key,
+        )
+        .await?;
+        Link::over(t, cfg).await
+    }
+}
+
+impl<T: MavTransport> Link<T> {
+    /// Starts our heartbeat on `t` and waits for the vehicle's (the first autopilot HEARTBEAT
+    /// that matches the configured ids; GCS heartbeats and MAV_AUTOPILOT_INVALID are skipped).
+    pub async fn over(t: T, cfg: &LinkConfig) -> Result<Self, LinkError> {
+        let t = Arc::new(t);
+        let hb_t = t.clone();
+        let heartbeat = tokio::spawn(async move {
+            let mut iv = tokio::time::interval(Duration::from_secs(1));
+            loop {
+                iv.tick().await;
+                // Ok(0) before the first packet on udpin is expected here; errors are retried.
+                let _ = hb_t.send(&gcs_heartbeat()).await;
+            }
+        });
+        let clock0 = Instant::now();
+        let deadline = clock0 + Duration::from_millis(cfg.heartbeat_timeout_ms);
+        let no_hb = || LinkError::NoHeartbeat {
+            addr: cfg.address.clone(),
+            target: match (cfg.target_system, cfg.target_component) {
+                (None, _) => "any autopilot".to_string(),
+                (Some(s), None) => format!("system {s}"),
+                (Some(s), Some(c)) => format!("system {s} component {c}"),
+            },
+            waited_ms: cfg.heartbeat_timeout_ms,
+        };
+        let vehicle = loop {
+            let got = tokio::time::timeout_at(deadline, t.recv()).await;
+            let (sys, comp, msg) = match got {
+                Err(_) => {
+                    heartbeat.abort();
+                    return Err(no_hb());
+                }
+                Ok(Err(e)) => {
+                    heartbeat.abort();
+                    return Err(e);
+                }
+                Ok(Ok(x)) => x,
+            };
+            let MavMessage::HEARTBEAT(hb) = msg else {
+                continue;
+            };
+            if hb.mavtype == MavType::MAV_TYPE_GCS
+                || hb.autopilot == MavAutopilot::MAV_AUTOPILOT_INVALID
+                || cfg.target_system.is_some_and(|s| s != sys)
+                || cfg.target_component.is_some_and(|c| c != comp)
+            {
+                continue;
+            }
+            break Vehicle {
+                system: sys,
+                component: comp,
+                autopilot: Autopilot::from_heartbeat(hb.autopilot),
+            };
+        };
+        Ok(Link {
+            t,
+            ids: Ids {
+                gcs_system: cfg.gcs_system,
+                gcs_component: cfg.gcs_component,
+                target_system: vehicle.system,
+                target_component: vehicle.component,
+            },
+            vehicle,
+            policy: cfg.policy,
+            clock0,
+            heartbeat,
+        })
+    }
+
+    /// The vehicle found by [`Link::over`].
+    pub fn vehicle(&self) -> Vehicle {
+        self.vehicle
+    }
+
+    fn now(&self) -> u64 {
+        self.clock0.elapsed().as_millis() as u64
+    }
+
+    /// Runs a state machine to completion. `progress(done, total)` is called as items move.
+    pub async fn run(
+        &self,
+        m: &mut dyn Transfer,
+        progress: &mut dyn FnMut(u16, u16),
+    ) -> Result<Outcome, LinkError> {
+        let mut actions = m.start(self.now());
+        loop {
+            for a in std::mem::take(&mut actions) {
+                match a {
+                    Action::Send(msg) => self.t.send(&msg).await?,
+                    Action::Progress { done, total } => progress(done, total),
+                    Action::Done(o) => return Ok(o),
+                    Action::Failed(e) => return Err(e.into()),
+                }
+            }
+            let due = m.deadline().unwrap_or(self.now() + 100);
+            let at = self.clock0 + Duration::from_millis(due);
+            match tokio::time::timeout_at(at, self.t.recv()).await {
+                Ok(Ok((s, c, msg))) => {
+                    actions = m.handle(Event::Msg(s, c, msg), self.now());
+                    // A steady stream of unrelated messages must not starve the timers.
+                    if actions.is_empty() && m.deadline().is_some_and(|d| d <= self.now()) {
+                        actions = m.handle(Event::Tick, self.now());
+                    }
+                }
+                Ok(Err(e)) => return Err(e),
+                Err(_) => actions = m.handle(Event::Tick, self.now()),
+            }
+        }
+    }
+
+    /// Uploads `items` (already converted and validated) as mission type `ty`.
+    pub async fn upload(
+        &self,
+        ty: MissionType,
+        items: &[ItemInt],
+        progress: &mut dyn FnMut(u16, u16),
+    ) -> Result<(), LinkError> {
+        proto::validate(items, ty, self.vehicle.autopilot)?;
+        let mut m = Upload::new(
+            self.ids,
+            self.policy,
+            self.vehicle.autopilot,
+            ty,
+            items.to_vec(),
+        );
+        self.run(&mut m, progress).await.map(|_| ())
+    }
+
+    /// Reads the list of mission type `ty` from the vehicle.
+    pub async fn download(
+        &self,
+        ty: MissionType,
+        progress: &mut dyn FnMut(u16, u16),
+    ) -> Result<Vec<ItemInt>, LinkError> {
+        let mut m = Download::new(self.ids, self.policy, ty);
+        match self.run(&mut m, progress).await? {
+            Outcome::Downloaded(v) => Ok(v),
+            o => Err(LinkError::Io(format!("unexpected outcome {o:?}"))),
+        }
+    }
+
+    /// Clears mission type `ty` (or ALL) on the vehicle, then lets late duplicates of its ACK
+    /// drain for `settle_ms` so they cannot be mistaken for the next upload's ACK.
+    pub async fn clear(&self, ty: MissionType, settle_ms: u64) -> Result<(), LinkError> {
+        let mut m = Clear::new(self.ids, self.policy, ty);
+        self.run(&mut m, &mut |_, _| {}).await?;
+        let until = Instant::now() + Duration::from_millis(settle_ms);
+        while tokio::time::timeout_at(until, self.t.recv()).await.is_ok() {}
+        Ok(())
+    }
+
+    /// Uploads, then (unless `verify` is false) downloads and compares item by item.
+    /// Returns whether the upload was verified.
+    pub async fn upload_verified(
+        &self,
+        ty: MissionType,
+        items: &[ItemInt],
+        verify: bool,
+        progress: &mut dyn FnMut(u16, u16),
+    ) -> Result<bool, LinkError> {
+        self.upload(ty, items, progress).await?;
+        if !verify {
+            return Ok(false);
+        }
+        let back = self.download(ty, &mut |_, _| {}).await?;
+        proto::compare(items, &back, self.vehicle.autopilot).map_err(LinkError::VerifyMismatch)?;
+        Ok(true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::fake::{FakeAutopilot, FakeConfig};
+    use crate::link::proto::tests::sample_mission;
+    use tokio::sync::{mpsc, Mutex};
+
+    /// In-memory transport to an in-process [`FakeAutopilot`] task.
+    struct ChanTransport {
+        to_vehicle: mpsc::UnboundedSender<MavMessage>,
+        from_vehicle: Mutex<mpsc::UnboundedReceiver<(u8, u8, MavMessage)>>,
+    }
+
+    impl MavTransport for ChanTransport {
+        async fn send(&self, msg: &MavMessage) -> Result<(), LinkError> {
+            self.to_vehicle
+                .send(msg.clone())
+                .map_err(|_| LinkError::Io("vehicle gone".into()))
+        }
+        async fn recv(&self) -> Result<(u8, u8, MavMessage), LinkError> {
+            self.from_vehicle
+                .lock()
+                .await
+                .recv()
+                .await
+                .ok_or_else(|| LinkError::Io("vehicle gone".into()))
+        }
+    }
+
+    /// Spawns a fake vehicle task (heartbeat at 1 Hz unless `heartbeat` is false).
+    fn spawn_vehicle(
+        cfg: FakeConfig,
+        heartbeat: bool,
+    ) -> (ChanTransport, tokio::sync::oneshot::Receiver<FakeAutopilot>) {
+        let (up_tx, mut up_rx) = mpsc::unbounded_channel::<MavMessage>();
+        let (down_tx, down_rx) = mpsc::unbounded_channel();
+        let (done_tx, done_rx) = tokio::sync::oneshot::channel();
+        tokio::spawn(async move {
+            let mut v = FakeAutopilot::new(cfg.clone());
+            let t0 = Instant::now();
+            let mut hb = tokio::time::interval(Duration::from_secs(1));
+            let mut tick = tokio::time::interval(Duration::from_millis(10));
+            let autopilot = match cfg.autopilot {
+                Autopilot::ArduPilot => MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
+                Autopilot::Px4 => MavAutopilot::MAV_AUTOPILOT_PX4,
+                Autopilot::Generic => MavAutopilot::MAV_AUTOPILOT_GENERIC,
+            };
+            loop {
+                let now = t0.elapsed().as_millis() as u64;
+                tokio::select! {
+                    m = up_rx.recv() => match m {
+                        Some(m) => for r in v.handle(255, 190, &m, now) {
+                            let _ = down_tx.send((cfg.system, cfg.component, r));
+                        },
+                        None => break,
+                    },
+                    _ = hb.tick(), if heartbeat => {
+                        let _ = down_tx.send((cfg.system, cfg.component, MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+                            custom_mode: 0,
+                            mavtype: MavType::MAV_TYPE_QUADROTOR,
+                            autopilot,
+                            base_mode: MavModeFlag::empty(),
+                            system_status: MavState::MAV_STATE_STANDBY,
+                            mavlink_version: 3,
+                        })));
+                    }
+                    _ = tick.tick() => for r in v.tick(now) {
+                        let _ = down_tx.send((cfg.system, cfg.component, r));
+                    },
+                }
+            }
+            let _ = done_tx.send(v);
+        });
+        (
+            ChanTransport {
+                to_vehicle: up_tx,
+                from_vehicle: Mutex::new(down_rx),
+            },
+            done_rx,
+        )
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn upload_and_verify_over_driver_ardupilot() {
+        let (t, _done) = spawn_vehicle(FakeConfig::new(Autopilot::ArduPilot), true);
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        assert_eq!(link.vehicle().autopilot, Autopilot::ArduPilot);
+        let m = sample_mission(30);
+        let items = proto::mission_items(&m, Autopilot::ArduPilot).unwrap();
+        let mut last = (0, 0);
+        let ok = link
+            .upload_verified(MissionType::Mission, &items, true, &mut |d, t| {
+                last = (d, t)
+            })
+            .await
+            .unwrap();
+        assert!(ok);
+        assert_eq!(last, (31, 31));
+        let fence = proto::fence_items(&m, Autopilot::ArduPilot).unwrap();
+        link.clear(MissionType::Fence, 100).await.unwrap();
+        assert!(link
+            .upload_verified(MissionType::Fence, &fence, true, &mut |_, _| {})
+            .await
+            .unwrap());
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn no_heartbeat_is_reported_after_the_timeout() {
+        let (t, _done) = spawn_vehicle(FakeConfig::new(Autopilot::Px4), false);
+        let mut cfg = LinkConfig::new("mem");
+        cfg.heartbeat_timeout_ms = 3000;
+        let t0 = Instant::now();
+        let e = Link::over(t, &cfg).await.err().unwrap();
+        assert_eq!(e.exit_code(), 10);
+        assert_eq!(t0.elapsed(), Duration::from_millis(3000));
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn silent_vehicle_times_out_within_the_bound() {
+        let mut fc = FakeConfig::new(Autopilot::Px4);
+        fc.silent = true;
+        let (t, _done) = spawn_vehicle(fc, true);
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        let items = proto::mission_items(&sample_mission(5), Autopilot::Px4).unwrap();
+        let t0 = Instant::now();
+        let e = link
+            .upload(MissionType::Mission, &items, &mut |_, _| {})
+            .await
+            .unwrap_err();
+        assert_eq!(e.exit_code(), 11, "{e}");
+        // (retries + 1) * timeout_ms
+        assert_eq!(t0.elapsed(), Duration::from_millis(6 * 1500));
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn target_system_filter_waits_for_the_right_vehicle() {
+        let mut fc = FakeConfig::new(Autopilot::Px4);
+        fc.system = 7;
+        let (t, _done) = spawn_vehicle(fc, true);
+        let mut cfg = LinkConfig::new("mem");
+        cfg.target_system = Some(3);
+        cfg.heartbeat_timeout_ms = 2500;
+        assert_eq!(Link::over(t, &cfg).await.err().unwrap().exit_code(), 10);
+    }
+
+    #[test]
+    fn signing_key_hex_and_passphrase() {
+        let hex = "00112233445566778899aabbccddeeff00112233445566778899AABBCCDDEEFF\n";
+        let k = signing_key_from_text(hex).unwrap();
+        assert_eq!(k[1], 0x11);
+        assert_eq!(k[31], 0xff);
+        // hashlib.sha256(b"riskroute").hexdigest()
+        let p = signing_key_from_text("riskroute\n").unwrap();
+        let want = Sha256::digest(b"riskroute");
+        assert_eq!(&p[..], &want[..]);
+        assert!(signing_key_from_text("  \n").is_err());
+    }
+
+    #[tokio::test]
+    async fn udp_loopback_send_before_peer_is_an_error() {
+        // udpin with no peer yet: the crate returns Ok(0); we must report it.
+        let c = MavConn::open("udpin:127.0.0.1:0", 255, 190, None)
+            .await
+            .unwrap();
+        let e = c.send(&gcs_heartbeat()).await.unwrap_err();
+        assert_eq!(e.exit_code(), 15);
+    }
+}

@@ -1,0 +1,24 @@
+//! Mission upload/download over MAVLink (SPEC §9).
+//!
+//! Layers, top to bottom:
+//! - [`proto`]: [`Mission`](crate::mission::Mission) → wire items ([`proto::ItemInt`]), the one
+//!   degree → degE7 conversion, autopilot conventions, validation, read-back comparison.
+//! - [`transfer`]: sans-IO state machines (upload, download, clear) driven by events and a
+//!   millisecond clock.
+//! - [`driver`]: the only code that touches tokio and sockets: connects, waits for the
+//!   vehicle's HEARTBEAT, sends ours at 1 Hz, signs, and runs the state machines.
+//! - [`error`]: [`LinkError`] and its exit codes.
+//!
+//! See `src/link/README.md` for decisions and measured numbers.
+
+pub mod driver;
+pub mod error;
+#[doc(hidden)]
+pub mod fake;
+pub mod proto;
+pub mod transfer;
+
+pub use driver::{load_signing_key, Link, LinkConfig, MavTransport, Vehicle};
+pub use error::{LinkError, TransferError};
+pub use proto::{Autopilot, ItemInt, MissionType};
+pub use transfer::{Action, Event, Ids, Outcome, RetryPolicy, Transfer};
