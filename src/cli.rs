@@ -27,4 +27,8 @@ pub enum Command {
     Plan(app::plan::PlanArgs),
     /// Read a QGroundControl .plan back and check it: structure, ceiling, fence.
     Check(app::check::CheckArgs),
+    /// Upload a mission (and optionally fence/rally) over MAVLink and verify it by read-back.
+    Upload(app::upload::UploadArgs),
+    /// Download mission, fence and rally from a vehicle into a JSON Mission.
+    Download(app::upload::DownloadArgs),
 }

@@ -11,6 +11,7 @@ pub mod export;
 pub mod geo;
 pub mod grid;
 pub mod metrics;
+pub mod link;
 pub mod mission;
 pub mod npy;
 pub mod planner;
