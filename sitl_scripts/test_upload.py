@@ -159,6 +159,17 @@ class UploadE2E(unittest.TestCase):
             rc, out, err, _ = rt.run_riskroute(
                 BIN, ["download", "--connect", "udpin:127.0.0.1:%d" % port, "--out", out_json] + FAST)
             self.assertEqual(rc, 0, err)
+            out_plan = os.path.join(self.tmp, "back.plan")
+            rc, out, err, _ = rt.run_riskroute(
+                BIN, ["download", "--connect", "udpin:127.0.0.1:%d" % port, "--out", out_plan] + FAST)
+            self.assertEqual(rc, 0, err)
+        # The downloaded .plan uploads again (read by export::plan_file) and verifies.
+        with rt.FakeVehicle(["--autopilot", "px4"]) as v:
+            rc, out, err, _ = rt.run_riskroute(
+                BIN, ["upload", "--connect", "udpout:127.0.0.1:%d" % v.port, "--plan", out_plan,
+                      "--fence", "--rally"] + FAST)
+            self.assertEqual(rc, 0, err)
+            self.assertIn("verified", out)
         with open(out_json) as f:
             back = json.load(f)
         self.assertEqual(len(back["items"]), len(m["items"]))

@@ -114,7 +114,7 @@ pub struct DownloadArgs {
     /// Connection.
     #[command(flatten)]
     pub link: LinkArgs,
-    /// Output file (.json: a riskroute Mission).
+    /// Output file: FILE.plan (QGroundControl plan) or FILE.json (a riskroute Mission).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
 }
@@ -127,11 +127,10 @@ fn read_mission(args: &UploadArgs) -> Result<Mission, LinkError> {
             .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())));
     }
     let p = args.plan.as_deref().unwrap_or(Path::new("-"));
-    Err(LinkError::BadInput(format!(
-        "{}: reading .plan files needs riskroute::export::plan_file, not merged into this \
-         build yet; use --mission-json",
-        p.display()
-    )))
+    let text = std::fs::read_to_string(p)
+        .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())))?;
+    riskroute::export::plan_file::read_plan(&text)
+        .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())))
 }
 
 /// Parses a serde JSON [`Mission`], reading `null` item params as NaN (serde_json writes NaN
@@ -244,14 +243,6 @@ pub fn run_upload(args: UploadArgs) -> anyhow::Result<()> {
 pub fn run_download(args: DownloadArgs) -> anyhow::Result<()> {
     let cfg = args.link.config()?;
     let is_plan = args.out.extension().is_some_and(|e| e == "plan");
-    if is_plan {
-        return Err(LinkError::BadInput(
-            "writing .plan needs riskroute::export::plan_file, not merged into this build yet; \
-             use --out FILE.json"
-                .into(),
-        )
-        .into());
-    }
     let (mission, v, counts) = runtime()?.block_on(async {
         let link = Link::connect(&cfg).await?;
         let v = link.vehicle();
@@ -279,7 +270,11 @@ pub fn run_download(args: DownloadArgs) -> anyhow::Result<()> {
         let m = proto::items_to_mission(&lists[0], &lists[1], &lists[2], v.autopilot);
         Ok::<_, LinkError>((m, v, counts))
     })?;
-    let text = serde_json::to_string_pretty(&mission)?;
+    let text = if is_plan {
+        riskroute::export::plan_file::to_plan_json(&mission)
+    } else {
+        serde_json::to_string_pretty(&mission)?
+    };
     std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
     println!(
         "downloaded mission ({} items), fence ({} items), rally ({} items) from system {} \

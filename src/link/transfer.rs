@@ -69,16 +69,18 @@ pub struct Ids {
 }
 
 impl Ids {
-    fn from_target(&self, sys: u8, comp: u8) -> bool {
+    fn is_from_target(&self, sys: u8, comp: u8) -> bool {
         sys == self.target_system && (self.target_component == 0 || comp == self.target_component)
     }
 
-    fn to_us(&self, target_system: u8) -> bool {
+    fn addressed_to_us(&self, target_system: u8) -> bool {
         target_system == 0 || target_system == self.gcs_system
     }
 }
 
 /// Input to a machine.
+// Messages are moved through once; boxing them would only add allocations.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Event {
     /// A message from (system, component).
@@ -102,6 +104,7 @@ pub enum Outcome {
 }
 
 /// What the driver must do.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum Action {
     /// Send this message to the target.
@@ -333,25 +336,25 @@ impl Transfer for Upload {
         }
         match ev {
             Event::Msg(sys, comp, msg) => {
-                if !self.ids.from_target(sys, comp) {
+                if !self.ids.is_from_target(sys, comp) {
                     return vec![];
                 }
                 let ty = Some(self.ty);
                 match msg {
                     MavMessage::MISSION_REQUEST_INT(d)
-                        if self.ids.to_us(d.target_system)
+                        if self.ids.addressed_to_us(d.target_system)
                             && MissionType::from_mav(d.mission_type) == ty =>
                     {
                         self.on_request(d.seq, now)
                     }
                     MavMessage::MISSION_REQUEST(d)
-                        if self.ids.to_us(d.target_system)
+                        if self.ids.addressed_to_us(d.target_system)
                             && MissionType::from_mav(d.mission_type) == ty =>
                     {
                         self.on_request(d.seq, now)
                     }
                     MavMessage::MISSION_ACK(d)
-                        if self.ids.to_us(d.target_system)
+                        if self.ids.addressed_to_us(d.target_system)
                             && MissionType::from_mav(d.mission_type) == ty =>
                     {
                         self.on_ack(d.mavtype)
@@ -496,13 +499,13 @@ impl Transfer for Download {
         }
         match ev {
             Event::Msg(sys, comp, msg) => {
-                if !self.ids.from_target(sys, comp) {
+                if !self.ids.is_from_target(sys, comp) {
                     return vec![];
                 }
                 let ty = Some(self.ty);
                 match msg {
                     MavMessage::MISSION_COUNT(d)
-                        if self.ids.to_us(d.target_system)
+                        if self.ids.addressed_to_us(d.target_system)
                             && MissionType::from_mav(d.mission_type) == ty =>
                     {
                         if self.step != DownStep::RequestList {
@@ -518,19 +521,19 @@ impl Transfer for Download {
                         vec![Action::Send(request_int_msg(&self.ids, self.ty, 0))]
                     }
                     MavMessage::MISSION_ITEM_INT(d)
-                        if self.ids.to_us(d.target_system)
+                        if self.ids.addressed_to_us(d.target_system)
                             && MissionType::from_mav(d.mission_type) == ty =>
                     {
                         self.on_item(proto::from_item_int(&d), now)
                     }
                     MavMessage::MISSION_ITEM(d)
-                        if self.ids.to_us(d.target_system)
+                        if self.ids.addressed_to_us(d.target_system)
                             && MissionType::from_mav(d.mission_type) == ty =>
                     {
                         self.on_item(proto::from_item_float(&d), now)
                     }
                     MavMessage::MISSION_ACK(d)
-                        if self.ids.to_us(d.target_system)
+                        if self.ids.addressed_to_us(d.target_system)
                             && MissionType::from_mav(d.mission_type) == ty
                             && d.mavtype != MavMissionResult::MAV_MISSION_ACCEPTED =>
                     {
@@ -648,7 +651,8 @@ impl Transfer for Clear {
         }
         match ev {
             Event::Msg(sys, comp, MavMessage::MISSION_ACK(d))
-                if self.ids.from_target(sys, comp) && self.ids.to_us(d.target_system) =>
+                if self.ids.is_from_target(sys, comp)
+                    && self.ids.addressed_to_us(d.target_system) =>
             {
                 let t = MissionType::from_mav(d.mission_type);
                 if t != Some(self.ty) && self.ty != MissionType::All {
