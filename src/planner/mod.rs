@@ -390,9 +390,9 @@ pub enum Algorithm {
 
 /// Reusable search state: repeated searches on grids of the same size do not reallocate.
 ///
-/// Per-voxel memory: 9 bytes (`f64` label + 1-byte parent direction) for `Vertex`/`Exposure`,
-/// 16 bytes (`u128` label, no parent) for `Distance`; plus the queue, which holds the search
-/// frontier (16 bytes per entry for the radix heap).
+/// Per-voxel memory: 16 bytes, `[f64 label, cost]` for `Vertex`/`Exposure` and a `u128`
+/// (length, risk) label for `Distance`, no parent array; plus the queue, which holds the search
+/// frontier (16 bytes per entry).
 #[derive(Debug, Default)]
 pub struct Workspace {
     f64s: F64State,
@@ -472,29 +472,28 @@ impl Workspace {
         let (outcome, path_idx) = match q.objective {
             Objective::Vertex | Objective::Exposure { .. } => {
                 let ws = &mut self.f64s;
-                let outcome = match q.objective {
-                    Objective::Vertex => {
-                        let e = VertexEdge::new(&geo, lam);
-                        let h = LowerBound::new(&geo, goal_c, field.min_free, lam);
-                        with_admit!(a => if astar { ws.run(&geo, cost, s, g, &e, &h, &a) } else { ws.run(&geo, cost, s, g, &e, &Zero, &a) })
-                    }
-                    Objective::Exposure { cruise_speed_mps } => {
-                        let e = ExposureEdge::new(&geo, cruise_speed_mps, lam);
-                        let h = LowerBound::new(
-                            &geo,
-                            goal_c,
-                            0.0,
-                            field.min_free / cruise_speed_mps + lam,
-                        );
-                        with_admit!(a => if astar { ws.run(&geo, cost, s, g, &e, &h, &a) } else { ws.run(&geo, cost, s, g, &e, &Zero, &a) })
-                    }
+                macro_rules! run_f64 {
+                    ($e:expr, $h:expr) => {{
+                        let (e, h) = ($e, $h);
+                        let outcome = with_admit!(a => if astar { ws.run(&geo, cost, s, g, &e, &h, &a) } else { ws.run(&geo, cost, s, g, &e, &Zero, &a) });
+                        let path = match outcome {
+                            Outcome::Found { .. } => ws.path(&geo, &e, s, g),
+                            Outcome::Exhausted => Vec::new(),
+                        };
+                        (outcome, path)
+                    }};
+                }
+                match q.objective {
+                    Objective::Vertex => run_f64!(
+                        VertexEdge::new(&geo, lam),
+                        LowerBound::new(&geo, goal_c, field.min_free, lam)
+                    ),
+                    Objective::Exposure { cruise_speed_mps } => run_f64!(
+                        ExposureEdge::new(&geo, cruise_speed_mps, lam),
+                        LowerBound::new(&geo, goal_c, 0.0, field.min_free / cruise_speed_mps + lam)
+                    ),
                     Objective::Distance { .. } => unreachable!(),
-                };
-                let path = match outcome {
-                    Outcome::Found { .. } => ws.path(&geo, g),
-                    Outcome::Exhausted => Vec::new(),
-                };
-                (outcome, path)
+                }
             }
             Objective::Distance { tie } => {
                 let ws = &mut self.lex;
@@ -553,8 +552,7 @@ impl Workspace {
 
     /// Bytes currently held by the workspace (per-voxel arrays and queue capacity).
     pub fn bytes_reserved(&self) -> usize {
-        self.f64s.dist.capacity() * 8
-            + self.f64s.parent.capacity()
+        self.f64s.node.capacity() * 16
             + self.f64s.heap.capacity_bytes()
             + self.lex.label.capacity() * 16
             + self.lex.radix.capacity_bytes()

@@ -16,10 +16,17 @@
 //! Bucket vectors keep their capacity across searches, so a reused
 //! [`Workspace`](super::Workspace) does not reallocate.
 
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
 /// An unsigned integer key usable by [`RadixHeap`].
 pub(crate) trait RadixKey: Copy + Ord + std::fmt::Debug {
     /// Number of buckets: bits + 1.
     const BUCKETS: usize;
+    /// Low bits not distinguished by the buckets: keys within 2^SHIFT of the bucket floor share
+    /// bucket 0, which is an exact binary heap. For f64 bit patterns this cuts the number of
+    /// times an entry is moved between buckets (each mantissa bit is a level otherwise).
+    const SHIFT: u32;
     /// The smallest key.
     const ZERO: Self;
     /// Bucket of `self` relative to the last popped key: 0 when equal, else the index of the
@@ -29,15 +36,19 @@ pub(crate) trait RadixKey: Copy + Ord + std::fmt::Debug {
 
 impl RadixKey for u64 {
     const BUCKETS: usize = 65;
+    const SHIFT: u32 = 28;
     const ZERO: Self = 0;
     #[inline(always)]
     fn bucket(self, last: Self) -> usize {
-        (64 - (self ^ last).leading_zeros()) as usize
+        ((self ^ last) >> Self::SHIFT)
+            .checked_ilog2()
+            .map_or(0, |b| b as usize + 1)
     }
 }
 
 impl RadixKey for u128 {
     const BUCKETS: usize = 129;
+    const SHIFT: u32 = 0;
     const ZERO: Self = 0;
     #[inline(always)]
     fn bucket(self, last: Self) -> usize {
@@ -49,6 +60,8 @@ impl RadixKey for u128 {
 #[derive(Debug)]
 pub(crate) struct RadixHeap<K: RadixKey> {
     buckets: Vec<Vec<(K, u32)>>,
+    /// Bucket 0: entries within 2^SHIFT of `last`, exactly ordered.
+    bottom: BinaryHeap<Reverse<(K, u32)>>,
     last: K,
     len: usize,
     peak: usize,
@@ -58,6 +71,7 @@ impl<K: RadixKey> Default for RadixHeap<K> {
     fn default() -> Self {
         RadixHeap {
             buckets: (0..K::BUCKETS).map(|_| Vec::new()).collect(),
+            bottom: BinaryHeap::new(),
             last: K::ZERO,
             len: 0,
             peak: 0,
@@ -71,6 +85,7 @@ impl<K: RadixKey> RadixHeap<K> {
         for b in &mut self.buckets {
             b.clear();
         }
+        self.bottom.clear();
         self.last = K::ZERO;
         self.len = 0;
         self.peak = 0;
@@ -82,8 +97,11 @@ impl<K: RadixKey> RadixHeap<K> {
     pub(crate) fn push(&mut self, key: K, item: u32) {
         let key = key.max(self.last);
         let b = key.bucket(self.last);
-        // SAFETY-free: bucket() < BUCKETS by construction.
-        self.buckets[b].push((key, item));
+        if b == 0 {
+            self.bottom.push(Reverse((key, item)));
+        } else {
+            self.buckets[b].push((key, item));
+        }
         self.len += 1;
         if self.len > self.peak {
             self.peak = self.len;
@@ -96,7 +114,7 @@ impl<K: RadixKey> RadixHeap<K> {
         if self.len == 0 {
             return None;
         }
-        if self.buckets[0].is_empty() {
+        if self.bottom.is_empty() {
             let i = self
                 .buckets
                 .iter()
@@ -108,14 +126,25 @@ impl<K: RadixKey> RadixHeap<K> {
             for &(k, v) in &moved {
                 let b = k.bucket(min);
                 debug_assert!(b < i);
-                self.buckets[b].push((k, v));
+                if b == 0 {
+                    self.bottom.push(Reverse((k, v)));
+                } else {
+                    self.buckets[b].push((k, v));
+                }
             }
             moved.clear();
             // Give the (now empty) allocation back so its capacity is reused.
             self.buckets[i] = moved;
         }
         self.len -= 1;
-        self.buckets[0].pop()
+        self.bottom.pop().map(|Reverse(e)| e)
+    }
+
+    /// The item that the next `pop` will return, when it is already known without a bucket
+    /// redistribution (used to prefetch its neighbourhood).
+    #[inline(always)]
+    pub(crate) fn peek_item(&self) -> Option<u32> {
+        self.bottom.peek().map(|Reverse(e)| e.1)
     }
 
     /// Largest number of entries held at once since the last `clear`.

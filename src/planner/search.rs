@@ -2,8 +2,8 @@
 //!
 //! Two label types:
 //! - `vertex` / `exposure`: an `f64` label stored as its bit pattern in a `u64` (non-negative
-//!   floats order like their bits), a 1-byte parent direction per voxel, a [`RadixHeap`] of u64
-//!   keys. 9 bytes per voxel.
+//!   floats order like their bits), interleaved with a copy of the voxel's cost, a [`RadixHeap`]
+//!   of u64 keys, no parent array. 16 bytes per voxel (see [`F64State`]).
 //! - `distance`: an exact lexicographic label `(length, ±risk)` packed in a `u128`: the high 64
 //!   bits are the path length in integer units of 2^-p m (every step length rounded once to
 //!   that grid, so all orderings of the same steps sum to *exactly* the same length, and a
@@ -22,12 +22,6 @@ use crate::grid::{GridSpec, MOVES};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-/// Parent byte: the low 5 bits are the move index (0..26) by which the voxel was reached, 26 for
-/// the start, 31 for "not reached"; bit 7 is "closed" (expanded).
-pub(crate) const UNREACHED: u8 = 31;
-pub(crate) const ROOT: u8 = 26;
-pub(crate) const CLOSED: u8 = 0x80;
-const DIR_BITS: u8 = 0x1F;
 const FULL: u32 = (1 << 26) - 1;
 
 /// Index in [`MOVES`] of the move (di, dj, dk).
@@ -55,6 +49,8 @@ pub(crate) struct Geometry {
     pub lenq: [u64; 26],
     /// In-grid move mask for each boundary code.
     valid: [u32; 64],
+    /// Offsets of the first and last voxel of the nine 3-voxel row segments around a voxel.
+    pub rows: [isize; 18],
 }
 
 impl Geometry {
@@ -88,6 +84,15 @@ impl Geometry {
             }
             *slot = m;
         }
+        let mut rows = [0isize; 18];
+        for (n, (dk, dj)) in (-1isize..=1)
+            .flat_map(|dk| (-1isize..=1).map(move |dj| (dk, dj)))
+            .enumerate()
+        {
+            let centre = (dk * ny + dj) * nx;
+            rows[2 * n] = centre - 1;
+            rows[2 * n + 1] = centre + 1;
+        }
         Geometry {
             nx: grid.nx,
             ny: grid.ny,
@@ -96,6 +101,7 @@ impl Geometry {
             len,
             lenq,
             valid,
+            rows,
         }
     }
 
@@ -330,14 +336,59 @@ pub(crate) enum Outcome {
 }
 
 /// Scratch state of the f64 searches.
+///
+/// One 16-byte record per voxel, `[label, cost]`: the search reads a neighbour's state and cost
+/// from one cache line instead of three arrays (the search is memory-bound: on 4.3 M voxels the
+/// profile is dominated by the loads of neighbour records). `label` is the `f64` path cost's bit
+/// pattern (non-negative, so its sign bit is free) with bit 63 = closed; [`UNREACHED_LABEL`] is a NaN
+/// pattern above every finite label, so "unreached" needs no separate test. Obstacles and voxels
+/// outside a search mask are written as closed when the records are filled, so the inner loop
+/// has a single "closed?" branch and no mask or obstacle test. There is no parent array: the
+/// path is recovered by finding, at each voxel, a neighbour whose label plus the edge weight is
+/// bit-identical to this voxel's label (see [`F64State::path`]).
 #[derive(Debug, Default)]
 pub(crate) struct F64State {
-    pub dist: Vec<u64>,
-    pub parent: Vec<u8>,
+    pub node: Vec<[u64; 2]>,
     pub heap: RadixHeap<u64>,
 }
 
+/// Hint the CPU to load the 3×3 row segments around voxel `v` (a no-op off x86-64). Addresses
+/// outside the array are only computed (wrapping) and prefetched, never dereferenced.
+#[inline(always)]
+fn prefetch_neighbourhood<T>(node: &[T], geo: &Geometry, v: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let base = node.as_ptr();
+        for &o in &geo.rows {
+            let p = base.wrapping_offset(v as isize + o) as *const i8;
+            // SAFETY: prefetch never faults and does not dereference in the language sense.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p) };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (node, geo, v);
+}
+
+/// Closed flag (bit 63) of an f64 label.
+const CLOSED_BIT: u64 = 1 << 63;
+/// Label of a voxel not reached yet: a NaN bit pattern, above every finite label's bits.
+const UNREACHED_LABEL: u64 = 0x7FFF_FFFF_FFFF_FFFF;
+
 impl F64State {
+    /// Fill the records from the costs (and the admission rule).
+    fn fill<A: Admit>(&mut self, cost: &[f64], start: usize, admit: &A) {
+        self.node.clear();
+        self.node.extend(cost.iter().enumerate().map(|(idx, &c)| {
+            if c < f64::INFINITY && admit.admits(idx) {
+                [UNREACHED_LABEL, c.to_bits()]
+            } else {
+                [CLOSED_BIT | UNREACHED_LABEL, f64::INFINITY.to_bits()]
+            }
+        }));
+        self.node[start] = [UNREACHED_LABEL, cost[start].to_bits()];
+    }
+
     /// Dijkstra (with `Zero`) or A* (closed set, no re-opening: the heuristics are consistent).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn run<E: Edge, H: Heuristic, A: Admit>(
@@ -350,59 +401,48 @@ impl F64State {
         heur: &H,
         admit: &A,
     ) -> Outcome {
-        let n = cost.len();
-        // The distance array is not reset: a voxel's distance is meaningful only once its parent
-        // byte says it is reached, and resetting the parent bytes is 8× cheaper.
-        if self.dist.len() != n {
-            self.dist.clear();
-            self.dist.resize(n, 0);
-        }
-        self.parent.clear();
-        self.parent.resize(n, UNREACHED);
+        self.fill(cost, start, admit);
         self.heap.clear();
-        let dist = &mut self.dist[..];
-        let parent = &mut self.parent[..];
+        let node = &mut self.node[..];
         let heap = &mut self.heap;
-        dist[start] = 0f64.to_bits();
-        parent[start] = ROOT;
+        node[start][0] = 0f64.to_bits();
         let (si, sj, sk) = geo.coords(start);
         heap.push(heur.h(si, sj, sk).to_bits(), start as u32);
         let mut expanded = 0usize;
         while let Some((_, u)) = heap.pop() {
             let u = u as usize;
-            let pu = parent[u];
-            if pu & CLOSED != 0 {
-                continue;
+            let [lu, cu] = node[u];
+            if lu & CLOSED_BIT != 0 {
+                continue; // stale entry
             }
-            parent[u] = pu | CLOSED;
+            node[u][0] = lu | CLOSED_BIT;
             expanded += 1;
             if u == goal {
                 return Outcome::Found {
-                    cost_bits: dist[u] as u128,
+                    cost_bits: lu as u128,
                     expanded,
                 };
             }
-            let du = f64::from_bits(dist[u]);
-            let cu = cost[u];
+            let du = f64::from_bits(lu);
+            let cu = f64::from_bits(cu);
             let (i, j, k) = geo.coords(u);
+            // The search is bound by the latency of loading neighbour records: start loading the
+            // neighbourhood of the next voxel to expand while this one's is processed.
+            if let Some(next) = heap.peek_item() {
+                prefetch_neighbourhood(node, geo, next as usize);
+            }
             let mut relax = |d: usize| {
                 let v = (u as isize + geo.off[d]) as usize;
                 // SAFETY: `d` is an in-grid move from `u` (interior voxel or set bit of the
-                // valid-move mask), so `v < n` = the length of `cost`, `dist` and `parent`.
-                let pv = unsafe { *parent.get_unchecked(v) };
-                if pv & CLOSED != 0 {
-                    return;
+                // valid-move mask), so `v < n` = the length of `node`.
+                let rec = unsafe { node.get_unchecked_mut(v) };
+                let lv = rec[0];
+                if lv & CLOSED_BIT != 0 {
+                    return; // expanded, obstacle or outside the mask
                 }
-                let cv = unsafe { *cost.get_unchecked(v) };
-                // Obstacles: +inf and NaN both fail this test.
-                if !(cv < f64::INFINITY) || !admit.admits(v) {
-                    return;
-                }
-                let nd = (du + edge.w(cu, cv, d)).to_bits();
-                let dv = unsafe { dist.get_unchecked_mut(v) };
-                if pv == UNREACHED || nd < *dv {
-                    *dv = nd;
-                    unsafe { *parent.get_unchecked_mut(v) = d as u8 };
+                let nd = (du + edge.w(cu, f64::from_bits(rec[1]), d)).to_bits();
+                if nd < lv {
+                    rec[0] = nd;
                     let (di, dj, dk) = MOVES[d];
                     let hv = heur.h(
                         (i as isize + di as isize) as usize,
@@ -434,27 +474,70 @@ impl F64State {
         Outcome::Exhausted
     }
 
-    /// The path start..=goal from the parent directions.
-    pub(crate) fn path(&self, geo: &Geometry, goal: usize) -> Vec<usize> {
-        let mut path = vec![goal];
-        let mut v = goal;
-        loop {
-            let d = self.parent[v] & DIR_BITS;
-            if d == ROOT {
+    /// The path start..=goal, by walking back over exact predecessors: a reached neighbour `u`
+    /// of `v` with `label(u) + w(u, v) == label(v)` bit for bit. The voxel that last lowered
+    /// `label(v)` is one, so one always exists, and any one gives a path of exactly the found
+    /// cost. Labels strictly decrease along the walk except over zero-weight edges (zero cost and
+    /// λ = 0), where a depth-first search with a visited set avoids cycling.
+    pub(crate) fn path<E: Edge>(
+        &self,
+        geo: &Geometry,
+        edge: &E,
+        start: usize,
+        goal: usize,
+    ) -> Vec<usize> {
+        let label = |v: usize| self.node[v][0] & !CLOSED_BIT;
+        let mut stack: Vec<(usize, u32)> = vec![(goal, 0)];
+        let mut visited = std::collections::HashSet::new();
+        visited.insert(goal);
+        while let Some(&mut (v, ref mut tried)) = stack.last_mut() {
+            if v == start {
                 break;
             }
-            v = (v as isize - geo.off[d as usize]) as usize;
-            path.push(v);
+            let (i, j, k) = geo.coords(v);
+            let cv = f64::from_bits(self.node[v][1]);
+            let mut bits = geo.valid_mask(i, j, k) & !*tried;
+            let mut next = None;
+            while bits != 0 {
+                let d = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                *tried |= 1 << d;
+                let u = (v as isize + geo.off[d]) as usize;
+                let lu = label(u);
+                if lu == UNREACHED_LABEL || visited.contains(&u) {
+                    continue;
+                }
+                let cu = f64::from_bits(self.node[u][1]);
+                // The move from u to v is the opposite of d: index 25 - d.
+                if (f64::from_bits(lu) + edge.w(cu, cv, 25 - d)).to_bits() == label(v) {
+                    next = Some(u);
+                    break;
+                }
+            }
+            match next {
+                Some(u) => {
+                    visited.insert(u);
+                    stack.push((u, 0));
+                }
+                None => {
+                    stack.pop();
+                }
+            }
         }
+        assert!(
+            !stack.is_empty(),
+            "exact predecessors always lead back to the start"
+        );
+        let mut path: Vec<usize> = stack.into_iter().map(|(v, _)| v).collect();
         path.reverse();
         path
     }
 
     /// Number of voxels reached by the last search.
     pub(crate) fn reached(&self) -> usize {
-        self.parent
+        self.node
             .iter()
-            .filter(|&&p| p & DIR_BITS != UNREACHED)
+            .filter(|r| r[0] & !CLOSED_BIT != UNREACHED_LABEL)
             .count()
     }
 }

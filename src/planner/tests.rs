@@ -582,3 +582,25 @@ fn bellman_ford(grid: &GridSpec, cost: &[f64], q: &Query) -> f64 {
     }
     dist[grid.index(q.goal)]
 }
+
+/// Zero-weight edges (zero cost, λ = 0): every path costs 0; the path recovery must still end at
+/// the start without cycling.
+#[test]
+fn zero_cost_plateau() {
+    let grid = g(7, 5, 3, 100.0, 30.0);
+    let mut cost = vec![0.0; grid.len()];
+    cost[grid.index(v(3, 2, 1))] = f64::INFINITY;
+    for obj in [
+        Objective::Vertex,
+        Objective::Exposure {
+            cruise_speed_mps: 10.0,
+        },
+    ] {
+        let q = Query::new(v(0, 0, 0), v(6, 4, 2), obj);
+        for f in [dijkstra, astar] {
+            let r = f(&grid, &cost, &q).unwrap();
+            check_path(&grid, &cost, &q, &r);
+            assert_eq!(r.cost, 0.0);
+        }
+    }
+}
