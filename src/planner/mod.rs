@@ -486,11 +486,16 @@ impl Workspace {
                 match q.objective {
                     Objective::Vertex => run_f64!(
                         VertexEdge::new(&geo, lam),
-                        LowerBound::new(&geo, goal_c, field.min_free, lam)
+                        LowerBound::new(&grid, goal_c, field.min_free, lam)
                     ),
                     Objective::Exposure { cruise_speed_mps } => run_f64!(
                         ExposureEdge::new(&geo, cruise_speed_mps, lam),
-                        LowerBound::new(&geo, goal_c, 0.0, field.min_free / cruise_speed_mps + lam)
+                        LowerBound::new(
+                            &grid,
+                            goal_c,
+                            0.0,
+                            field.min_free / cruise_speed_mps + lam
+                        )
                     ),
                     Objective::Distance { .. } => unreachable!(),
                 }

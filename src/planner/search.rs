@@ -186,6 +186,7 @@ macro_rules! empty_grid_length {
         }
     };
 }
+#[cfg(test)]
 empty_grid_length!(empty_len_f64, f64);
 empty_grid_length!(empty_len_u64, u64);
 
@@ -290,17 +291,22 @@ impl Heuristic for Zero {
     }
 }
 
-/// h = per_step · (Chebyshev steps to go) + per_metre · (empty-grid metres to go). Both terms are
-/// consistent lower bounds of their part of the cost, so their sum is too.
+/// h = per_step · (Chebyshev steps to go) + per_metre · (straight-line metres to go). Each term
+/// is a consistent lower bound of its part of the cost (every move enters one voxel and changes
+/// the Chebyshev distance by at most 1; a move's length is the Euclidean length of its
+/// displacement, so the triangle inequality holds), so their sum is too. The straight line is
+/// used rather than the exact empty-grid length (`empty_len_f64`, up to ~8 % larger) because
+/// it costs one square root per push instead of a small optimisation.
 pub(crate) struct LowerBound {
     pub goal: (usize, usize, usize),
     pub per_step: f64,
     pub per_metre: f64,
-    pub cls: [f64; 5],
+    pub l_xy: f64,
+    pub l_z: f64,
 }
 impl LowerBound {
     pub(crate) fn new(
-        geo: &Geometry,
+        grid: &GridSpec,
         goal: (usize, usize, usize),
         per_step: f64,
         per_metre: f64,
@@ -309,7 +315,8 @@ impl LowerBound {
             goal,
             per_step,
             per_metre,
-            cls: classes(&geo.len),
+            l_xy: grid.l_xy_m,
+            l_z: grid.l_z_m,
         }
     }
 }
@@ -320,12 +327,12 @@ impl Heuristic for LowerBound {
         let dy = j.abs_diff(self.goal.1);
         let dz = k.abs_diff(self.goal.2);
         let steps = dx.max(dy).max(dz) as f64;
-        let metres = if self.per_metre > 0.0 {
-            empty_len_f64(dx, dy, dz, &self.cls)
-        } else {
-            0.0
-        };
-        self.per_step * steps + self.per_metre * metres
+        let (x, y, z) = (
+            dx as f64 * self.l_xy,
+            dy as f64 * self.l_xy,
+            dz as f64 * self.l_z,
+        );
+        self.per_step * steps + self.per_metre * (x * x + y * y + z * z).sqrt()
     }
 }
 
