@@ -2,7 +2,7 @@
 //!
 //!     PYTHON=/tmp/venv-link/bin/python cargo bench --bench upload
 //!
-//! Needs a Python with pymavlink (`sitl_scripts/requirements-link.txt`); `PYTHON` defaults to
+//! Needs a Python with pymavlink (`sitl_scripts/requirements.txt`); `PYTHON` defaults to
 //! `python3`. Prints a table: a 200-item mission (PX4 conventions, plus one ArduPilot run)
 //! uploaded **and verified by read-back**, timed from MISSION_COUNT to the verified read-back
 //! (the HEARTBEAT wait is excluded); with no loss, and with 30 % loss each way (median over 20

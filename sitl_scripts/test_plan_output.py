@@ -50,3 +50,35 @@ class PlanThenCheck(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class PlanThenUpload(unittest.TestCase):
+    """`plan --upload`: plan, write, upload mission + fence to the fake vehicle, verify."""
+
+    def test_plan_upload_to_fake_vehicle(self):
+        with tempfile.TemporaryDirectory() as d:
+            store = os.path.join(d, "store.json")
+            veh = subprocess.Popen(
+                [sys.executable, os.path.join(HERE, "fake_vehicle.py"), "--listen", "127.0.0.1:0",
+                 "--autopilot", "px4", "--lifetime", "30", "--store", store],
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            try:
+                line = veh.stdout.readline()
+                self.assertTrue(line.startswith("READY"), line)
+                port = line.split()[1]
+                r = run(BIN, "plan", "--out", os.path.join(d, "out"), "--name", "m",
+                        "--upload", f"udpout:127.0.0.1:{port}", timeout=60)
+                self.assertEqual(r.returncode, 0, r.stderr)
+                self.assertIn("verified by read-back", r.stdout)
+                import json
+                with open(store) as f:
+                    stored = json.load(f)
+                with open(os.path.join(d, "out", "m.plan")) as f:
+                    plan = json.load(f)
+                self.assertEqual(len(stored["mission"]), len(plan["mission"]["items"]))
+                self.assertEqual([i["command"] for i in stored["mission"]],
+                                 [i["command"] for i in plan["mission"]["items"]])
+                self.assertGreaterEqual(len(stored["fence"]), 4)
+            finally:
+                veh.kill()
+                veh.wait(timeout=10)

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """End-to-end tests of `riskroute upload`/`download` against fake_vehicle.py on loopback.
 
-    python3 -m venv /tmp/venv-link && /tmp/venv-link/bin/pip install -r sitl_scripts/requirements-link.txt
+    python3 -m venv /tmp/venv-link && /tmp/venv-link/bin/pip install -r sitl_scripts/requirements.txt
     cargo build
     RISKROUTE_BIN=target/debug/riskroute /tmp/venv-link/bin/python -m unittest sitl_scripts/test_upload.py -v
 

@@ -149,6 +149,11 @@ pub struct PlanArgs {
     /// Add a DO_CHANGE_SPEED to the UAV's cruise speed (m/s) right after takeoff.
     #[arg(long)]
     pub change_speed: bool,
+    /// After planning, upload the mission and its geofence to the vehicle at ADDR
+    /// (udpin:HOST:PORT, udpout:HOST:PORT, tcpout:HOST:PORT) with the default link settings and
+    /// verify both by read-back; for other link settings use `riskroute upload --plan`.
+    #[arg(long, value_name = "ADDR", conflicts_with = "cost_grid")]
+    pub upload: Option<String>,
 }
 
 fn parse_voxel(flag: &str, s: &str) -> Result<[i64; 3]> {
@@ -389,6 +394,27 @@ pub struct PlanOutcome {
 pub fn run(args: PlanArgs) -> Result<()> {
     let outcome = execute(&args)?;
     print!("{}", summary(&args, &outcome));
+    if let (Some(addr), Some(mission)) = (&args.upload, &outcome.mission) {
+        let up = super::upload::UploadArgs {
+            link: super::upload::LinkArgs {
+                connect: addr.clone(),
+                target_system: None,
+                target_component: None,
+                signing_key: None,
+                timeout_ms: 1500,
+                item_timeout_ms: 250,
+                retries: 5,
+                heartbeat_timeout_ms: 5000,
+            },
+            plan: None,
+            mission_json: None,
+            fence: true,
+            rally: false,
+            clear: false,
+            no_verify: false,
+        };
+        super::upload::send(mission, &up)?;
+    }
     Ok(())
 }
 

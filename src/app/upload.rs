@@ -178,8 +178,27 @@ fn progress_bar(label: &str, total: u64) -> ProgressBar {
 
 /// Runs `riskroute upload`.
 pub fn run_upload(args: UploadArgs) -> anyhow::Result<()> {
-    let cfg = args.link.config()?;
     let mission = read_mission(&args)?;
+    send(&mission, &args)
+}
+
+/// Check `mission` with the safety checker, then upload it as `args` say (the `.plan` source
+/// fields of `args` are ignored). Used by `upload` and by `plan --upload`.
+pub fn send(mission: &Mission, args: &UploadArgs) -> anyhow::Result<()> {
+    // Nothing leaves the program without passing the safety checker.
+    riskroute::mission::check::check_mission(mission, None).map_err(|v| {
+        super::classify(
+            anyhow::anyhow!(
+                "mission refused before upload: {}",
+                riskroute::mission::check::Violations(v)
+                    .to_string()
+                    .replace('\n', "; ")
+            ),
+            super::ExitClass::Safety,
+        )
+    })?;
+    let cfg = args.link.config()?;
+    let mission = mission.clone();
     // Validate everything we can before any I/O: the autopilot is not known yet, so check
     // with PX4's stricter rules only for what is autopilot-independent.
     proto::mission_items(&mission, proto::Autopilot::Generic)?;
