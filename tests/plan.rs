@@ -193,3 +193,40 @@ fn check_refuses_broken_plans() {
     let junk = d.write("junk.plan", "{not json");
     fails(&["check", path_str(&junk)], 2);
 }
+
+#[test]
+fn help_lists_every_flag_with_units() {
+    let h = ok(&["plan", "--help"]);
+    for flag in [
+        "--scenario",
+        "--cost-grid",
+        "--planner",
+        "--objective",
+        "--tie",
+        "--distance-weight",
+        "--risks",
+        "--from",
+        "--to",
+        "--out",
+        "--name",
+        "--simplify",
+        "--risk-tolerance",
+        "--frame",
+        "--acceptance-radius",
+        "--end",
+        "--change-speed",
+        "--upload",
+    ] {
+        assert!(h.contains(flag), "plan --help lacks {flag}");
+    }
+    for unit in ["<PER_METRE>", "<METRES>", "m/s", "metres"] {
+        assert!(h.contains(unit), "plan --help lacks the unit {unit}");
+    }
+    let h = ok(&["--help"]);
+    assert!(
+        h.contains("Exit codes") && h.contains("safety refusal"),
+        "{h}"
+    );
+    let h = ok(&["risk-map", "--help"]);
+    assert!(h.contains("--scenario") && h.contains("--out"));
+}
