@@ -85,19 +85,32 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
     let mut property = vec![0.0; n];
     let mut noise = vec![0.0; n];
     let c = &p.constants;
-    for k in 0..grid.nz {
-        let h = grid.layer_altitude(k);
-        let e_imp = model::impact_energy(&p.uav, c, h);
-        let noise_k = model::noise_cost(c, h);
-        let base = k * nc;
-        for col in 0..nc {
-            let rf = model::fatality_probability(c, e_imp, cols.sheltering[col]);
-            fatality[base + col] = model::people_cost(&p.uav, cols.population_km2[col], rf)
-                + model::vehicle_cost(&p.uav, c, cols.traffic_km2[col]);
-            property[base + col] =
-                cols.coverage[col] * model::property_density(h, cols.mu[col], cols.sigma[col]);
-            noise[base + col] = noise_k;
-        }
+    {
+        use rayon::prelude::*;
+        fatality
+            .par_chunks_mut(nc)
+            .zip(property.par_chunks_mut(nc))
+            .zip(noise.par_chunks_mut(nc))
+            .enumerate()
+            .for_each(|(k, ((fat, prop), noi))| {
+                let h = grid.layer_altitude(k);
+                let e_imp = model::impact_energy(&p.uav, c, h);
+                let noise_k = model::noise_cost(c, h);
+                // R_f^p depends on the column only through S_c, which takes few values
+                // (one per district): remember the last one instead of a powf per voxel.
+                let mut memo = (f64::NAN, 0.0);
+                for col in 0..nc {
+                    let sc = cols.sheltering[col];
+                    if sc != memo.0 {
+                        memo = (sc, model::fatality_probability(c, e_imp, sc));
+                    }
+                    fat[col] = model::people_cost(&p.uav, cols.population_km2[col], memo.1)
+                        + model::vehicle_cost(&p.uav, c, cols.traffic_km2[col]);
+                    prop[col] = cols.coverage[col]
+                        * model::property_density(h, cols.mu[col], cols.sigma[col]);
+                    noi[col] = noise_k;
+                }
+            });
     }
     RiskMap::from_categories(grid, fatality, property, noise, obstacle, p.weights)
 }
@@ -130,42 +143,49 @@ pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFiel
         .iter()
         .map(|d| d.area.bounding_rect())
         .collect();
-    for j in 0..grid.ny {
-        for i in 0..grid.nx {
-            let col = j * grid.nx + i;
-            let (x, y) = grid.column_centroid(i, j);
-            let pt = Point::new(x, y);
-            let (pop, traffic, shelter) = city
-                .districts
-                .iter()
-                .zip(&district_bbox)
-                .find(|(d, bb)| {
-                    bb.is_some_and(|b| {
-                        x >= b.min().x && x <= b.max().x && y >= b.min().y && y <= b.max().y
-                    }) && d.area.contains(&pt)
-                })
-                .map(|(d, _)| {
-                    (
-                        d.population_density_km2,
-                        d.traffic_density_km2,
-                        d.sheltering,
-                    )
-                })
-                .unwrap_or((
-                    city.defaults.population_density_km2,
-                    city.defaults.traffic_density_km2,
-                    city.defaults.sheltering,
-                ));
-            let r_km = tree
-                .nearest_neighbor(&[x, y])
-                .map(|a| ((a[0] - x).hypot(a[1] - y)) / 1000.0)
-                .unwrap_or(f64::INFINITY);
-            let g = model::gravity_factor(c, r_km);
-            f.amenity_distance_km[col] = r_km;
-            f.population_km2[col] = pop * g;
-            f.traffic_km2[col] = if f.on_road[col] { traffic * g } else { 0.0 };
-            f.sheltering[col] = shelter;
-        }
+    let per_column: Vec<(f64, f64, f64, f64)> = {
+        use rayon::prelude::*;
+        (0..nc)
+            .into_par_iter()
+            .map(|col| {
+                let (i, j) = (col % grid.nx, col / grid.nx);
+                let (x, y) = grid.column_centroid(i, j);
+                let pt = Point::new(x, y);
+                let (pop, traffic, shelter) = city
+                    .districts
+                    .iter()
+                    .zip(&district_bbox)
+                    .find(|(d, bb)| {
+                        bb.is_some_and(|b| {
+                            x >= b.min().x && x <= b.max().x && y >= b.min().y && y <= b.max().y
+                        }) && d.area.contains(&pt)
+                    })
+                    .map(|(d, _)| {
+                        (
+                            d.population_density_km2,
+                            d.traffic_density_km2,
+                            d.sheltering,
+                        )
+                    })
+                    .unwrap_or((
+                        city.defaults.population_density_km2,
+                        city.defaults.traffic_density_km2,
+                        city.defaults.sheltering,
+                    ));
+                let r_km = tree
+                    .nearest_neighbor(&[x, y])
+                    .map(|a| ((a[0] - x).hypot(a[1] - y)) / 1000.0)
+                    .unwrap_or(f64::INFINITY);
+                (pop, traffic, shelter, r_km)
+            })
+            .collect()
+    };
+    for (col, &(pop, traffic, shelter, r_km)) in per_column.iter().enumerate() {
+        let g = model::gravity_factor(c, r_km);
+        f.amenity_distance_km[col] = r_km;
+        f.population_km2[col] = pop * g;
+        f.traffic_km2[col] = if f.on_road[col] { traffic * g } else { 0.0 };
+        f.sheltering[col] = shelter;
     }
     f
 }
