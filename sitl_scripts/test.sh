@@ -19,9 +19,12 @@ fi
 echo "== cargo test"
 cargo test --quiet 2>&1
 
-echo "== building the binary for the Python tests"
-cargo build --quiet
+# cargo test already built target/debug/riskroute for the integration tests; reuse it.
 export RISKROUTE_BIN="$PWD/target/debug/riskroute"
+if [ ! -x "$RISKROUTE_BIN" ]; then
+  echo "== building the binary for the Python tests"
+  cargo build --quiet
+fi
 
 echo "== Python tests"
 "$VENV/bin/python" -m unittest discover -s sitl_scripts -p 'test_*.py' -v 2>&1
