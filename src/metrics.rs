@@ -63,10 +63,31 @@ mod tests {
 
     #[test]
     fn hand_checked_metrics() {
-        let g = GridSpec { nx: 3, ny: 1, nz: 1, l_xy_m: 100.0, l_z_m: 30.0 };
+        let g = GridSpec {
+            nx: 3,
+            ny: 1,
+            nz: 1,
+            l_xy_m: 100.0,
+            l_z_m: 30.0,
+        };
         let fat = vec![3600.0, 7200.0, 0.0];
-        let map = RiskMap::from_categories(g, fat, vec![0.0; 3], vec![0.0; 3], vec![false; 3], Weights { fatality: 1.0, property: 0.0, noise: 0.0 });
-        let path = [Voxel::new(0, 0, 0), Voxel::new(1, 0, 0), Voxel::new(2, 0, 0)];
+        let map = RiskMap::from_categories(
+            g,
+            fat,
+            vec![0.0; 3],
+            vec![0.0; 3],
+            vec![false; 3],
+            Weights {
+                fatality: 1.0,
+                property: 0.0,
+                noise: 0.0,
+            },
+        );
+        let path = [
+            Voxel::new(0, 0, 0),
+            Voxel::new(1, 0, 0),
+            Voxel::new(2, 0, 0),
+        ];
         let m = PathMetrics::compute(&map, &path, 10.0);
         assert_eq!(m.distance_km, 0.2);
         assert_eq!(m.flight_time_s, 20.0);

@@ -7,7 +7,13 @@ fn default_plan_writes_a_checked_mission() {
     let d = Dir::new("plan-default");
     let out = d.join("out");
     let stdout = ok(&["plan", "--out", path_str(&out)]);
-    for want in ["risk index", "distance", "expected fatalities", "optimal", "yes"] {
+    for want in [
+        "risk index",
+        "distance",
+        "expected fatalities",
+        "optimal",
+        "yes",
+    ] {
         assert!(stdout.contains(want), "{want} missing from:\n{stdout}");
     }
     for f in [
@@ -24,7 +30,8 @@ fn default_plan_writes_a_checked_mission() {
         assert!(out.join(f).is_file(), "missing {f}");
     }
     let plan: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("paper-6km.plan")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("paper-6km.plan")).unwrap())
+            .unwrap();
     assert_eq!(plan["fileType"], "Plan");
     assert_eq!(plan["mission"]["items"][0]["command"], 22, "takeoff first");
     let items = plan["mission"]["items"].as_array().unwrap();
@@ -32,7 +39,10 @@ fn default_plan_writes_a_checked_mission() {
     let path: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("path.json")).unwrap()).unwrap();
     assert_eq!(path["path"][0], serde_json::json!([0, 0, 0]));
-    assert_eq!(path["path"].as_array().unwrap().last().unwrap(), &serde_json::json!([59, 59, 3]));
+    assert_eq!(
+        path["path"].as_array().unwrap().last().unwrap(),
+        &serde_json::json!([59, 59, 3])
+    );
     assert_eq!(path["optimal"], true);
     let checked = ok(&["check", path_str(&out.join("paper-6km.plan"))]);
     assert!(checked.contains("OK"), "{checked}");
@@ -64,9 +74,16 @@ fn distance_objective_tie_rules_bracket_the_risk() {
     let risk_based = {
         let s = ok(&["plan"]);
         let line = s.lines().find(|l| l.contains("risk index")).unwrap();
-        line.split_whitespace().last().unwrap().parse::<f64>().unwrap()
+        line.split_whitespace()
+            .last()
+            .unwrap()
+            .parse::<f64>()
+            .unwrap()
     };
-    assert!(risk_based < lo, "risk-based {risk_based} not below distance-only {lo}");
+    assert!(
+        risk_based < lo,
+        "risk-based {risk_based} not below distance-only {lo}"
+    );
 }
 
 #[test]
@@ -81,8 +98,20 @@ fn blocked_and_bad_endpoints_fail_cleanly() {
     let idx = data.iter().position(|&b| b == 1).expect("some obstacle");
     let (i, j, k) = (idx % 60, (idx / 60) % 60, idx / 3600);
     let out = d.join("o");
-    let err = fails(&["plan", "--from", &format!("{i},{j},{k}"), "--out", path_str(&out)], 3);
-    assert!(err.contains("start voxel") && err.contains("obstacle") && err.contains("lat "), "{err}");
+    let err = fails(
+        &[
+            "plan",
+            "--from",
+            &format!("{i},{j},{k}"),
+            "--out",
+            path_str(&out),
+        ],
+        3,
+    );
+    assert!(
+        err.contains("start voxel") && err.contains("obstacle") && err.contains("lat "),
+        "{err}"
+    );
     assert!(!out.exists());
     let err = fails(&["plan", "--to", "60,0,0"], 2);
     assert!(err.contains("outside the grid"), "{err}");
@@ -106,7 +135,10 @@ fn unreachable_goal_reports_reachable_share() {
     let f = d.join("walled.npy");
     std::fs::write(&f, riskroute::npy::encode_f64(&[nz, ny, nx], &costs)).unwrap();
     let err = fails(&["plan", "--cost-grid", path_str(&f)], 3);
-    assert!(err.contains("no obstacle-free path") && err.contains("reachable"), "{err}");
+    assert!(
+        err.contains("no obstacle-free path") && err.contains("reachable"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -120,11 +152,18 @@ fn cost_grid_input_with_sidecar() {
     let out = d.join("o");
     let s = ok(&["plan", "--cost-grid", path_str(&f), "--out", path_str(&out)]);
     assert!(s.contains("optimal"), "{s}");
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("path.json")).unwrap()).unwrap();
-    assert_eq!(v["path"].as_array().unwrap().last().unwrap(), &serde_json::json!([7, 5, 0]));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("path.json")).unwrap()).unwrap();
+    assert_eq!(
+        v["path"].as_array().unwrap().last().unwrap(),
+        &serde_json::json!([7, 5, 0])
+    );
     // Diagonal moves of 10 m cells: 5 diagonals + 2 straight = 5·√200 + 20 m.
     let km = v["metrics"]["distance_km"].as_f64().unwrap();
-    assert!((km * 1000.0 - (5.0 * 200f64.sqrt() + 20.0)).abs() < 1e-9, "{km}");
+    assert!(
+        (km * 1000.0 - (5.0 * 200f64.sqrt() + 20.0)).abs() < 1e-9,
+        "{km}"
+    );
     d.write("bad.npy", "garbage");
     let err = fails(&["plan", "--cost-grid", path_str(&d.join("bad.npy"))], 2);
     assert!(err.contains("bad.npy"), "{err}");

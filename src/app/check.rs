@@ -19,7 +19,9 @@ pub struct CheckArgs {
 pub fn run(args: CheckArgs) -> Result<()> {
     let text = io::read_text(&args.plan).class(ExitClass::BadInput)?;
     let name = args.plan.display().to_string();
-    let m = read_plan(&text).map_err(|e| anyhow::anyhow!("{name}: {e}")).class(ExitClass::BadInput)?;
+    let m = read_plan(&text)
+        .map_err(|e| anyhow::anyhow!("{name}: {e}"))
+        .class(ExitClass::BadInput)?;
     check_mission(&m, None)
         .map_err(|v| anyhow::anyhow!("{name}: {}", Violations(v).to_string().replace('\n', "; ")))
         .class(ExitClass::Safety)?;

@@ -156,7 +156,10 @@ fn parse_voxel(flag: &str, s: &str) -> Result<[i64; 3]> {
     let nums: Option<Vec<i64>> = parts.iter().map(|p| p.parse().ok()).collect();
     match nums {
         Some(v) if v.len() == 3 => Ok([v[0], v[1], v[2]]),
-        _ => Err(classify(anyhow::anyhow!("{flag} {s:?}: expected three integers i,j,k"), ExitClass::BadInput)),
+        _ => Err(classify(
+            anyhow::anyhow!("{flag} {s:?}: expected three integers i,j,k"),
+            ExitClass::BadInput,
+        )),
     }
 }
 
@@ -179,24 +182,42 @@ fn endpoint(grid: &GridSpec, flag: &str, s: Option<&str>, default: Voxel) -> Res
 
 /// Weights restricted to the chosen categories, renormalised.
 pub fn select_weights(base: Weights, risks: &[String]) -> Result<Weights> {
-    let mut w = Weights { fatality: 0.0, property: 0.0, noise: 0.0 };
+    let mut w = Weights {
+        fatality: 0.0,
+        property: 0.0,
+        noise: 0.0,
+    };
     for r in risks {
         match r.trim() {
             "fatality" => w.fatality = base.fatality,
             "property" => w.property = base.property,
             "noise" => w.noise = base.noise,
-            other => anyhow::bail!("--risks: unknown category {other:?} (use fatality, property, noise)"),
+            other => {
+                anyhow::bail!("--risks: unknown category {other:?} (use fatality, property, noise)")
+            }
         }
     }
     let s = w.fatality + w.property + w.noise;
     if s <= 0.0 {
-        anyhow::bail!("--risks {}: the chosen categories all have weight 0", risks.join(","));
+        anyhow::bail!(
+            "--risks {}: the chosen categories all have weight 0",
+            risks.join(",")
+        );
     }
-    Ok(Weights { fatality: w.fatality / s, property: w.property / s, noise: w.noise / s })
+    Ok(Weights {
+        fatality: w.fatality / s,
+        property: w.property / s,
+        noise: w.noise / s,
+    })
 }
 
 /// Run the chosen planner.
-pub fn run_planner(kind: PlannerKind, grid: &GridSpec, cost: &[f64], q: &Query) -> Result<PlanResult, PlanError> {
+pub fn run_planner(
+    kind: PlannerKind,
+    grid: &GridSpec,
+    cost: &[f64],
+    q: &Query,
+) -> Result<PlanResult, PlanError> {
     match kind {
         PlannerKind::Dijkstra => planner::dijkstra(grid, cost, q),
         PlannerKind::Astar => planner::astar(grid, cost, q),
@@ -232,7 +253,10 @@ fn load_problem(args: &PlanArgs) -> Result<Problem> {
                         Some(f) if f.is_finite() && f > 0.0 => *slot = f,
                         _ => {
                             return Err(classify(
-                                anyhow::anyhow!("{}: {key} = {x}: must be a positive number of metres", sidecar.display()),
+                                anyhow::anyhow!(
+                                    "{}: {key} = {x}: must be a positive number of metres",
+                                    sidecar.display()
+                                ),
                                 ExitClass::BadInput,
                             ))
                         }
@@ -240,7 +264,13 @@ fn load_problem(args: &PlanArgs) -> Result<Problem> {
                 }
             }
         }
-        let grid = GridSpec { nx, ny, nz, l_xy_m: l_xy, l_z_m: l_z };
+        let grid = GridSpec {
+            nx,
+            ny,
+            nz,
+            l_xy_m: l_xy,
+            l_z_m: l_z,
+        };
         grid.check_budget(riskroute::scenario::default_memory_budget_mib())
             .with_context(|| path.display().to_string())
             .class(ExitClass::BadInput)?;
@@ -252,9 +282,24 @@ fn load_problem(args: &PlanArgs) -> Result<Problem> {
         }
         let map = RiskMap::from_raw_costs(grid, values);
         let start = endpoint(&grid, "--from", args.from.as_deref(), Voxel::new(0, 0, 0))?;
-        let goal = endpoint(&grid, "--to", args.to.as_deref(), Voxel::new(nx - 1, ny - 1, nz - 1))?;
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "cost-grid".into());
-        return Ok(Problem { map, loaded: None, start, goal, cruise_speed_mps: 10.0, name });
+        let goal = endpoint(
+            &grid,
+            "--to",
+            args.to.as_deref(),
+            Voxel::new(nx - 1, ny - 1, nz - 1),
+        )?;
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "cost-grid".into());
+        return Ok(Problem {
+            map,
+            loaded: None,
+            start,
+            goal,
+            cruise_speed_mps: 10.0,
+            name,
+        });
     }
     let loaded = scenario_input::load(args.scenario.as_deref())?;
     let s = &loaded.scenario;
@@ -268,7 +313,14 @@ fn load_problem(args: &PlanArgs) -> Result<Problem> {
     let goal = endpoint(&s.grid, "--to", args.to.as_deref(), g0)?;
     let cruise = params.uav.cruise_speed_mps;
     let name = s.name.clone();
-    Ok(Problem { map, loaded: Some(loaded), start, goal, cruise_speed_mps: cruise, name })
+    Ok(Problem {
+        map,
+        loaded: Some(loaded),
+        start,
+        goal,
+        cruise_speed_mps: cruise,
+        name,
+    })
 }
 
 /// Describe a voxel for messages: indices, and lat/lon/alt when the grid is on the Earth.
@@ -276,7 +328,10 @@ fn describe(loaded: Option<&Loaded>, v: Voxel) -> String {
     match loaded {
         Some(l) => {
             let p = l.airspace.voxel_position(v);
-            format!("{v} at lat {:.6}, lon {:.6}, {:.0} m AMSL", p.lat_deg, p.lon_deg, p.alt_m)
+            format!(
+                "{v} at lat {:.6}, lon {:.6}, {:.0} m AMSL",
+                p.lat_deg, p.lon_deg, p.alt_m
+            )
         }
         None => v.to_string(),
     }
@@ -293,7 +348,9 @@ fn plan_error(e: PlanError, loaded: Option<&Loaded>) -> anyhow::Error {
         _ => e.to_string(),
     };
     let class = match e {
-        PlanError::StartBlocked { .. } | PlanError::GoalBlocked { .. } | PlanError::NoPath { .. } => ExitClass::NoPlan,
+        PlanError::StartBlocked { .. }
+        | PlanError::GoalBlocked { .. }
+        | PlanError::NoPath { .. } => ExitClass::NoPlan,
         _ => ExitClass::BadInput,
     };
     classify(anyhow::anyhow!(msg), class)
@@ -338,15 +395,29 @@ pub fn run(args: PlanArgs) -> Result<()> {
 /// Plan, build the mission and write the files; returns what was done.
 pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
     if !(args.distance_weight.is_finite() && args.distance_weight >= 0.0) {
-        return Err(classify(anyhow::anyhow!("--distance-weight {}: must be a finite number ≥ 0", args.distance_weight), ExitClass::BadInput));
+        return Err(classify(
+            anyhow::anyhow!(
+                "--distance-weight {}: must be a finite number ≥ 0",
+                args.distance_weight
+            ),
+            ExitClass::BadInput,
+        ));
     }
     if !(args.acceptance_radius.is_finite() && args.acceptance_radius > 0.0) {
-        return Err(classify(anyhow::anyhow!("--acceptance-radius {}: must be a positive number of metres", args.acceptance_radius), ExitClass::BadInput));
+        return Err(classify(
+            anyhow::anyhow!(
+                "--acceptance-radius {}: must be a positive number of metres",
+                args.acceptance_radius
+            ),
+            ExitClass::BadInput,
+        ));
     }
     let p = load_problem(args)?;
     let objective = match args.objective {
         ObjectiveKind::Vertex => Objective::Vertex,
-        ObjectiveKind::Exposure => Objective::Exposure { cruise_speed_mps: p.cruise_speed_mps },
+        ObjectiveKind::Exposure => Objective::Exposure {
+            cruise_speed_mps: p.cruise_speed_mps,
+        },
         ObjectiveKind::Distance => Objective::Distance {
             tie: match args.tie {
                 TieKind::LeastRisk => Tie::LeastRisk,
@@ -356,7 +427,8 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
     };
     let q = Query::new(p.start, p.goal, objective).with_distance_weight(args.distance_weight);
     let t = Instant::now();
-    let result = run_planner(args.planner, &p.map.grid, &p.map.total, &q).map_err(|e| plan_error(e, p.loaded.as_ref()))?;
+    let result = run_planner(args.planner, &p.map.grid, &p.map.total, &q)
+        .map_err(|e| plan_error(e, p.loaded.as_ref()))?;
     let plan_seconds = t.elapsed().as_secs_f64();
     let metrics = PathMetrics::compute(&p.map, &result.path, p.cruise_speed_mps);
 
@@ -369,7 +441,9 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             SimplifyKind::None => Simplify::None,
             SimplifyKind::Collinear => Simplify::Collinear,
             SimplifyKind::LineOfSight => Simplify::LineOfSight {
-                risk_tolerance: args.risk_tolerance.unwrap_or_else(|| path_max_risk(&p.map, &result.path)),
+                risk_tolerance: args
+                    .risk_tolerance
+                    .unwrap_or_else(|| path_max_risk(&p.map, &result.path)),
             },
         };
         let opts = MissionOptions {
@@ -387,18 +461,40 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             simplify,
             cruise_speed_mps: p.cruise_speed_mps,
         };
-        let (m, rep) = build_mission(&loaded.airspace, &p.map, &loaded.city.no_fly, &result.path, &opts)
-            .class(ExitClass::Safety)?;
+        let (m, rep) = build_mission(
+            &loaded.airspace,
+            &p.map,
+            &loaded.city.no_fly,
+            &result.path,
+            &opts,
+        )
+        .class(ExitClass::Safety)?;
         if args.out.is_some() {
-            let ctx = CheckContext { airspace: &loaded.airspace, obstacles: Some(&p.map.obstacle) };
-            let flown: Vec<_> = rep.waypoints.iter().map(|&v| loaded.airspace.voxel_position(v)).collect();
-            let files = riskroute::export::render(&m, Some(&ctx), Some(&flown))
-                .map_err(|v| classify(anyhow::anyhow!("mission refused: {}", v.to_string().replace('\n', "; ")), ExitClass::Safety))?;
+            let ctx = CheckContext {
+                airspace: &loaded.airspace,
+                obstacles: Some(&p.map.obstacle),
+            };
+            let flown: Vec<_> = rep
+                .waypoints
+                .iter()
+                .map(|&v| loaded.airspace.voxel_position(v))
+                .collect();
+            let files = riskroute::export::render(&m, Some(&ctx), Some(&flown)).map_err(|v| {
+                classify(
+                    anyhow::anyhow!("mission refused: {}", v.to_string().replace('\n', "; ")),
+                    ExitClass::Safety,
+                )
+            })?;
             out.add(format!("{name}.plan"), files.plan);
             out.add(format!("{name}.waypoints"), files.waypoints);
             out.add(format!("{name}.geojson"), files.geojson);
             add_pictures(&mut out, loaded, &p.map, &result.path, &rep)?;
-            add_risk_outputs(&mut out, loaded, &p.map, Some(&local_polyline(&p.map.grid, &rep.waypoints)))?;
+            add_risk_outputs(
+                &mut out,
+                loaded,
+                &p.map,
+                Some(&local_polyline(&p.map.grid, &rep.waypoints)),
+            )?;
         }
         mission = Some(m);
         report = Some(rep);
@@ -424,18 +520,34 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             "flown_risk_index": report.as_ref().map(|r| r.flown_risk),
             "weights": p.map.weights,
         });
-        out.add("path.json", serde_json::to_string_pretty(&path_json)? + "\n");
+        out.add(
+            "path.json",
+            serde_json::to_string_pretty(&path_json)? + "\n",
+        );
         out.commit(dir)?;
         files = out.names().map(String::from).collect();
     }
-    Ok(PlanOutcome { result, metrics, plan_seconds, mission, waypoints: report, files })
+    Ok(PlanOutcome {
+        result,
+        metrics,
+        plan_seconds,
+        mission,
+        waypoints: report,
+        files,
+    })
 }
 
 fn local_polyline(g: &GridSpec, pts: &[Voxel]) -> Vec<(f64, f64)> {
     pts.iter().map(|&v| g.column_centroid(v.i, v.j)).collect()
 }
 
-fn add_pictures(out: &mut OutputSet, loaded: &Loaded, map: &RiskMap, path: &[Voxel], rep: &WaypointReport) -> Result<()> {
+fn add_pictures(
+    out: &mut OutputSet,
+    loaded: &Loaded,
+    map: &RiskMap,
+    path: &[Voxel],
+    rep: &WaypointReport,
+) -> Result<()> {
     let g = map.grid;
     let top = render_paths(
         map,
@@ -443,7 +555,10 @@ fn add_pictures(out: &mut OutputSet, loaded: &Loaded, map: &RiskMap, path: &[Vox
         LayerView::MaxProjection,
         &format!("{}: planned path over the risk map", loaded.scenario.name),
         &loaded.city,
-        &[("voxel path", local_polyline(&g, path), 0), ("flown waypoints", local_polyline(&g, &rep.waypoints), 1)],
+        &[
+            ("voxel path", local_polyline(&g, path), 0),
+            ("flown waypoints", local_polyline(&g, &rep.waypoints), 1),
+        ],
         "C_total, max over layers",
     )
     .context("rendering the top view")?;
@@ -456,14 +571,21 @@ fn add_pictures(out: &mut OutputSet, loaded: &Loaded, map: &RiskMap, path: &[Vox
     for (n, &v) in path.iter().enumerate() {
         if n > 0 {
             let a = path[n - 1];
-            d += g.l_xy_m * (((v.i as f64 - a.i as f64).powi(2) + (v.j as f64 - a.j as f64).powi(2)).sqrt());
+            d += g.l_xy_m
+                * (((v.i as f64 - a.i as f64).powi(2) + (v.j as f64 - a.j as f64).powi(2)).sqrt());
         }
         dist.push(d);
         alt.push(g.layer_altitude(v.k));
         ground.push((d, heights[v.j * g.nx + v.i]));
     }
-    let prof = render_profile(&dist, &alt, &ground, loaded.airspace.ceiling_m, &format!("{}: side profile", loaded.scenario.name))
-        .context("rendering the side profile")?;
+    let prof = render_profile(
+        &dist,
+        &alt,
+        &ground,
+        loaded.airspace.ceiling_m,
+        &format!("{}: side profile", loaded.scenario.name),
+    )
+    .context("rendering the side profile")?;
     out.add("path_profile.png", prof);
     Ok(())
 }
@@ -475,25 +597,85 @@ pub fn summary(args: &PlanArgs, o: &PlanOutcome) -> String {
     let row = |s: &mut String, k: &str, v: String| {
         let _ = writeln!(s, "  {k:<28} {v}");
     };
-    let _ = writeln!(s, "plan ({} planner, {:?} objective)", args.planner.name(), args.objective);
-    row(&mut s, "risk index (Σ C_total)", format!("{:.4}", m.risk_index));
+    let _ = writeln!(
+        s,
+        "plan ({} planner, {:?} objective)",
+        args.planner.name(),
+        args.objective
+    );
+    row(
+        &mut s,
+        "risk index (Σ C_total)",
+        format!("{:.4}", m.risk_index),
+    );
     row(&mut s, "objective cost", format!("{:.6}", o.result.cost));
     row(&mut s, "distance", format!("{:.3} km", m.distance_km));
-    row(&mut s, "flight time", format!("{:.0} s ({:.1} min)", m.flight_time_s, m.flight_time_s / 60.0));
-    row(&mut s, "expected fatalities", format!("{:.3e} per flight", m.expected_fatalities));
-    row(&mut s, "voxel risk max / mean", format!("{:.4} / {:.4}", m.max_voxel_risk, m.mean_voxel_risk));
+    row(
+        &mut s,
+        "flight time",
+        format!(
+            "{:.0} s ({:.1} min)",
+            m.flight_time_s,
+            m.flight_time_s / 60.0
+        ),
+    );
+    row(
+        &mut s,
+        "expected fatalities",
+        format!("{:.3e} per flight", m.expected_fatalities),
+    );
+    row(
+        &mut s,
+        "voxel risk max / mean",
+        format!("{:.4} / {:.4}", m.max_voxel_risk, m.mean_voxel_risk),
+    );
     row(&mut s, "voxels on path", m.voxels.to_string());
     if let Some(r) = &o.waypoints {
-        row(&mut s, "waypoints", format!("{} (flown risk index {:.4})", r.waypoints.len(), r.flown_risk));
+        row(
+            &mut s,
+            "waypoints",
+            format!(
+                "{} (flown risk index {:.4})",
+                r.waypoints.len(),
+                r.flown_risk
+            ),
+        );
     }
     if let Some(mi) = &o.mission {
-        row(&mut s, "mission items", format!("{} ({:?} frame, ceiling {} m)", mi.items.len(), mi.frame, mi.ceiling_m));
+        row(
+            &mut s,
+            "mission items",
+            format!(
+                "{} ({:?} frame, ceiling {} m)",
+                mi.items.len(),
+                mi.frame,
+                mi.ceiling_m
+            ),
+        );
     }
     row(&mut s, "voxels expanded", o.result.expanded.to_string());
-    row(&mut s, "planning time", format!("{:.2} ms", o.plan_seconds * 1e3));
-    row(&mut s, "optimal", if o.result.optimal { "yes".into() } else { "no".into() });
+    row(
+        &mut s,
+        "planning time",
+        format!("{:.2} ms", o.plan_seconds * 1e3),
+    );
+    row(
+        &mut s,
+        "optimal",
+        if o.result.optimal {
+            "yes".into()
+        } else {
+            "no".into()
+        },
+    );
     if !o.files.is_empty() {
-        let _ = writeln!(s, "wrote {} files to {}: {}", o.files.len(), args.out.as_ref().unwrap().display(), o.files.join(", "));
+        let _ = writeln!(
+            s,
+            "wrote {} files to {}: {}",
+            o.files.len(),
+            args.out.as_ref().unwrap().display(),
+            o.files.join(", ")
+        );
     }
     s
 }
