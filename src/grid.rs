@@ -84,7 +84,7 @@ pub enum GridError {
         l_z: f64,
     },
     /// Too many voxels for the memory budget.
-    #[error("grid of {nx}×{ny}×{nz} = {voxels} voxels would need about {need_mib} MiB, over the budget of {budget_mib} MiB (use larger cells or raise --memory-budget-mib)")]
+    #[error("grid of {nx}×{ny}×{nz} = {voxels} voxels would need about {need_bytes} bytes ({need_mib} MiB), over the memory budget of {budget_mib} MiB (use larger cells, or raise --memory-budget-mib or [limits] memory_budget_mib)", need_mib = need_bytes.div_ceil(1024 * 1024))]
     TooLarge {
         /// Cells east.
         nx: usize,
@@ -94,8 +94,8 @@ pub enum GridError {
         nz: usize,
         /// nx·ny·nz.
         voxels: u128,
-        /// Estimated need, MiB.
-        need_mib: u128,
+        /// Estimated need, bytes (saturated at `u128::MAX`).
+        need_bytes: u128,
         /// Budget, MiB.
         budget_mib: u128,
     },
@@ -108,7 +108,9 @@ pub const BYTES_PER_VOXEL_ESTIMATE: u128 = 64;
 fn whole_ratio(what: &'static str, extent: f64, cell: f64) -> Result<usize, GridError> {
     let r = extent / cell;
     let n = r.round();
-    if (r - n).abs() > 1e-9 * r.max(1.0) || n < 1.0 {
+    // `!(..)` so that an infinite or NaN ratio (1e300 m / 1e-300 m) is refused, not cast to
+    // usize::MAX (fuzz finding, see docs/FUZZING.md).
+    if !((r - n).abs() <= 1e-9 * r.max(1.0)) || n < 1.0 || !r.is_finite() {
         return Err(GridError::NotMultiple { what, extent, cell });
     }
     Ok(n as usize)
@@ -163,16 +165,26 @@ impl GridSpec {
 
     /// Refuse the grid when its estimated peak memory exceeds `budget_mib`.
     pub fn check_budget(&self, budget_mib: u64) -> Result<(), GridError> {
-        let voxels = self.nx as u128 * self.ny as u128 * self.nz as u128;
-        let need = voxels * BYTES_PER_VOXEL_ESTIMATE;
+        // Saturating: three usize factors can overflow even u128 (fuzz finding, see
+        // docs/FUZZING.md), and a wrapped product would slip under the budget.
+        let voxels = (self.nx as u128)
+            .saturating_mul(self.ny as u128)
+            .saturating_mul(self.nz as u128);
+        let need = voxels.saturating_mul(BYTES_PER_VOXEL_ESTIMATE);
         let budget = budget_mib as u128 * 1024 * 1024;
-        if need > budget {
+        if need > budget
+            || self
+                .nx
+                .checked_mul(self.ny)
+                .and_then(|c| c.checked_mul(self.nz))
+                .is_none()
+        {
             return Err(GridError::TooLarge {
                 nx: self.nx,
                 ny: self.ny,
                 nz: self.nz,
                 voxels,
-                need_mib: need.div_ceil(1024 * 1024),
+                need_bytes: need,
                 budget_mib: budget_mib as u128,
             });
         }
@@ -368,6 +380,43 @@ mod tests {
         ));
         let e = GridSpec::from_extent(600_000.0, 600_000.0, 1.0, 1.0, 120.0, 1024).unwrap_err();
         assert!(e.to_string().contains("MiB"), "{e}");
+        assert!(e.to_string().contains("bytes"), "{e}");
+    }
+
+    /// Regression (fuzzing the scenario loader): an infinite extent/cell ratio became
+    /// nx = usize::MAX, and nx·ny·nz then overflowed u128 in the budget check.
+    #[test]
+    fn absurd_ratios_and_shapes_are_refused_without_overflow() {
+        assert!(matches!(
+            GridSpec::from_extent(1e300, 1e300, 1e-300, 30.0, 120.0, 1024),
+            Err(GridError::NotMultiple { .. })
+        ));
+        let g = GridSpec {
+            nx: usize::MAX,
+            ny: usize::MAX,
+            nz: 4,
+            l_xy_m: 1.0,
+            l_z_m: 1.0,
+        };
+        let e = g.check_budget(u64::MAX).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                GridError::TooLarge {
+                    need_bytes: u128::MAX,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        // Fits u128 but not usize: still refused (len() would overflow).
+        let g = GridSpec {
+            nx: 1 << 40,
+            ny: 1 << 40,
+            nz: 1,
+            ..g
+        };
+        assert!(g.check_budget(u64::MAX).is_err());
     }
 
     #[test]
