@@ -3,11 +3,15 @@
 mod app;
 mod cli;
 
+use clap::error::ErrorKind;
 use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let args = cli::Cli::parse();
+    let args = match cli::Cli::try_parse() {
+        Ok(a) => a,
+        Err(e) => return usage_error(e),
+    };
     app::init_logging(args.verbose);
     match app::run(args) {
         Ok(()) => ExitCode::SUCCESS,
@@ -18,4 +22,27 @@ fn main() -> ExitCode {
             ExitCode::from(app::exit_code(&err))
         }
     }
+}
+
+/// clap's errors on one line like every other error (exit 2); help and version print as usual.
+fn usage_error(e: clap::Error) -> ExitCode {
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit();
+    }
+    let text = e.to_string();
+    let msg: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("Usage:") && !l.starts_with("For more information")
+        })
+        .map(|l| l.strip_prefix("error: ").unwrap_or(l))
+        .collect();
+    eprintln!("riskroute: error: {} (see riskroute --help)", msg.join(" "));
+    ExitCode::from(2)
 }

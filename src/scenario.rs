@@ -40,14 +40,14 @@ pub enum ScenarioError {
         /// What is wrong, naming the key.
         message: String,
     },
-    /// The grid is not valid.
-    #[error("{source_name}: [grid]: {source}")]
+    /// The grid is not valid. (The grid error is part of the message, not a `source`: a
+    /// source would be printed twice by `{:#}` chains.)
+    #[error("{source_name}: [grid]: {error}")]
     Grid {
         /// File name.
         source_name: String,
         /// Grid error.
-        #[source]
-        source: GridError,
+        error: GridError,
     },
 }
 
@@ -265,10 +265,23 @@ pub fn uav_profiles() -> BTreeMap<String, UavProfile> {
 impl Scenario {
     /// Parse and validate scenario text. `source_name` is used in messages.
     pub fn parse(text: &str, source_name: &str) -> Result<Scenario, ScenarioError> {
-        let raw: RawScenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+        Self::parse_with_budget(text, source_name, None)
+    }
+
+    /// [`Scenario::parse`] with a memory budget (MiB) that, when given (`--memory-budget-mib`),
+    /// replaces the file's `[limits] memory_budget_mib`.
+    pub fn parse_with_budget(
+        text: &str,
+        source_name: &str,
+        memory_budget_mib: Option<u64>,
+    ) -> Result<Scenario, ScenarioError> {
+        let mut raw: RawScenario = toml::from_str(text).map_err(|e| ScenarioError::Parse {
             source_name: source_name.to_string(),
             message: one_line_toml_error(&e),
         })?;
+        if let Some(b) = memory_budget_mib {
+            raw.limits.memory_budget_mib = b;
+        }
         let invalid = |message: String| ScenarioError::Invalid {
             source_name: source_name.to_string(),
             message,
@@ -291,9 +304,9 @@ impl Scenario {
             g.ceiling_m,
             raw.limits.memory_budget_mib,
         )
-        .map_err(|source| ScenarioError::Grid {
+        .map_err(|error| ScenarioError::Grid {
             source_name: source_name.to_string(),
-            source,
+            error,
         })?;
 
         // UAV profile: table entry + overrides.
@@ -580,6 +593,15 @@ mod tests {
             assert!(e.starts_with("t.toml"), "{e}");
             assert!(!e.contains('\n'), "{e}");
         }
+    }
+
+    /// Regression (exit-code audit): grid errors were printed twice on the command line, once
+    /// in the message and once more as its `source` in the `{:#}` chain.
+    #[test]
+    fn grid_errors_print_once_in_a_chain() {
+        let e = with("x_m = 6000.0", "x_m = 6050.0").unwrap_err();
+        let chain = format!("{:#}", anyhow::Error::new(e));
+        assert_eq!(chain.matches("not a whole multiple").count(), 1, "{chain}");
     }
 
     #[test]

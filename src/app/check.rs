@@ -17,7 +17,8 @@ pub struct CheckArgs {
 
 /// Run `check`.
 pub fn run(args: CheckArgs) -> Result<()> {
-    let text = io::read_text(&args.plan).class(ExitClass::BadInput)?;
+    let text = io::read_text_limited(&args.plan, io::limits::PLAN_BYTES, ".plan")
+        .class(ExitClass::BadInput)?;
     let name = args.plan.display().to_string();
     let m = read_plan(&text)
         .map_err(|e| anyhow::anyhow!("{name}: {e}"))

@@ -20,7 +20,8 @@ pub fn load_city_files(
     let mut parts = CityParts::default();
     for f in &files.geojson {
         let path = base.join(f);
-        let text = super::io::read_text(&path)?;
+        let text =
+            super::io::read_text_limited(&path, super::io::limits::GEOJSON_BYTES, "GeoJSON")?;
         parts.extend(load_geojson(
             &text,
             frame,
@@ -30,7 +31,8 @@ pub fn load_city_files(
     }
     for f in &files.no_fly {
         let path = base.join(f);
-        let text = super::io::read_text(&path)?;
+        let text =
+            super::io::read_text_limited(&path, super::io::limits::GEOJSON_BYTES, "GeoJSON")?;
         let zones = load_geojson(
             &text,
             frame,

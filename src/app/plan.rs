@@ -149,6 +149,11 @@ pub struct PlanArgs {
     /// Add a DO_CHANGE_SPEED to the UAV's cruise speed (m/s) right after takeoff.
     #[arg(long)]
     pub change_speed: bool,
+    /// Memory budget in MiB: a grid (scenario or --cost-grid header) whose estimated peak need
+    /// is larger is refused before anything is allocated (default: the scenario's [limits]
+    /// memory_budget_mib, else 8192).
+    #[arg(long, value_name = "MIB")]
+    pub memory_budget_mib: Option<u64>,
 }
 
 fn parse_voxel(flag: &str, s: &str) -> Result<[i64; 3]> {
@@ -236,14 +241,22 @@ struct Problem {
 
 fn load_problem(args: &PlanArgs) -> Result<Problem> {
     if let Some(path) = &args.cost_grid {
-        let bytes = io::read_file(path).class(ExitClass::BadInput)?;
-        let ([nz, ny, nx], values) = riskroute::npy::decode_cost_grid(&bytes)
-            .with_context(|| path.display().to_string())
+        // Streamed: the header's shape is checked against the budget before the data is read.
+        let budget = args
+            .memory_budget_mib
+            .unwrap_or_else(riskroute::scenario::default_memory_budget_mib);
+        let file = std::fs::File::open(path)
+            .with_context(|| format!("{}: cannot read", path.display()))
             .class(ExitClass::BadInput)?;
+        let ([nz, ny, nx], values) =
+            riskroute::npy::read_cost_grid(std::io::BufReader::new(file), budget)
+                .with_context(|| path.display().to_string())
+                .class(ExitClass::BadInput)?;
         let sidecar = path.with_extension("json");
         let (mut l_xy, mut l_z) = (1.0, 1.0);
         if sidecar.is_file() {
-            let text = io::read_text(&sidecar).class(ExitClass::BadInput)?;
+            let text = io::read_text_limited(&sidecar, io::limits::SIDECAR_BYTES, "sidecar JSON")
+                .class(ExitClass::BadInput)?;
             let v: serde_json::Value = serde_json::from_str(&text)
                 .with_context(|| format!("{}: not valid JSON", sidecar.display()))
                 .class(ExitClass::BadInput)?;
@@ -271,9 +284,6 @@ fn load_problem(args: &PlanArgs) -> Result<Problem> {
             l_xy_m: l_xy,
             l_z_m: l_z,
         };
-        grid.check_budget(riskroute::scenario::default_memory_budget_mib())
-            .with_context(|| path.display().to_string())
-            .class(ExitClass::BadInput)?;
         if let Some((idx, v)) = values.iter().enumerate().find(|(_, v)| **v < 0.0) {
             return Err(classify(
                 anyhow::anyhow!("{}: voxel {} has negative cost {v}: costs must be ≥ 0 (+inf or NaN = obstacle)", path.display(), grid.voxel(idx)),
@@ -301,7 +311,7 @@ fn load_problem(args: &PlanArgs) -> Result<Problem> {
             name,
         });
     }
-    let loaded = scenario_input::load(args.scenario.as_deref())?;
+    let loaded = scenario_input::load(args.scenario.as_deref(), args.memory_budget_mib)?;
     let s = &loaded.scenario;
     let mut params = s.risk.clone();
     if let Some(risks) = &args.risks {
@@ -524,7 +534,8 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             "path.json",
             serde_json::to_string_pretty(&path_json)? + "\n",
         );
-        out.commit(dir)?;
+        // An output folder that cannot be written is a bad --out (exit 2), not a bug.
+        out.commit(dir).class(ExitClass::BadInput)?;
         files = out.names().map(String::from).collect();
     }
     Ok(PlanOutcome {

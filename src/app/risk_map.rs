@@ -2,6 +2,7 @@
 
 use super::io::OutputSet;
 use super::scenario_input::{self, Loaded};
+use super::{ClassExt, ExitClass};
 use anyhow::{Context, Result};
 use clap::Args;
 use riskroute::render::render_layer;
@@ -20,17 +21,21 @@ pub struct RiskMapArgs {
     /// Output folder (created; files in it are replaced atomically).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Memory budget in MiB: a grid whose estimated peak need is larger is refused before
+    /// anything is allocated (default: the scenario's [limits] memory_budget_mib, else 8192).
+    #[arg(long, value_name = "MIB")]
+    pub memory_budget_mib: Option<u64>,
 }
 
 /// Run `risk-map`.
 pub fn run(args: RiskMapArgs) -> Result<()> {
-    let loaded = scenario_input::load(args.scenario.as_deref())?;
+    let loaded = scenario_input::load(args.scenario.as_deref(), args.memory_budget_mib)?;
     let t = std::time::Instant::now();
     let map = build_risk_map(&loaded.airspace, &loaded.city, &loaded.scenario.risk);
     let build_ms = t.elapsed().as_secs_f64() * 1e3;
     let mut out = OutputSet::new();
     add_risk_outputs(&mut out, &loaded, &map, None)?;
-    out.commit(&args.out)?;
+    out.commit(&args.out).class(ExitClass::BadInput)?;
     print!("{}", summary_table(&map));
     println!(
         "risk map of {:?}: {}×{}×{} voxels built in {build_ms:.1} ms; wrote {} files to {}",

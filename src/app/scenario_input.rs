@@ -20,11 +20,13 @@ pub struct Loaded {
     pub airspace: Airspace,
 }
 
-/// Load `path` (or the embedded default when None), then its city.
-pub fn load(path: Option<&Path>) -> Result<Loaded> {
+/// Load `path` (or the embedded default when None), then its city. `memory_budget_mib`
+/// (`--memory-budget-mib`) replaces the scenario's `[limits] memory_budget_mib` when given.
+pub fn load(path: Option<&Path>, memory_budget_mib: Option<u64>) -> Result<Loaded> {
     let (text, name, base) = match path {
         Some(p) => (
-            io::read_text(p).class(ExitClass::BadInput)?,
+            io::read_text_limited(p, io::limits::SCENARIO_BYTES, "scenario")
+                .class(ExitClass::BadInput)?,
             p.display().to_string(),
             p.parent().map(Path::to_path_buf).unwrap_or_default(),
         ),
@@ -34,7 +36,8 @@ pub fn load(path: Option<&Path>) -> Result<Loaded> {
             PathBuf::from("."),
         ),
     };
-    let scenario = Scenario::parse(&text, &name).class(ExitClass::BadInput)?;
+    let scenario =
+        Scenario::parse_with_budget(&text, &name, memory_budget_mib).class(ExitClass::BadInput)?;
     let frame = GeoFrame::new(scenario.origin);
     let (start, goal) = scenario.route();
     let city = match &scenario.city {

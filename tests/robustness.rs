@@ -1,0 +1,413 @@
+//! Exit codes and messages audit (docs/EXIT_CODES.md): one test per row of the table — exit
+//! code, a one-line message, its key words — and no output folder left behind on failure.
+
+use crate::util::*;
+use std::path::Path;
+
+/// A small file-input scenario (1 km × 1 km, 100 m cells, 4 layers) over `city.geojson`.
+fn files_scenario(d: &Dir, geojson: &str) -> String {
+    d.write("city.geojson", geojson);
+    let p = d.write(
+        "s.toml",
+        r#"name = "small"
+[grid]
+origin = { lat = 1.27, lon = 103.80 }
+x_m = 1000.0
+y_m = 1000.0
+l_xy_m = 100.0
+l_z_m = 30.0
+[route]
+from = { voxel = [0, 0, 0] }
+to = { voxel = [9, 9, 3] }
+[city]
+source = "files"
+[city.files]
+geojson = ["city.geojson"]
+[city.defaults]
+population_density = 5000.0
+traffic_density = 1000.0
+sheltering = 0.5
+"#,
+    );
+    path_str(&p).to_string()
+}
+
+/// A GeoJSON polygon feature from local-ish lon/lat offsets (degrees from the origin).
+fn polygon(props: &str, lon0: f64, lat0: f64, lon1: f64, lat1: f64) -> String {
+    let (a, b, c, e) = (103.80 + lon0, 1.27 + lat0, 103.80 + lon1, 1.27 + lat1);
+    format!(
+        r#"{{"type":"Feature","properties":{props},"geometry":{{"type":"Polygon","coordinates":[[[{a},{b}],[{c},{b}],[{c},{e}],[{a},{e}],[{a},{b}]]]}}}}"#
+    )
+}
+
+fn collection(features: &[String]) -> String {
+    format!(
+        r#"{{"type":"FeatureCollection","features":[{}]}}"#,
+        features.join(",")
+    )
+}
+
+/// Run `plan --out` expecting failure `code`; the output folder must not exist afterwards and
+/// nothing (no staging folder) may be left beside it.
+fn plan_fails_cleanly(d: &Dir, args: &[&str], code: i32) -> String {
+    let out = d.join("out");
+    let mut a: Vec<&str> = vec!["plan"];
+    a.extend_from_slice(args);
+    a.extend_from_slice(&["--out", path_str(&out)]);
+    let err = fails(&a, code);
+    assert!(!out.exists(), "output folder left behind after: {err}");
+    let leftovers: Vec<_> = std::fs::read_dir(&d.path)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("partial") || n.contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    err
+}
+
+fn has_all(err: &str, words: &[&str]) {
+    assert!(err.starts_with("riskroute: error: "), "{err}");
+    for w in words {
+        assert!(err.contains(w), "{w:?} missing from: {err}");
+    }
+}
+
+fn scenario_variant(d: &Dir, from: &str, to: &str) -> String {
+    let text = default_scenario();
+    assert!(text.contains(from), "{from}");
+    let p = d.write("v.toml", &text.replace(from, to));
+    path_str(&p).to_string()
+}
+
+#[test]
+fn malformed_toml() {
+    let d = Dir::new("rb-toml");
+    let p = d.write("bad.toml", "name = \"x\"\n[grid\nx_m = 1\n");
+    let err = plan_fails_cleanly(&d, &["--scenario", path_str(&p)], 2);
+    has_all(&err, &["bad.toml", "at byte"]);
+}
+
+#[test]
+fn unknown_key() {
+    let d = Dir::new("rb-key");
+    let p = scenario_variant(&d, "seed = 42", "seed = 42\nbogus = 1");
+    let err = plan_fails_cleanly(&d, &["--scenario", &p], 2);
+    has_all(&err, &["v.toml", "unknown field `bogus`"]);
+}
+
+#[test]
+fn ceiling_above_120() {
+    let d = Dir::new("rb-ceiling");
+    let p = scenario_variant(&d, "ceiling_m = 120.0", "ceiling_m = 150.0");
+    let err = plan_fails_cleanly(&d, &["--scenario", &p], 2);
+    has_all(&err, &["grid.ceiling_m = 150", "120"]);
+}
+
+#[test]
+fn nan_value() {
+    let d = Dir::new("rb-nan");
+    let p = scenario_variant(&d, "l_xy_m = 100.0", "l_xy_m = nan");
+    let err = plan_fails_cleanly(&d, &["--scenario", &p], 2);
+    has_all(&err, &["[grid]", "cell size", "NaN"]);
+}
+
+#[test]
+fn extent_not_a_multiple() {
+    let d = Dir::new("rb-multiple");
+    let p = scenario_variant(&d, "x_m = 6000.0", "x_m = 6050.0");
+    let err = plan_fails_cleanly(&d, &["--scenario", &p], 2);
+    has_all(&err, &["6050", "not a whole multiple", "100"]);
+}
+
+#[test]
+fn weights_not_summing_to_one() {
+    let d = Dir::new("rb-weights");
+    let p = scenario_variant(&d, "fatality = 0.5", "fatality = 0.6");
+    let err = plan_fails_cleanly(&d, &["--scenario", &p], 2);
+    has_all(&err, &["risk.weights", "must sum to 1"]);
+}
+
+#[test]
+fn grid_over_the_memory_budget() {
+    let d = Dir::new("rb-budget");
+    // From the scenario's [limits]...
+    let text = default_scenario().replace("l_xy_m = 100.0", "l_xy_m = 1.0")
+        + "\n[limits]\nmemory_budget_mib = 1024\n";
+    let p = d.write("big.toml", &text);
+    let err = plan_fails_cleanly(&d, &["--scenario", path_str(&p)], 2);
+    has_all(
+        &err,
+        &["6000×6000×4", "bytes", "MiB", "memory budget of 1024 MiB"],
+    );
+    // ... and from the flag, which replaces it (both ways).
+    let err = fails(
+        &[
+            "risk-map",
+            "--memory-budget-mib",
+            "0",
+            "--out",
+            path_str(&d.join("rm")),
+        ],
+        2,
+    );
+    has_all(&err, &["60×60×4", "921600 bytes", "budget of 0 MiB"]);
+    assert!(!d.join("rm").exists());
+    let err = fails(
+        &[
+            "plan",
+            "--scenario",
+            path_str(&p),
+            "--memory-budget-mib",
+            "10",
+        ],
+        2,
+    );
+    has_all(&err, &["budget of 10 MiB"]);
+}
+
+#[test]
+fn cost_grid_header_over_the_budget_is_refused_before_reading() {
+    let d = Dir::new("rb-npy");
+    // A header claiming 10^15 voxels, followed by no data at all.
+    let mut h =
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (100000, 100000, 100000), }".to_string();
+    while (10 + h.len() + 1) % 64 != 0 {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+    bytes.extend_from_slice(&(h.len() as u16).to_le_bytes());
+    bytes.extend_from_slice(h.as_bytes());
+    let f = d.join("huge.npy");
+    std::fs::write(&f, &bytes).unwrap();
+    let err = plan_fails_cleanly(&d, &["--cost-grid", path_str(&f)], 2);
+    has_all(
+        &err,
+        &["huge.npy", "100000×100000×100000", "bytes", "memory budget"],
+    );
+    // Truncated data within the budget: a clean format error.
+    let f = d.join("short.npy");
+    let mut b = riskroute::npy::encode_f64(&[1, 2, 2], &[1.0; 4]);
+    b.truncate(b.len() - 8);
+    std::fs::write(&f, &b).unwrap();
+    let err = plan_fails_cleanly(&d, &["--cost-grid", path_str(&f)], 2);
+    has_all(&err, &["short.npy", "not a valid .npy"]);
+}
+
+#[test]
+fn missing_file() {
+    let d = Dir::new("rb-missing");
+    let err = plan_fails_cleanly(&d, &["--scenario", path_str(&d.join("nope.toml"))], 2);
+    has_all(&err, &["nope.toml", "cannot read"]);
+    let err = fails(&["check", path_str(&d.join("nope.plan"))], 2);
+    has_all(&err, &["nope.plan", "cannot read"]);
+    // A city file the scenario names.
+    let s = files_scenario(&d, "{}");
+    std::fs::remove_file(d.join("city.geojson")).unwrap();
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 2);
+    has_all(&err, &["city.geojson", "cannot read"]);
+}
+
+#[test]
+fn malformed_geojson() {
+    let d = Dir::new("rb-geojson");
+    let s = files_scenario(&d, r#"{"type": "FeatureCollection", "features": [ }"#);
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 2);
+    has_all(&err, &["city.geojson", "malformed JSON at line 1"]);
+    // A feature that is valid JSON but not a valid city feature names the feature.
+    let s = files_scenario(
+        &d,
+        &collection(&[polygon(
+            r#"{"building": "yes", "height": -3}"#,
+            0.001,
+            0.001,
+            0.002,
+            0.002,
+        )]),
+    );
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 2);
+    has_all(
+        &err,
+        &["city.geojson", "feature 0", "height -3 is negative"],
+    );
+}
+
+#[test]
+fn oversized_inputs_are_refused_from_their_size() {
+    let d = Dir::new("rb-size");
+    // Sparse files: refused from the size alone, nothing is read.
+    let s = files_scenario(&d, "");
+    let f = std::fs::File::create(d.join("city.geojson")).unwrap();
+    f.set_len(2 * 1024 * 1024 * 1024 + 1).unwrap();
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 2);
+    has_all(
+        &err,
+        &[
+            "city.geojson",
+            "2147483649 bytes",
+            "over the 2 GiB limit",
+            "GeoJSON",
+        ],
+    );
+    let big = d.join("big.toml");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(17 * 1024 * 1024)
+        .unwrap();
+    let err = plan_fails_cleanly(&d, &["--scenario", path_str(&big)], 2);
+    has_all(&err, &["big.toml", "over the 16 MiB limit", "scenario"]);
+}
+
+#[test]
+fn malformed_pbf() {
+    let d = Dir::new("rb-pbf");
+    let s = files_scenario(&d, &collection(&[]));
+    let text = std::fs::read_to_string(&s).unwrap().replace(
+        "geojson = [\"city.geojson\"]",
+        "geojson = [\"city.geojson\"]\nosm_pbf = \"bad.osm.pbf\"",
+    );
+    std::fs::write(&s, text).unwrap();
+    std::fs::write(
+        d.join("bad.osm.pbf"),
+        b"\x00\x00\x00\x0dthis is not a pbf file at all",
+    )
+    .unwrap();
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 2);
+    has_all(&err, &["bad.osm.pbf", "malformed PBF"]);
+}
+
+#[test]
+fn start_in_a_building() {
+    let d = Dir::new("rb-start");
+    // A 200 m tall building over the start column (0, 0).
+    let s = files_scenario(
+        &d,
+        &collection(&[polygon(
+            r#"{"building": "yes", "height": 200}"#,
+            0.0001,
+            0.0001,
+            0.0008,
+            0.0008,
+        )]),
+    );
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 3);
+    has_all(
+        &err,
+        &[
+            "start voxel (0, 0, 0) is an obstacle",
+            "building",
+            "lat 1.27",
+        ],
+    );
+}
+
+#[test]
+fn unreachable_goal() {
+    let d = Dir::new("rb-unreachable");
+    // A full-height no-fly wall from south to north between x ≈ 400 m and 500 m.
+    let s = files_scenario(
+        &d,
+        &collection(&[polygon(
+            r#"{"riskroute:no_fly": true, "name": "wall"}"#,
+            0.0037,
+            -0.001,
+            0.0044,
+            0.01,
+        )]),
+    );
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 3);
+    has_all(
+        &err,
+        &[
+            "no obstacle-free path from (0, 0, 0) to (9, 9, 3)",
+            "reachable",
+        ],
+    );
+}
+
+#[test]
+fn bad_flag_values() {
+    let d = Dir::new("rb-flags");
+    let err = plan_fails_cleanly(&d, &["--from", "1,x,0"], 2);
+    has_all(&err, &["--from", "three integers"]);
+    let err = plan_fails_cleanly(&d, &["--to", "60,0,0"], 2);
+    has_all(&err, &["--to (60, 0, 0) is outside the grid"]);
+    let err = plan_fails_cleanly(&d, &["--acceptance-radius=0"], 2);
+    has_all(&err, &["--acceptance-radius 0", "positive"]);
+    // clap's own usage errors: exit 2, one line.
+    let err = fails(&["plan", "--no-such-flag"], 2);
+    has_all(&err, &["--no-such-flag"]);
+    let err = fails(&["plan", "--planner", "bogus"], 2);
+    has_all(&err, &["bogus", "--planner"]);
+}
+
+#[test]
+fn output_folder_that_is_a_file() {
+    let d = Dir::new("rb-out");
+    let f = d.write("taken", "x");
+    let err = fails(&["plan", "--out", path_str(&f)], 2);
+    has_all(&err, &["taken", "not a folder"]);
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), "x");
+}
+
+fn write_plan(d: &Dir, name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> String {
+    let good = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/good.plan");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(good).unwrap()).unwrap();
+    edit(&mut v);
+    path_str(&d.write(name, &v.to_string())).to_string()
+}
+
+#[test]
+fn broken_plan_on_check() {
+    let d = Dir::new("rb-check-broken");
+    let p = write_plan(&d, "broken.plan", |v| {
+        v["mission"]["items"][3]["params"]
+            .as_array_mut()
+            .unwrap()
+            .pop();
+    });
+    let err = fails(&["check", &p], 2);
+    has_all(
+        &err,
+        &[
+            "broken.plan",
+            "mission.items[3].params: expected 7 values, got 6",
+        ],
+    );
+    let p = d.write("notjson.plan", "{\"fileType\": ");
+    let err = fails(&["check", path_str(&p)], 2);
+    has_all(&err, &["notjson.plan", "not valid JSON"]);
+}
+
+#[test]
+fn ceiling_violation_on_check() {
+    let d = Dir::new("rb-check-ceiling");
+    let p = write_plan(&d, "high.plan", |v| {
+        let it = &mut v["mission"]["items"][4];
+        it["params"][6] = serde_json::json!(131.0);
+        it["Altitude"] = serde_json::json!(131.0);
+    });
+    let err = fails(&["check", &p], 4);
+    has_all(
+        &err,
+        &[
+            "high.plan",
+            "item 5 (NAV_WAYPOINT)",
+            "131.0 m",
+            "exceeds the 120 m ceiling by 11.0 m",
+        ],
+    );
+    // Several violations still make one line.
+    let p = write_plan(&d, "worse.plan", |v| {
+        for n in [3, 4] {
+            let it = &mut v["mission"]["items"][n];
+            it["params"][6] = serde_json::json!(150.0);
+            it["Altitude"] = serde_json::json!(150.0);
+        }
+        v["mission"]["items"][4]["params"][4] = serde_json::json!(10.0);
+    });
+    let err = fails(&["check", &p], 4);
+    has_all(&err, &["item 4", "item 5", "outside inclusion fence", "; "]);
+}
