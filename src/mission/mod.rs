@@ -8,6 +8,8 @@ use serde::{Deserialize, Serialize};
 
 pub mod build;
 pub mod check;
+#[cfg(test)]
+mod invariants_tests;
 
 /// MAV_CMD values used by riskroute.
 pub mod cmd {
