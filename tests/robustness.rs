@@ -411,3 +411,46 @@ fn ceiling_violation_on_check() {
     let err = fails(&["check", &p], 4);
     has_all(&err, &["item 4", "item 5", "outside inclusion fence", "; "]);
 }
+
+#[test]
+fn safety_refusal_at_plan_time() {
+    let d = Dir::new("rb-safety");
+    // Flat terrain with a 40 m pit in a corner of the goal column (9, 9): the goal voxel's
+    // centroid is 105 m above the column's centroid ground but 145 m above its lowest ground.
+    let n = 48;
+    let mut asc = format!(
+        "ncols {n}\nnrows {n}\nxllcorner 103.7995\nyllcorner 1.2695\ncellsize 0.00025\nNODATA_value -9999\n"
+    );
+    for r in 0..n {
+        let lat = 1.2695 + n as f64 * 0.00025 - (r as f64 + 0.5) * 0.00025;
+        let row: Vec<&str> = (0..n)
+            .map(|c| {
+                let lon = 103.7995 + (c as f64 + 0.5) * 0.00025;
+                if (lat - 1.2789).abs() < 0.00015 && (lon - 103.80885).abs() < 0.00015 {
+                    "-40"
+                } else {
+                    "0"
+                }
+            })
+            .collect();
+        asc += &row.join(" ");
+        asc.push('\n');
+    }
+    d.write("pit.asc", &asc);
+    let s = files_scenario(&d, &collection(&[]));
+    let text = std::fs::read_to_string(&s).unwrap().replace(
+        "geojson = [\"city.geojson\"]",
+        "geojson = [\"city.geojson\"]\nterrain = \"pit.asc\"",
+    );
+    std::fs::write(&s, text).unwrap();
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 4);
+    has_all(
+        &err,
+        &[
+            "mission refused: item 5 (NAV_WAYPOINT)",
+            "145.0 m above",
+            "exceeds the 120 m ceiling by 25.0 m",
+            "; item",
+        ],
+    );
+}

@@ -9,7 +9,7 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use riskroute::grid::{GridSpec, Voxel};
 use riskroute::metrics::PathMetrics;
-use riskroute::mission::build::{build_mission, End, MissionOptions};
+use riskroute::mission::build::{build_mission, End, MissionError, MissionOptions};
 use riskroute::mission::check::CheckContext;
 use riskroute::mission::{AltFrame, Mission};
 use riskroute::planner::{self, Objective, PlanError, PlanResult, Query, Tie};
@@ -478,6 +478,13 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             &result.path,
             &opts,
         )
+        .map_err(|e| match e {
+            // One violation per line in the library; "; " between them on the command line.
+            MissionError::Refused(v) => {
+                anyhow::anyhow!("mission refused: {}", v.to_string().replace('\n', "; "))
+            }
+            other => anyhow::Error::new(other),
+        })
         .class(ExitClass::Safety)?;
         if args.out.is_some() {
             let ctx = CheckContext {
