@@ -454,3 +454,104 @@ fn safety_refusal_at_plan_time() {
         ],
     );
 }
+
+#[test]
+fn goal_in_a_building() {
+    let d = Dir::new("rb-goal");
+    // A 200 m tall building over the goal column (9, 9).
+    let s = files_scenario(
+        &d,
+        &collection(&[polygon(
+            r#"{"building": "yes", "height": 200}"#,
+            0.0082,
+            0.0082,
+            0.0089,
+            0.0089,
+        )]),
+    );
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 3);
+    has_all(
+        &err,
+        &[
+            "goal voxel (9, 9, 3) is an obstacle",
+            "(goal (9, 9, 3) at lat 1.27",
+        ],
+    );
+}
+
+#[test]
+fn value_out_of_range_endpoint_outside_and_not_utf8() {
+    let d = Dir::new("rb-range");
+    let p = scenario_variant(&d, "sheltering = 0.5", "sheltering = 1.5");
+    let err = plan_fails_cleanly(&d, &["--scenario", &p], 2);
+    has_all(&err, &["city.synthetic.sheltering = 1.5", "(0, 1]"]);
+    let p = scenario_variant(
+        &d,
+        "to = { voxel = [59, 59, 3] }",
+        "to = { voxel = [60, 59, 3] }",
+    );
+    let err = plan_fails_cleanly(&d, &["--scenario", &p], 2);
+    has_all(&err, &["route.to: voxel (60, 59, 3) is outside the grid"]);
+    let p = d.join("bin.toml");
+    std::fs::write(&p, b"\x00\xff").unwrap();
+    let err = plan_fails_cleanly(&d, &["--scenario", path_str(&p)], 2);
+    has_all(&err, &["bin.toml", "not valid UTF-8"]);
+}
+
+#[test]
+fn bad_cost_grids() {
+    let d = Dir::new("rb-npy-bad");
+    let f = d.join("neg.npy");
+    std::fs::write(
+        &f,
+        riskroute::npy::encode_f64(&[1, 2, 2], &[1.0, -1.0, 1.0, 1.0]),
+    )
+    .unwrap();
+    let err = plan_fails_cleanly(&d, &["--cost-grid", path_str(&f)], 2);
+    has_all(&err, &["neg.npy", "voxel (1, 0, 0) has negative cost -1"]);
+    let f = d.join("two.npy");
+    std::fs::write(&f, riskroute::npy::encode_f64(&[2, 2], &[1.0; 4])).unwrap();
+    let err = plan_fails_cleanly(&d, &["--cost-grid", path_str(&f)], 2);
+    has_all(&err, &["two.npy", "expected a 3-D array"]);
+    let err = plan_fails_cleanly(&d, &["--cost-grid", path_str(&d.join("none.npy"))], 2);
+    has_all(&err, &["none.npy", "cannot read"]);
+}
+
+#[test]
+fn missing_pbf() {
+    let d = Dir::new("rb-pbf-missing");
+    let s = files_scenario(&d, &collection(&[]));
+    let text = std::fs::read_to_string(&s).unwrap().replace(
+        "geojson = [\"city.geojson\"]",
+        "geojson = [\"city.geojson\"]\nosm_pbf = \"none.osm.pbf\"",
+    );
+    std::fs::write(&s, text).unwrap();
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 2);
+    has_all(&err, &["none.osm.pbf", "cannot read"]);
+}
+
+#[test]
+fn fence_violation_on_check() {
+    let d = Dir::new("rb-check-fence");
+    let p = write_plan(&d, "outside.plan", |v| {
+        let lat = v["mission"]["items"][4]["params"][4].as_f64().unwrap();
+        v["mission"]["items"][4]["params"][4] = serde_json::json!(lat + 0.01);
+    });
+    let err = fails(&["check", &p], 4);
+    has_all(
+        &err,
+        &[
+            "outside.plan",
+            "item 5 (NAV_WAYPOINT)",
+            "outside inclusion fence polygon 0",
+        ],
+    );
+    let p = write_plan(&d, "nofence.plan", |v| {
+        v["geoFence"]["polygons"]
+            .as_array_mut()
+            .unwrap()
+            .retain(|p| p["inclusion"] == false);
+    });
+    let err = fails(&["check", &p], 4);
+    has_all(&err, &["nofence.plan", "no inclusion fence"]);
+}
