@@ -119,10 +119,33 @@ pub fn load_osm_pbf(
     opts: &OsmOptions,
 ) -> Result<(CityParts, OsmReport), ImportError> {
     let file = path.display().to_string();
-    let file = file.as_str();
+    load_osm_pbf_from(&file, || ElementReader::from_path(path), frame, opts)
+}
+
+/// [`load_osm_pbf`] from bytes in memory (tests and fuzzing); `source_name` names them in errors.
+pub fn load_osm_pbf_bytes(
+    bytes: &[u8],
+    source_name: &str,
+    frame: &GeoFrame,
+    opts: &OsmOptions,
+) -> Result<(CityParts, OsmReport), ImportError> {
+    load_osm_pbf_from(
+        source_name,
+        || Ok(ElementReader::new(std::io::Cursor::new(bytes))),
+        frame,
+        opts,
+    )
+}
+
+/// The import over a source that can be opened twice (once per pass).
+fn load_osm_pbf_from<R: std::io::Read + Send>(
+    file: &str,
+    open_reader: impl Fn() -> Result<ElementReader<R>, osmpbf::Error>,
+    frame: &GeoFrame,
+    opts: &OsmOptions,
+) -> Result<(CityParts, OsmReport), ImportError> {
     let open = || {
-        ElementReader::from_path(path)
-            .map_err(|e| ImportError::file(file, format!("cannot read: {}", pbf_msg(&e))))
+        open_reader().map_err(|e| ImportError::file(file, format!("cannot read: {}", pbf_msg(&e))))
     };
     if !opts.default_building_height_m.is_finite() || opts.default_building_height_m < 0.0 {
         return Err(ImportError::file(
@@ -518,6 +541,16 @@ mod tests {
         assert!(p.roads.iter().all(|r| r.line.0.len() >= 2));
         assert_eq!(p.skipped, 3, "crossing node, footway, area=yes service");
         assert!(r.nodes > 30 && r.ways == 12 && r.relations == 1, "{r:?}");
+    }
+
+    #[test]
+    fn bytes_entry_matches_the_file_entry() {
+        let bytes = std::fs::read(fixture()).unwrap();
+        let from_file = load_osm_pbf(&fixture(), &frame(), &opts()).unwrap();
+        let from_bytes = load_osm_pbf_bytes(&bytes, "mem", &frame(), &opts()).unwrap();
+        assert_eq!(from_file, from_bytes);
+        let e = load_osm_pbf_bytes(&bytes[..100], "mem", &frame(), &opts()).unwrap_err();
+        assert!(e.to_string().starts_with("mem: malformed PBF"), "{e}");
     }
 
     #[test]
