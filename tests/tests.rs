@@ -5,3 +5,4 @@ mod util;
 mod inputs;
 mod plan;
 mod risk_map;
+mod robustness;
