@@ -22,4 +22,6 @@ pub struct Cli {
 pub enum Command {
     /// Build the 3D risk map of a scenario and write it (npy, json, geojson, PNG) into --out.
     RiskMap(app::risk_map::RiskMapArgs),
+    /// Reproduce the paper's experiments (tables on stdout, CSV + PNG into --out).
+    Experiment(app::experiment::ExperimentArgs),
 }

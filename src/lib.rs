@@ -7,6 +7,7 @@
 
 pub mod airspace;
 pub mod city;
+pub mod experiment;
 pub mod export;
 pub mod geo;
 pub mod grid;

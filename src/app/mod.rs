@@ -2,6 +2,7 @@
 //! for the pipeline's inputs and outputs.
 
 pub mod city_files;
+pub mod experiment;
 pub mod io;
 pub mod risk_map;
 pub mod scenario_input;
@@ -107,5 +108,6 @@ pub fn init_logging(verbose: u8) {
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::RiskMap(args) => risk_map::run(args),
+        Command::Experiment(args) => experiment::run(args),
     }
 }

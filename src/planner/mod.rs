@@ -20,6 +20,10 @@
 //!
 //! [`RiskMap::total`]: crate::risk::map::RiskMap::total
 
+pub mod aco;
+pub mod eda;
+pub mod fra;
+pub mod kmeans;
 mod queue;
 mod search;
 #[cfg(test)]

@@ -1,0 +1,187 @@
+//! Simple line plots for the experiments (the paper's Figs. 13 and 14, and the scaling plot),
+//! drawn with plotters' bitmap backend and encoded to PNG in memory.
+//!
+//! The font is the same embedded DejaVu Sans as `render` (`assets/DejaVuSans.ttf`), registered
+//! under the same family name, so no system font is ever needed. (`render` keeps its
+//! registration private; registering the same bytes again under the same name is harmless.)
+
+use crate::render::RenderError;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use std::sync::Once;
+
+const FONT: &str = "sans-serif";
+static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+fn ensure_font() {
+    REGISTER.call_once(|| {
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES);
+    });
+}
+
+fn pe<E: std::fmt::Display>(e: E) -> RenderError {
+    RenderError::Plot(e.to_string())
+}
+
+/// Series colours, by index.
+pub const COLOURS: [RGBColor; 5] = [
+    RGBColor(20, 90, 200),
+    RGBColor(220, 60, 30),
+    RGBColor(30, 160, 60),
+    RGBColor(150, 60, 180),
+    RGBColor(90, 90, 90),
+];
+
+/// One series: label and points.
+pub type Series = (String, Vec<(f64, f64)>);
+
+/// Axis scale.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    /// Linear.
+    Linear,
+    /// Base-10 logarithmic (all values must be > 0).
+    Log,
+}
+
+/// A line plot with markers of several series; PNG bytes.
+pub fn line_plot(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    x_scale: Scale,
+    y_scale: Scale,
+) -> Result<Vec<u8>, RenderError> {
+    ensure_font();
+    let pts = || series.iter().flat_map(|(_, p)| p.iter());
+    if pts().any(|(x, y)| !x.is_finite() || !y.is_finite()) {
+        return Err(RenderError::BadInput("plot has a non-finite value".into()));
+    }
+    let bounds = |f: &dyn Fn(&(f64, f64)) -> f64, s: Scale| -> Result<(f64, f64), RenderError> {
+        let (mut lo, mut hi) = pts()
+            .map(f)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, v| {
+                (a.0.min(v), a.1.max(v))
+            });
+        if !lo.is_finite() {
+            (lo, hi) = (0.0, 1.0);
+        }
+        match s {
+            Scale::Linear => {
+                let pad = ((hi - lo) * 0.05).max(hi.abs() * 1e-3).max(1e-12);
+                Ok((lo - pad, hi + pad))
+            }
+            Scale::Log => {
+                if lo <= 0.0 {
+                    return Err(RenderError::BadInput("log axis needs values > 0".into()));
+                }
+                Ok((lo / 1.3, hi * 1.3))
+            }
+        }
+    };
+    let (x0, x1) = bounds(&|p| p.0, x_scale)?;
+    let (y0, y1) = bounds(&|p| p.1, y_scale)?;
+    let (w, h) = (1000u32, 520u32);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(pe)?;
+        let mut b = ChartBuilder::on(&root);
+        b.caption(title, (FONT, 20))
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(80);
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .light_line_style(RGBColor(235, 235, 235))
+                    .bold_line_style(RGBColor(210, 210, 210))
+                    .x_desc(x_label)
+                    .y_desc(y_label)
+                    .label_style((FONT, 14))
+                    .axis_desc_style((FONT, 15))
+                    .draw()
+                    .map_err(pe)?;
+                for (n, (label, p)) in series.iter().enumerate() {
+                    let c = COLOURS[n % COLOURS.len()];
+                    chart
+                        .draw_series(LineSeries::new(p.iter().copied(), c.stroke_width(2)))
+                        .map_err(pe)?
+                        .label(label.as_str())
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                        });
+                    chart
+                        .draw_series(p.iter().map(|&q| Circle::new(q, 3, c.filled())))
+                        .map_err(pe)?;
+                }
+                chart
+                    .configure_series_labels()
+                    .position(SeriesLabelPosition::UpperRight)
+                    .background_style(WHITE.mix(0.9))
+                    .border_style(BLACK)
+                    .label_font((FONT, 14))
+                    .draw()
+                    .map_err(pe)?;
+            }};
+        }
+        match (x_scale, y_scale) {
+            (Scale::Linear, Scale::Linear) => {
+                draw!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(pe)?)
+            }
+            (Scale::Log, Scale::Linear) => {
+                draw!(b
+                    .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
+                    .map_err(pe)?)
+            }
+            (Scale::Linear, Scale::Log) => {
+                draw!(b
+                    .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+                    .map_err(pe)?)
+            }
+            (Scale::Log, Scale::Log) => draw!(b
+                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                .map_err(pe)?),
+        }
+        root.present().map_err(pe)?;
+    }
+    to_png(&buf, w, h)
+}
+
+fn to_png(buf: &[u8], w: u32, h: u32) -> Result<Vec<u8>, RenderError> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut wr = enc
+            .write_header()
+            .map_err(|e| RenderError::Png(e.to_string()))?;
+        wr.write_image_data(buf)
+            .map_err(|e| RenderError::Png(e.to_string()))?;
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plots_are_pngs() {
+        let s = vec![
+            ("a".to_string(), vec![(1.0, 2.0), (2.0, 3.0), (3.0, 2.5)]),
+            ("b".to_string(), vec![(1.0, 1.0), (3.0, 4.0)]),
+        ];
+        for (xs, ys) in [(Scale::Linear, Scale::Linear), (Scale::Log, Scale::Log)] {
+            let png = line_plot("t", "x", "y", &s, xs, ys).unwrap();
+            assert_eq!(crate::render::png_size(&png), Some((1000, 520)));
+        }
+        let bad = vec![("a".to_string(), vec![(0.0, 1.0)])];
+        assert!(line_plot("t", "x", "y", &bad, Scale::Log, Scale::Linear).is_err());
+    }
+}
