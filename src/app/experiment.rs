@@ -76,7 +76,7 @@ pub struct PlannerFlags {
     /// EDA-RA*: masks per generation [default 30].
     #[arg(long)]
     pub eda_population: Option<usize>,
-    /// EDA-RA*: generations [default 25].
+    /// EDA-RA*: generations [default 12].
     #[arg(long)]
     pub eda_iterations: Option<usize>,
     /// EDA (both): dominant fraction of the population [default 0.2].
@@ -91,24 +91,27 @@ pub struct PlannerFlags {
     /// EDA (both): initial p floor [default 0.02].
     #[arg(long)]
     pub eda_p_min: Option<f64>,
-    /// EDA (both): exponent on the risk-rank score of the initial p [default 2].
+    /// EDA (both): exponent on the risk-rank score of the initial p [default 1].
     #[arg(long)]
     pub eda_risk_exponent: Option<f64>,
     /// EDA (both): corridor half-width of the initial p, × OD length (0 = off) [default 0.5].
     #[arg(long)]
     pub eda_corridor: Option<f64>,
-    /// EDA-FRA*: masks per generation of its EDA stage [default 20].
+    /// EDA-FRA*: masks per generation of its EDA stage [default 10].
     #[arg(long)]
     pub fra_population: Option<usize>,
-    /// EDA-FRA*: generations of its EDA stage [default 4].
+    /// EDA-FRA*: generations of its EDA stage [default 3].
     #[arg(long)]
     pub fra_iterations: Option<usize>,
-    /// EDA-FRA*: clusters k [default 4].
+    /// EDA-FRA*: clusters k [default 2].
     #[arg(long)]
     pub fra_k: Option<usize>,
     /// EDA-FRA*: deviation threshold ε [default 0.2].
     #[arg(long)]
     pub fra_epsilon: Option<f64>,
+    /// EDA-FRA*: weight w on the heuristic distance of Eq. 25, h = w·f·d [default 0.25].
+    #[arg(long)]
+    pub fra_weight: Option<f64>,
     /// ACO: ants per iteration [default 40].
     #[arg(long)]
     pub aco_ants: Option<usize>,
@@ -151,6 +154,7 @@ impl PlannerFlags {
         set!(self.fra_iterations => fra.eda.iterations);
         set!(self.fra_k => fra.k);
         set!(self.fra_epsilon => fra.epsilon);
+        set!(self.fra_weight => fra.heuristic_weight);
         set!(self.aco_ants => aco.ants);
         set!(self.aco_iterations => aco.iterations);
         set!(self.aco_evaporation => aco.evaporation);

@@ -22,7 +22,7 @@
 //! exp(−(d/W)²) with d the horizontal distance of the column centroid from the straight
 //! origin–destination segment and W = `corridor_width` × that segment's horizontal length
 //! (`corridor_width` = 0 switches the corridor term off). This keeps the masks sparse
-//! (mean open share ≈ 0.3 with the defaults), so A* really searches a restricted region.
+//! (mean open share ≈ 0.4 with the defaults), so A* really searches a restricted region.
 //!
 //! **Determinism:** all masks of a generation are sampled from one ChaCha8 stream in index
 //! order on the calling thread; the A* evaluations run in parallel (rayon) and are collected in
@@ -61,17 +61,18 @@ pub struct EdaParams {
 
 impl Default for EdaParams {
     /// The defaults reproduce the paper's quality on the default city and its random patterns
-    /// (see `src/experiment/README.md`): 30 masks × 25 generations, top 20 % dominant,
-    /// l_rate 0.3, p0 from 0.02 to 0.95 with γ = 2 and a corridor of half-width 0.5 × OD length.
+    /// (see `src/experiment/README.md`): 30 masks × 12 generations, top 20 % dominant,
+    /// l_rate 0.3, p0 from 0.02 to 0.95 with γ = 1 and a corridor of half-width 0.5 × OD length
+    /// (final masks open ≈ 41 % of the free voxels on the paper's grid).
     fn default() -> Self {
         EdaParams {
             population: 30,
-            iterations: 25,
+            iterations: 12,
             dominant_fraction: 0.2,
             learning_rate: 0.3,
             p_max: 0.95,
             p_min: 0.02,
-            risk_exponent: 2.0,
+            risk_exponent: 1.0,
             corridor_width: 0.5,
             parallel: true,
         }

@@ -19,6 +19,16 @@
 //!   `(hDistCtrs(c) − hDistDest(c)) / hDistDest(origin) < ε` keeps c with h = hDistDest(c);
 //!   otherwise c is discarded (infinite cost, as the paper's text says). Scale-free, so the same
 //!   ε works on any grid.
+//! - *Heuristic weight (not in the paper):* RiskA* uses h = w · hDistDest with w =
+//!   [`FraParams::heuristic_weight`] (default 0.25). With w = 1 (Eq. 25 as printed) the mean
+//!   open-voxel cost of Eq. 26 is several times the per-step cost of a good path (which picks the
+//!   cheapest voxels), the search is nearly greedy and costs 10–25 % more than Dijkstra on the
+//!   random patterns (worst cases +40–70 %); the paper itself calls the heuristic value a
+//!   trade-off between quality and speed ("the solution will reach optimum when the heuristic
+//!   value goes down to zero"). w = 0.25 gives about +1 % on average.
+//! - *k:* default 2. More clusters make the track zigzag across the corridor, so the origin
+//!   itself fails the ε = 0.2 test and ε must be widened (k = 4: on every pattern), which prunes
+//!   good regions (worst case +46 %).
 //! - *RiskA* search:* on the whole map (Algorithm 3 reads `CostDataset`), closed set, no
 //!   re-expansion (the heuristic is not admissible); returns the first path to the goal.
 //! - *Fallback:* if the pruned search finds no path, ε is multiplied by `epsilon_growth` up to
@@ -48,22 +58,26 @@ pub struct FraParams {
     pub epsilon_growth: f64,
     /// How many times ε may be widened before falling back to the best mask's path.
     pub max_widenings: usize,
+    /// Weight w on the heuristic distance: RiskA* uses h = w · hDistDest (w = 1 is Eq. 25
+    /// as printed; w = 0 is Dijkstra on the pruned graph). In (0, ∞), see the module docs.
+    pub heuristic_weight: f64,
 }
 
 impl Default for FraParams {
-    /// 20 masks × 4 generations for the EDA stage (otherwise as [`EdaParams::default`]),
-    /// k = 4, ε = 0.2 (paper), widened ×2 up to 3 times.
+    /// 10 masks × 3 generations for the EDA stage (otherwise as [`EdaParams::default`]),
+    /// k = 2, ε = 0.2 (paper), widened ×2 up to 3 times, heuristic weight 0.25.
     fn default() -> Self {
         FraParams {
             eda: EdaParams {
-                population: 20,
-                iterations: 4,
+                population: 10,
+                iterations: 3,
                 ..EdaParams::default()
             },
-            k: 4,
+            k: 2,
             epsilon: 0.2,
             epsilon_growth: 2.0,
             max_widenings: 3,
+            heuristic_weight: 0.25,
         }
     }
 }
@@ -80,6 +94,9 @@ impl FraParams {
         }
         if !(self.epsilon.is_finite() && self.epsilon >= 0.0) {
             return bad("EDA-FRA epsilon", self.epsilon, "≥ 0");
+        }
+        if !(self.heuristic_weight.is_finite() && self.heuristic_weight >= 0.0) {
+            return bad("EDA-FRA heuristic weight", self.heuristic_weight, "≥ 0");
         }
         if !(self.epsilon_growth.is_finite() && self.epsilon_growth > 1.0) {
             return bad("EDA-FRA epsilon growth", self.epsilon_growth, "> 1");
@@ -262,6 +279,7 @@ pub fn risk_astar(
     q: &Query,
     info: &HeuristicInfo,
     epsilon: f64,
+    weight: f64,
 ) -> (Option<Vec<Voxel>>, usize) {
     let n = grid.len();
     let (s, g) = (grid.index(q.start), grid.index(q.goal));
@@ -277,7 +295,7 @@ pub fn risk_astar(
             let vox = grid.voxel(v);
             let keep = v == s || v == g || info.deviation(vox, q.start, q.goal) < epsilon;
             state[v] = if keep { 1 } else { 2 };
-            h[v] = h_dist(info.factor, vox, q.goal);
+            h[v] = weight * h_dist(info.factor, vox, q.goal);
         }
         state[v] == 1
     };
@@ -358,7 +376,7 @@ pub fn eda_fra(
     let info = HeuristicInfo::new(grid, cost, q, &open, &cl.centroids, &cl.assignment);
     let mut eps = params.epsilon;
     for attempt in 0..=params.max_widenings {
-        let (path, expanded) = risk_astar(grid, cost, q, &info, eps);
+        let (path, expanded) = risk_astar(grid, cost, q, &info, eps, params.heuristic_weight);
         stats.astar_calls += 1;
         stats.expanded += expanded;
         if let Some(path) = path {
