@@ -2,4 +2,5 @@
 
 mod util;
 
+mod experiment;
 mod risk_map;

@@ -42,16 +42,21 @@ mod tests {
     use super::*;
 
     #[test]
-    fn paper_table3_numbers_give_its_interval() {
-        // Rebuild the interval from the paper's own summary statistics (n = 100 each).
+    fn paper_table3_numbers_and_its_interval() {
+        // The formula as printed, on the paper's own summary statistics (n = 100 each), gives
+        // [41.88 %, 44.91 %]: the same centre as the published [42.64 %, 44.15 %] but twice
+        // its width (the published half-width matches z·se/2). We use the formula as printed.
         let (x1, s1, x2, s2, n) = (18584.0f64, 1594657.0f64, 32831.0f64, 4859067.0f64, 100.0);
         let se = (s1 / n + s2 / n).sqrt();
         let lo = (x2 - x1 - Z95 * se) / x2;
         let hi = (x2 - x1 + Z95 * se) / x2;
         assert!(
-            (lo - 0.4264).abs() < 5e-4 && (hi - 0.4415).abs() < 5e-4,
+            (lo - 0.41878).abs() < 1e-4 && (hi - 0.44912).abs() < 1e-4,
             "{lo} {hi}"
         );
+        let centre = (0.4264 + 0.4415) / 2.0;
+        assert!(((lo + hi) / 2.0 - centre).abs() < 1e-4);
+        assert!(((hi - lo) / 2.0 - (0.4415 - 0.4264)).abs() < 2e-4);
     }
 
     #[test]

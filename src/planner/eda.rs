@@ -374,6 +374,7 @@ mod tests {
     use crate::planner::fra::{eda_fra, FraParams};
     use crate::planner::{dijkstra, path_cost, Objective};
     use proptest::prelude::*;
+    use rand::Rng;
 
     fn grid(nx: usize, ny: usize, nz: usize) -> GridSpec {
         GridSpec {

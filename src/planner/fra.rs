@@ -488,6 +488,7 @@ mod tests {
                 ..EdaParams::default()
             },
             k: 1,
+            heuristic_weight: 1.0,
         };
         let r = eda_fra(&g, &cost, &q, &p, 3).unwrap();
         assert!(
