@@ -31,4 +31,6 @@ pub enum Command {
     Upload(app::upload::UploadArgs),
     /// Download mission, fence and rally from a vehicle into a JSON Mission.
     Download(app::upload::DownloadArgs),
+    /// Reproduce the paper's experiments (tables on stdout, CSV + PNG into --out).
+    Experiment(app::experiment::ExperimentArgs),
 }

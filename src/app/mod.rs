@@ -3,6 +3,7 @@
 
 pub mod check;
 pub mod city_files;
+pub mod experiment;
 pub mod io;
 pub mod plan;
 pub mod risk_map;
@@ -123,5 +124,6 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Check(args) => check::run(args),
         Command::Upload(args) => upload::run_upload(args),
         Command::Download(args) => upload::run_download(args),
+        Command::Experiment(args) => experiment::run(args),
     }
 }
