@@ -230,3 +230,37 @@ fn help_lists_every_flag_with_units() {
     let h = ok(&["risk-map", "--help"]);
     assert!(h.contains("--scenario") && h.contains("--out"));
 }
+
+#[test]
+fn stochastic_planners_are_seeded_legal_and_never_beat_dijkstra() {
+    let d = Dir::new("plan-meta");
+    let cost_of = |planner: &str, seed: &str, tag: &str| -> (f64, serde_json::Value) {
+        let out = d.join(&format!("{planner}-{tag}"));
+        ok(&[
+            "plan",
+            "--planner",
+            planner,
+            "--seed",
+            seed,
+            "--out",
+            path_str(&out),
+        ]);
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("path.json")).unwrap()).unwrap();
+        (v["cost"].as_f64().unwrap(), v["path"].clone())
+    };
+    let (best, _) = cost_of("dijkstra", "1", "a");
+    for planner in ["eda-fra", "aco"] {
+        let (c1, p1) = cost_of(planner, "7", "a");
+        let (c2, p2) = cost_of(planner, "7", "b");
+        assert_eq!(p1, p2, "{planner}: same seed, different path");
+        assert_eq!(c1, c2);
+        assert!(
+            c1 >= best - 1e-9 * best,
+            "{planner} cost {c1} below the optimum {best}"
+        );
+        // The mission built from it passed the safety checker (plan writes nothing otherwise).
+        let out = d.join(&format!("{planner}-a"));
+        ok(&["check", path_str(&out.join("paper-6km.plan"))]);
+    }
+}

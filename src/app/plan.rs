@@ -29,6 +29,12 @@ pub enum PlannerKind {
     Dijkstra,
     /// Exact A* with an admissible, consistent heuristic; same cost as Dijkstra.
     Astar,
+    /// The paper's EDA-RA* (Algorithm 1): masks sampled by an EDA, A* restricted to each; seeded.
+    EdaRa,
+    /// The paper's EDA-FRA* (Algorithms 2-3): EDA + k-means + RiskA*; seeded.
+    EdaFra,
+    /// Ant colony optimisation baseline (paper §5.2); seeded.
+    Aco,
 }
 
 impl PlannerKind {
@@ -36,6 +42,9 @@ impl PlannerKind {
         match self {
             PlannerKind::Dijkstra => "dijkstra",
             PlannerKind::Astar => "astar",
+            PlannerKind::EdaRa => "eda-ra",
+            PlannerKind::EdaFra => "eda-fra",
+            PlannerKind::Aco => "aco",
         }
     }
 }
@@ -105,6 +114,9 @@ pub struct PlanArgs {
     /// Planner.
     #[arg(long, value_enum, default_value = "dijkstra")]
     pub planner: PlannerKind,
+    /// Seed of the stochastic planners (eda-ra, eda-fra, aco): same seed, same path.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
     /// What the path minimises.
     #[arg(long, value_enum, default_value = "vertex")]
     pub objective: ObjectiveKind,
@@ -221,16 +233,30 @@ pub fn select_weights(base: Weights, risks: &[String]) -> Result<Weights> {
     })
 }
 
-/// Run the chosen planner.
+/// Run the chosen planner (the stochastic ones with their documented default parameters and
+/// `seed`).
 pub fn run_planner(
     kind: PlannerKind,
     grid: &GridSpec,
     cost: &[f64],
     q: &Query,
+    seed: u64,
 ) -> Result<PlanResult, PlanError> {
     match kind {
         PlannerKind::Dijkstra => planner::dijkstra(grid, cost, q),
         PlannerKind::Astar => planner::astar(grid, cost, q),
+        PlannerKind::EdaRa => {
+            planner::eda::eda_ra(grid, cost, q, &planner::eda::EdaParams::default(), seed)
+                .map(|r| r.plan)
+        }
+        PlannerKind::EdaFra => {
+            planner::fra::eda_fra(grid, cost, q, &planner::fra::FraParams::default(), seed)
+                .map(|r| r.plan)
+        }
+        PlannerKind::Aco => {
+            planner::aco::aco(grid, cost, q, &planner::aco::AcoParams::default(), seed)
+                .map(|r| r.plan)
+        }
     }
 }
 
@@ -463,7 +489,7 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
     };
     let q = Query::new(p.start, p.goal, objective).with_distance_weight(args.distance_weight);
     let t = Instant::now();
-    let result = run_planner(args.planner, &p.map.grid, &p.map.total, &q)
+    let result = run_planner(args.planner, &p.map.grid, &p.map.total, &q, args.seed)
         .map_err(|e| plan_error(e, p.loaded.as_ref()))?;
     let plan_seconds = t.elapsed().as_secs_f64();
     let metrics = PathMetrics::compute(&p.map, &result.path, p.cruise_speed_mps);
