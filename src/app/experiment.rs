@@ -20,7 +20,7 @@ use riskroute::planner::aco::AcoParams;
 use riskroute::planner::eda::EdaParams;
 use riskroute::planner::fra::FraParams;
 use riskroute::planner::{Objective, Query};
-use riskroute::render::{render_paths, LayerView};
+use riskroute::render::{render_paths, LabelledPath, LayerView};
 use riskroute::risk::build::build_risk_map;
 use riskroute::risk::RiskMap;
 use riskroute::scenario::CitySource;
@@ -353,7 +353,7 @@ fn table1(loaded: &Loaded, cfg: &PlannerConfig, out: &mut OutputSet) -> Result<S
         );
     }
     out.add("table1.csv", csv);
-    let paths: Vec<(&str, Vec<(f64, f64)>, usize)> = runs
+    let paths: Vec<LabelledPath> = runs
         .iter()
         .enumerate()
         .map(|(n, r)| (r.planner.label(), polyline(&map.grid, &r.path), n))
@@ -450,7 +450,7 @@ fn table2_cmd(loaded: &Loaded, out: &mut OutputSet) -> Result<String> {
         "Path3 fat.+prop.",
         "Path4 all",
     ];
-    let paths: Vec<(&str, Vec<(f64, f64)>, usize)> = rows
+    let paths: Vec<LabelledPath> = rows
         .iter()
         .enumerate()
         .filter(|(n, _)| *n != 1)

@@ -153,10 +153,7 @@ mod tests {
                 let l = cl.assignment[t * 50];
                 assert!(cl.assignment[t * 50..(t + 1) * 50].iter().all(|&a| a == l));
             }
-            assert_eq!(
-                cl.sizes,
-                vec![50, 50, 50].iter().map(|_| 50).collect::<Vec<_>>()
-            );
+            assert_eq!(cl.sizes, vec![50, 50, 50]);
         }
     }
 
