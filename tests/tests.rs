@@ -2,6 +2,7 @@
 
 mod util;
 
+mod experiment;
 mod inputs;
 mod plan;
 mod risk_map;
