@@ -13,7 +13,19 @@ fn main() -> ExitCode {
         Err(e) => return usage_error(e),
     };
     app::init_logging(args.verbose);
-    match app::run(args) {
+    // A panic is a bug: one line, exit 1 (not Rust's 101). Panics the OSM reader catches inside
+    // its decoder (reported as a malformed file) stay quiet.
+    std::panic::set_hook(Box::new(|info| {
+        if !riskroute::city::osm::in_guarded_decode() {
+            let msg = info.to_string().replace('\n', " ");
+            eprintln!("riskroute: error: internal error (a bug, please report it): {msg}");
+        }
+    }));
+    let result = match std::panic::catch_unwind(|| app::run(args)) {
+        Ok(r) => r,
+        Err(_) => return ExitCode::from(1),
+    };
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             // One line: the outermost context first, then the causes.

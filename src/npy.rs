@@ -3,6 +3,7 @@
 
 use crate::grid::{GridError, GridSpec};
 use npyz::WriterBuilder;
+use std::io::Read;
 use thiserror::Error;
 
 /// Errors reading a cost grid.
@@ -77,7 +78,9 @@ pub fn read_cost_grid<R: std::io::Read>(
     reader: R,
     budget_mib: u64,
 ) -> Result<([usize; 3], Vec<f64>), NpyError> {
-    let npy = npyz::NpyFile::new(reader).map_err(|e| NpyError::Format(one_line(&e)))?;
+    let (prelude, reader) = screen_header(reader)?;
+    let npy = npyz::NpyFile::new(std::io::Cursor::new(prelude).chain(reader))
+        .map_err(|e| NpyError::Format(one_line(&e)))?;
     let shape = npy.shape().to_vec();
     if shape.len() != 3 || shape.iter().any(|&d| d == 0) {
         return Err(NpyError::Shape(shape));
@@ -116,6 +119,53 @@ pub fn read_cost_grid<R: std::io::Read>(
         other => return Err(NpyError::DType(other.to_string())),
     };
     Ok((dims, values))
+}
+
+/// numpy's own limit on a header's length (`max_header_size`, numpy ≥ 1.24).
+pub const MAX_HEADER_BYTES: usize = 10_000;
+
+/// Read and screen the magic, version and header before npyz parses them: the header must be
+/// at most [`MAX_HEADER_BYTES`] and a flat Python dict (one `{`, one `}`, no `[`), as numpy
+/// writes it for plain float arrays. npyz's parser takes exponential time on nested braces
+/// (fuzz finding, see docs/FUZZING.md), and a v2/v3 header may claim a 4 GiB length. Returns the
+/// bytes read, to be replayed to npyz, and the rest of the reader.
+fn screen_header<R: std::io::Read>(mut reader: R) -> Result<(Vec<u8>, R), NpyError> {
+    let bad = |m: &str| NpyError::Format(m.to_string());
+    let mut pre = vec![0u8; 8];
+    reader
+        .read_exact(&mut pre)
+        .map_err(|_| bad("too short for an .npy header"))?;
+    if &pre[..6] != b"\x93NUMPY" {
+        return Err(bad("no \\x93NUMPY magic"));
+    }
+    let len_bytes = match pre[6] {
+        1 => 2,
+        2 | 3 => 4,
+        v => return Err(NpyError::Format(format!("unsupported .npy version {v}"))),
+    };
+    let mut lb = vec![0u8; len_bytes];
+    reader
+        .read_exact(&mut lb)
+        .map_err(|_| bad("truncated .npy header"))?;
+    let len = lb.iter().rev().fold(0usize, |a, &b| (a << 8) | b as usize);
+    if len > MAX_HEADER_BYTES {
+        return Err(NpyError::Format(format!(
+            "header of {len} bytes is longer than numpy's {MAX_HEADER_BYTES}-byte limit"
+        )));
+    }
+    let mut header = vec![0u8; len];
+    reader
+        .read_exact(&mut header)
+        .map_err(|_| bad("truncated .npy header"))?;
+    let count = |c: u8| header.iter().filter(|&&b| b == c).count();
+    if count(b'{') != 1 || count(b'}') != 1 || count(b'[') != 0 {
+        return Err(bad(
+            "the header is not a plain {'descr': …, 'fortran_order': …, 'shape': (…)} dict",
+        ));
+    }
+    pre.extend_from_slice(&lb);
+    pre.extend_from_slice(&header);
+    Ok((pre, reader))
 }
 
 fn one_line(e: &std::io::Error) -> String {
@@ -172,6 +222,30 @@ mod tests {
             read_cost_grid(&short[..], 1024),
             Err(NpyError::Format(_))
         ));
+    }
+
+    /// Regression (fuzzing the .npy reader): nested braces in the header made npyz's parser
+    /// run for seconds per byte; a v2 header may claim 4 GiB. Both are refused up front.
+    #[test]
+    fn pathological_headers_are_refused_quickly() {
+        let mut h = "{'descr': '<f8', ".to_string() + &"{".repeat(60) + "'shape': (1, 1, 1), }";
+        while (10 + h.len() + 1) % 64 != 0 {
+            h.push(' ');
+        }
+        h.push('\n');
+        let mut b = b"\x93NUMPY\x01\x00".to_vec();
+        b.extend_from_slice(&(h.len() as u16).to_le_bytes());
+        b.extend_from_slice(h.as_bytes());
+        let t = std::time::Instant::now();
+        assert!(matches!(decode_cost_grid(&b), Err(NpyError::Format(_))));
+        assert!(t.elapsed().as_secs_f64() < 1.0);
+        let mut v2 = b"\x93NUMPY\x02\x00".to_vec();
+        v2.extend_from_slice(&u32::MAX.to_le_bytes());
+        let e = decode_cost_grid(&v2).unwrap_err().to_string();
+        assert!(e.contains("longer than numpy's"), "{e}");
+        // The ordinary files still read.
+        let ok = encode_f64(&[1, 1, 2], &[1.0, 2.0]);
+        assert_eq!(decode_cost_grid(&ok).unwrap().1, [1.0, 2.0]);
     }
 
     #[test]

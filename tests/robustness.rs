@@ -275,6 +275,12 @@ fn malformed_pbf() {
     .unwrap();
     let err = plan_fails_cleanly(&d, &["--scenario", &s], 2);
     has_all(&err, &["bad.osm.pbf", "malformed PBF"]);
+    // A file that makes the osmpbf decoder panic (fuzz finding): still one line, exit 2.
+    let crash =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fuzz-unknown-member-type.osm.pbf");
+    std::fs::copy(crash, d.join("bad.osm.pbf")).unwrap();
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 2);
+    has_all(&err, &["bad.osm.pbf", "malformed PBF: the decoder failed"]);
 }
 
 #[test]

@@ -161,8 +161,9 @@ fn load_osm_pbf_from<R: std::io::Read + Send>(
     // Pass 1: building multipolygon relations.
     let mut rels: Vec<BuildingRel> = Vec::new();
     let mut bad_tags = 0usize;
-    open()?
-        .for_each(|el| {
+    let reader = open()?;
+    guarded(file, || {
+        reader.for_each(|el| {
             if let Element::Relation(r) = el {
                 report.relations += 1;
                 let tags: Vec<(&str, &str)> = r.tags().collect();
@@ -187,7 +188,8 @@ fn load_osm_pbf_from<R: std::io::Read + Send>(
                 rels.push(rel);
             }
         })
-        .map_err(|e| ImportError::file(file, format!("malformed PBF: {}", pbf_msg(&e))))?;
+    })?
+    .map_err(|e| ImportError::file(file, format!("malformed PBF: {}", pbf_msg(&e))))?;
     let members: HashSet<i64> = rels
         .iter()
         .flat_map(|r| r.outer.iter().chain(&r.inner).copied())
@@ -254,8 +256,9 @@ fn load_osm_pbf_from<R: std::io::Read + Send>(
             None => parts.skipped += 1,
         }
     };
-    open()?
-        .for_each(|el| match el {
+    let reader = open()?;
+    guarded(file, || {
+        reader.for_each(|el| match el {
             Element::Node(n) => {
                 report.nodes += 1;
                 if seen_way && unsorted.is_none() {
@@ -363,7 +366,8 @@ fn load_osm_pbf_from<R: std::io::Read + Send>(
             }
             Element::Relation(_) => {}
         })
-        .map_err(|e| ImportError::file(file, format!("malformed PBF: {}", pbf_msg(&e))))?;
+    })?
+    .map_err(|e| ImportError::file(file, format!("malformed PBF: {}", pbf_msg(&e))))?;
     if let Some(id) = unsorted {
         return Err(ImportError::file(
             file,
@@ -426,6 +430,34 @@ fn load_osm_pbf_from<R: std::io::Read + Send>(
     report.bad_tags = bad_tags;
     report.clipped = outside + parts.clip_to_grid(opts.x_m, opts.y_m, opts.margin_m);
     Ok((parts, report))
+}
+
+thread_local! {
+    static GUARDED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// True while this thread runs the `osmpbf` decoder under [`guarded`]: a panic there is caught
+/// and reported as a malformed file, so a panic hook may stay quiet (the binary's hook and the
+/// fuzz target check this).
+pub fn in_guarded_decode() -> bool {
+    GUARDED.with(|g| g.get())
+}
+
+/// Run the `osmpbf` decoder, turning a panic inside it into a "malformed PBF" error. `osmpbf`
+/// 0.3 unwraps protobuf enums, so a relation member of unknown type panics (fuzz finding, see
+/// docs/FUZZING.md); a corrupt file must be bad input, not a crash.
+fn guarded<T>(file: &str, f: impl FnOnce() -> T) -> Result<T, ImportError> {
+    let was = GUARDED.with(|g| g.replace(true));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    GUARDED.with(|g| g.set(was));
+    r.map_err(|p| {
+        let what = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "invalid data".into());
+        ImportError::file(file, format!("malformed PBF: the decoder failed ({what})"))
+    })
 }
 
 fn pbf_msg(e: &osmpbf::Error) -> String {
@@ -551,6 +583,20 @@ mod tests {
         assert_eq!(from_file, from_bytes);
         let e = load_osm_pbf_bytes(&bytes[..100], "mem", &frame(), &opts()).unwrap_err();
         assert!(e.to_string().starts_with("mem: malformed PBF"), "{e}");
+    }
+
+    /// Regression (fuzzing the PBF reader): a relation member of unknown type made `osmpbf`
+    /// panic; it is a malformed file.
+    #[test]
+    fn decoder_panic_is_a_malformed_file() {
+        let bytes = std::fs::read(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/data/fuzz-unknown-member-type.osm.pbf"),
+        )
+        .unwrap();
+        let e = load_osm_pbf_bytes(&bytes, "f.osm.pbf", &frame(), &opts()).unwrap_err();
+        assert!(e.to_string().starts_with("f.osm.pbf: malformed PBF"), "{e}");
+        assert!(!in_guarded_decode());
     }
 
     #[test]
