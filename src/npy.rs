@@ -163,6 +163,25 @@ fn screen_header<R: std::io::Read>(mut reader: R) -> Result<(Vec<u8>, R), NpyErr
             "the header is not a plain {'descr': …, 'fortran_order': …, 'shape': (…)} dict",
         ));
     }
+    // npyz multiplies the shape out (left to right) and overflows on e.g. (1e5, 1e5, 1e11, 0)
+    // (fuzz finding): refuse a shape whose running product does not fit in 64 bits.
+    let text = String::from_utf8_lossy(&header);
+    if let Some(dims) = text.find("'shape'").and_then(|at| {
+        let rest = &text[at..];
+        Some(&rest[rest.find('(')? + 1..rest.find(')')?])
+    }) {
+        let mut product: Option<u64> = Some(1);
+        for d in dims.split(',').map(str::trim).filter(|d| !d.is_empty()) {
+            if let Ok(n) = d.parse::<u64>() {
+                product = product.and_then(|p| p.checked_mul(n));
+            }
+        }
+        if product.is_none() {
+            return Err(NpyError::Format(format!(
+                "shape ({dims}) has more elements than fit in 64 bits"
+            )));
+        }
+    }
     pre.extend_from_slice(&lb);
     pre.extend_from_slice(&header);
     Ok((pre, reader))
@@ -243,6 +262,10 @@ mod tests {
         v2.extend_from_slice(&u32::MAX.to_le_bytes());
         let e = decode_cost_grid(&v2).unwrap_err().to_string();
         assert!(e.contains("longer than numpy's"), "{e}");
+        // A shape whose running product overflows u64 before reaching the 0 (fuzz finding).
+        let b = header_only("100000, 100000, 100000100000, 0");
+        let e = decode_cost_grid(&b).unwrap_err().to_string();
+        assert!(e.contains("more elements than fit in 64 bits"), "{e}");
         // The ordinary files still read.
         let ok = encode_f64(&[1, 1, 2], &[1.0, 2.0]);
         assert_eq!(decode_cost_grid(&ok).unwrap().1, [1.0, 2.0]);
