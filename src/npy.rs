@@ -168,7 +168,9 @@ fn screen_header<R: std::io::Read>(mut reader: R) -> Result<(Vec<u8>, R), NpyErr
     let text = String::from_utf8_lossy(&header);
     if let Some(dims) = text.find("'shape'").and_then(|at| {
         let rest = &text[at..];
-        Some(&rest[rest.find('(')? + 1..rest.find(')')?])
+        let open = rest.find('(')? + 1;
+        let close = open + rest[open..].find(')')?;
+        Some(&rest[open..close])
     }) {
         let mut product: Option<u64> = Some(1);
         for d in dims.split(',').map(str::trim).filter(|d| !d.is_empty()) {
@@ -211,7 +213,14 @@ mod tests {
 
     /// An `.npy` v1 header for float64 data of `shape`, and no data.
     pub(crate) fn header_only(shape: &str) -> Vec<u8> {
-        let mut h = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({shape}), }}");
+        header_raw(&format!(
+            "{{'descr': '<f8', 'fortran_order': False, 'shape': ({shape}), }}"
+        ))
+    }
+
+    /// An `.npy` v1 file holding only the header text `dict`.
+    fn header_raw(dict: &str) -> Vec<u8> {
+        let mut h = dict.to_string();
         while (10 + h.len() + 1) % 64 != 0 {
             h.push(' ');
         }
@@ -266,6 +275,9 @@ mod tests {
         let b = header_only("100000, 100000, 100000100000, 0");
         let e = decode_cost_grid(&b).unwrap_err().to_string();
         assert!(e.contains("more elements than fit in 64 bits"), "{e}");
+        // ')' before '(' (fuzz finding against the screen itself): an error, not a panic.
+        let b = header_raw("{'descr': '<f8', 'fortran_order': False, 'shape':  2), ( }");
+        assert!(decode_cost_grid(&b).is_err());
         // The ordinary files still read.
         let ok = encode_f64(&[1, 1, 2], &[1.0, 2.0]);
         assert_eq!(decode_cost_grid(&ok).unwrap().1, [1.0, 2.0]);
