@@ -51,12 +51,12 @@ for t in "${TARGETS[@]}"; do
       -artifact_prefix="$arts" -print_final_stats=1 >"$log" 2>&1
   rc=$?
   set -e
-  execs=$( (grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" || true) | grep -o '[0-9]*$' | tail -1 || true)
+  execs=$( (grep -a -o 'stat::number_of_executed_units: *[0-9]*' "$log" || true) | grep -o '[0-9]*$' | tail -1 || true)
   crashes=$(find "$arts" -type f | wc -l)
   [ $rc -ne 0 ] && status=1
   summary+=("$(printf '%-12s %10s execs  %3d artifact(s)  exit %d' "$t" "${execs:-?}" "$crashes" "$rc")")
   if [ $rc -ne 0 ]; then
-    grep -m 5 -E 'panicked|ERROR|SUMMARY' "$log" || true
+    grep -a -m 5 -E 'panicked|ERROR|SUMMARY' "$log" || true
   fi
 done
 echo "== summary (${SECS}s per target; logs in fuzz/target/<target>.log)"
