@@ -180,7 +180,8 @@ class UploadE2E(unittest.TestCase):
             self.assertAlmostEqual(a["lat_deg"], b["lat_deg"], places=7)
             self.assertAlmostEqual(a["alt_m"], b["alt_m"], places=2)
 
-    def test_bad_input_exits_2_without_io(self):
+    def test_unsafe_mission_is_refused_without_io(self):
+        # The safety checker runs before anything is sent: a ceiling violation is exit 4.
         bad = os.path.join(self.tmp, "bad.json")
         m = rt.sample_mission(5)
         m["items"][2]["alt_m"] = 500.0  # above the ceiling
@@ -188,8 +189,18 @@ class UploadE2E(unittest.TestCase):
             json.dump(m, f)
         t0 = time.monotonic()
         rc, out, err, _ = rt.run_riskroute(BIN, ["upload", "--connect", "udpout:127.0.0.1:9", "--mission-json", bad])
-        self.assertEqual(rc, 2, err)
+        self.assertEqual(rc, 4, err)
         self.assertIn("ceiling", err)
+        self.assertLess(time.monotonic() - t0, 2.0)
+
+    def test_bad_input_exits_2_without_io(self):
+        t0 = time.monotonic()
+        bad = os.path.join(self.tmp, "junk.plan")
+        with open(bad, "w") as f:
+            f.write("{not a plan")
+        rc, out, err, _ = rt.run_riskroute(BIN, ["upload", "--connect", "udpout:127.0.0.1:9", "--plan", bad])
+        self.assertEqual(rc, 2, err)
+        self.assertIn("junk.plan", err)
         self.assertLess(time.monotonic() - t0, 2.0)
 
 

@@ -186,11 +186,13 @@ fn check_structure(m: &Mission, out: &mut Out) -> bool {
         );
         numbers_ok = false;
     }
-    if !(m.cruise_speed_mps.is_finite() && m.cruise_speed_mps > 0.0) {
+    // 0 means "not known" (a mission downloaded from a vehicle without DO_CHANGE_SPEED); the
+    // cruise speed only informs ground-station time estimates, it is not flown.
+    if !(m.cruise_speed_mps.is_finite() && m.cruise_speed_mps >= 0.0) {
         out.mission(
             ViolationKind::BadNumber,
             format!(
-                "cruise speed {} m/s is not a positive number",
+                "cruise speed {} m/s is not a finite number ≥ 0",
                 m.cruise_speed_mps
             ),
         );
