@@ -1,28 +1,11 @@
 //! Simple line plots for the experiments (the paper's Figs. 13 and 14, and the scaling plot),
 //! drawn with plotters' bitmap backend and encoded to PNG in memory.
 //!
-//! The font is the same embedded DejaVu Sans as `render` (`assets/DejaVuSans.ttf`), registered
-//! under the same family name, so no system font is ever needed. (`render` keeps its
-//! registration private; registering the same bytes again under the same name is harmless.)
+//! The font is `render`'s embedded DejaVu Sans (`assets/DejaVuSans.ttf`), so no system font is
+//! ever needed.
 
-use crate::render::RenderError;
+use crate::render::{ensure_font, pe, RenderError, FONT};
 use plotters::prelude::*;
-use plotters::style::FontStyle;
-use std::sync::Once;
-
-const FONT: &str = "sans-serif";
-static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
-static REGISTER: Once = Once::new();
-
-fn ensure_font() {
-    REGISTER.call_once(|| {
-        let _ = plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES);
-    });
-}
-
-fn pe<E: std::fmt::Display>(e: E) -> RenderError {
-    RenderError::Plot(e.to_string())
-}
 
 /// Series colours, by index.
 pub const COLOURS: [RGBColor; 5] = [

@@ -35,18 +35,21 @@ pub enum RenderError {
     Png(String),
 }
 
-const FONT: &str = "sans-serif";
+/// Family name the embedded font is registered under.
+pub(crate) const FONT: &str = "sans-serif";
 static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
-fn ensure_font() {
+/// Register the embedded DejaVu Sans (once per process); every plot in the crate calls this.
+pub(crate) fn ensure_font() {
     REGISTER.call_once(|| {
         // The embedded font is known to be valid; a failure would show in every render test.
         let _ = plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES);
     });
 }
 
-fn pe<E: std::fmt::Display>(e: E) -> RenderError {
+/// plotters error → [`RenderError`].
+pub(crate) fn pe<E: std::fmt::Display>(e: E) -> RenderError {
     RenderError::Plot(e.to_string())
 }
 
