@@ -155,8 +155,17 @@ impl MavTransport for MavConn {
     }
 
     async fn recv(&self) -> Result<(u8, u8, MavMessage), LinkError> {
-        let (h, m) = self.conn.recv().await?;
-        Ok((h.system_id as u8, h.component_id, m))
+        loop {
+            match self.conn.recv().await {
+                Ok((h, m)) => return Ok((h.system_id as u8, h.component_id, m)),
+                // A CRC-valid frame this dialect cannot parse (e.g. an enum value from a newer
+                // dialect); the crate has already consumed it. Over UDP the crate skips these
+                // itself, over TCP it returns them: skip them on every transport rather than
+                // ending the transfer with an I/O error.
+                Err(mavlink::error::MessageReadError::Parse(_)) => continue,
+                Err(e) => return Err(e.into()),
+            }
+        }
     }
 }
 
@@ -527,6 +536,65 @@ mod tests {
         let want = Sha256::digest(b"riskroute");
         assert_eq!(&p[..], &want[..]);
         assert!(signing_key_from_text("  \n").is_err());
+    }
+
+    /// CRC-16/MCRF4XX (MAVLink's X.25) over `bytes` then the message's CRC_EXTRA.
+    fn mav_crc(bytes: &[u8], extra: u8) -> u16 {
+        let mut crc: u16 = 0xFFFF;
+        for &b in bytes.iter().chain(std::iter::once(&extra)) {
+            let mut t = b ^ (crc & 0xFF) as u8;
+            t ^= t << 4;
+            crc = (crc >> 8) ^ ((t as u16) << 8) ^ ((t as u16) << 3) ^ ((t as u16) >> 4);
+        }
+        crc
+    }
+
+    #[tokio::test]
+    async fn tcp_frame_with_unparsable_payload_is_skipped() {
+        // Regression (chaos soak review): over TCP the crate returns a parse error for a
+        // CRC-valid frame with an unknown enum value, which ended the transfer with exit 15.
+        use mavlink::dialects::common::{MavMissionResult, MavMissionType, MISSION_ACK_DATA};
+        use mavlink::Message;
+        use tokio::io::AsyncWriteExt;
+        let hdr = MavHeader {
+            system_id: 1,
+            component_id: 1,
+            sequence: 0,
+        };
+        let ack = MavMessage::MISSION_ACK(MISSION_ACK_DATA {
+            target_system: 255,
+            target_component: 190,
+            mavtype: MavMissionResult::MAV_MISSION_ERROR,
+            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+            opaque_id: 0,
+        });
+        let mut bad = Vec::new();
+        mavlink::write_v2_msg(&mut bad, hdr, &ack).unwrap();
+        bad[12] = 200; // MISSION_ACK.type: no such MAV_MISSION_RESULT
+        let end = bad.len() - 2;
+        let crc = mav_crc(&bad[1..end], MavMessage::extra_crc(47));
+        bad[end..].copy_from_slice(&crc.to_le_bytes());
+        let mut good = Vec::new();
+        mavlink::write_v2_msg(&mut good, hdr, &gcs_heartbeat()).unwrap();
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let port = listener.local_addr().unwrap().port();
+        let server = tokio::spawn(async move {
+            let (mut s, _) = listener.accept().await.unwrap();
+            s.write_all(&bad).await.unwrap();
+            s.write_all(&good).await.unwrap();
+            tokio::time::sleep(Duration::from_secs(5)).await;
+        });
+        let c = MavConn::open(&format!("tcpout:127.0.0.1:{port}"), 255, 190, None)
+            .await
+            .unwrap();
+        let got = tokio::time::timeout(Duration::from_secs(5), c.recv())
+            .await
+            .expect("no message within 5 s");
+        server.abort();
+        assert!(
+            matches!(got, Ok((1, 1, MavMessage::HEARTBEAT(_)))),
+            "{got:?}"
+        );
     }
 
     #[tokio::test]

@@ -11,6 +11,8 @@
 //!
 //! See `src/link/README.md` for decisions and measured numbers.
 
+#[cfg(test)]
+mod chaos_tests;
 pub mod driver;
 pub mod error;
 #[doc(hidden)]
