@@ -19,6 +19,18 @@ mission protocol), --no-heartbeat, --nack RESULT --nack-at SEQ (-1 = answer the 
 --require-signing KEYFILE (64 hex chars or a passphrase hashed with SHA-256, like MAVProxy),
 --corrupt-readback SEQ (read-back of mission item SEQ differs, to test verification).
 
+--chaos (seeded with --seed, rates scaled by --chaos-scale, single rates overridden with
+--chaos-rates name=percent,...) turns it into an adversarial vehicle that mixes, per message:
+loss both ways, duplication, delays that reorder, requests for a wrong seq and for seqs beyond
+the count, early MISSION_ACK ACCEPTED before it has every item, ACKs (any result) for another
+mission type, a second system (sysid --chaos-sysid, default sysid+1) that heartbeats right after
+us and sends bogus mission messages to the GCS, the same from another component of our system,
+and corrupted frames on the socket (random datagrams, bit-flipped copies of real frames, garbage
+prepended to a real frame, truncated frames). It stays a *correct* vehicle in what it stores:
+the store only ever holds an upload it completed, exactly as received, and its final ACCEPTED is
+only sent with every item in hand (early ACKs are extra, never a state change). Counts of every
+injected event are printed to stderr as JSON on exit ("fake_vehicle: {...}").
+
 Every accepted upload (and clear) is written to --store FILE.json as
 {"autopilot": ..., "mission": [items], "fence": [...], "rally": [...]} with the items exactly as
 received (x/y in degE7). The process exits by itself after --lifetime seconds. When bound it
@@ -30,6 +42,7 @@ import json
 import math
 import os
 import random
+import signal
 import sys
 import time
 
@@ -45,6 +58,26 @@ RESULTS = {
     "INVALID": 5, "INVALID_PARAM1": 6, "INVALID_PARAM2": 7, "INVALID_PARAM3": 8,
     "INVALID_PARAM4": 9, "INVALID_PARAM5_X": 10, "INVALID_PARAM6_Y": 11, "INVALID_PARAM7": 12,
     "INVALID_SEQUENCE": 13, "DENIED": 14, "OPERATION_CANCELLED": 15,
+}
+
+
+# Chaos rates, percent. "per out" = per outgoing protocol message, "per item" = per accepted
+# (non-final) item, "per in" = per incoming mission message.
+CHAOS_RATES = {
+    "drop_in": 5.0,         # per in: incoming message ignored
+    "drop_out": 5.0,        # per out: not sent
+    "duplicate": 5.0,       # per out: sent twice
+    "delay": 10.0,          # per out: held back 1-40 ms (later messages overtake it)
+    "wrong_seq": 3.0,       # per out request: an extra request for another seq < count
+    "beyond": 2.0,          # per out request: an extra request for seq >= count (or 65535)
+    "early_ack": 0.25,      # per item: ACK ACCEPTED although items are still missing
+    "other_type_ack": 3.0,  # per in: ACK (any result) for another mission type
+    "second_sys": 3.0,      # per in: bogus mission message from the second system
+    "other_comp": 2.0,      # per in: bogus mission message from another component of ours
+    "garbage": 2.0,         # per out: a random datagram
+    "bitflip": 2.0,         # per out: the frame sent with one bit flipped (so: lost)
+    "prefix": 2.0,          # per out: random bytes prepended to the frame in one datagram
+    "truncate": 1.0,        # per out: only a prefix of the frame is sent (so: lost)
 }
 
 
@@ -77,17 +110,104 @@ class Vehicle:
         self.out = []  # (release_time, msg)
         self.held = None  # (held_since, msg) for reordering
         self.home = (473977000, 85456000, 490.0)
-        self.stats = {"in": 0, "dropped_in": 0, "out": 0, "dropped_out": 0, "bad": 0}
+        self.stats = {"in": 0, "dropped_in": 0, "out": 0, "dropped_out": 0, "bad": 0,
+                      "accepted_uploads": 0}
+        self.chaos = None
+        if a.chaos:
+            self.chaos = {k: v * a.chaos_scale for k, v in CHAOS_RATES.items()}
+            for kv in filter(None, (a.chaos_rates or "").split(",")):
+                k, v = kv.split("=")
+                if k not in CHAOS_RATES:
+                    raise SystemExit("unknown chaos rate %r (known: %s)" % (k, ", ".join(CHAOS_RATES)))
+                self.chaos[k] = float(v)
+            for k in CHAOS_RATES:
+                self.stats["chaos_" + k] = 0
+            sysid2 = a.chaos_sysid if a.chaos_sysid is not None else (a.sysid % 250) + 1
+            # Encoders that share our socket but claim another system / component.
+            self.mav2 = mavlink.MAVLink(self.conn, srcSystem=sysid2, srcComponent=1)
+            self.mav2.robust_parsing = True
+            self.mavc = mavlink.MAVLink(self.conn, srcSystem=a.sysid, srcComponent=(a.compid % 250) + 5)
+
+    # ---- chaos ----
+    def roll(self, name):
+        """True with the chaos rate `name` (never without --chaos); counts the event."""
+        if self.chaos is None or self.rng.uniform(0, 100) >= self.chaos[name]:
+            return False
+        self.stats["chaos_" + name] += 1
+        return True
+
+    def bogus_mission_message(self, target):
+        """A random mission-protocol message addressed to `target` (the GCS)."""
+        r = self.rng
+        ts, tc = target
+        mtype = r.choice([0, 1, 2, 255])
+        k = r.randrange(6)
+        if k == 0:
+            return mavlink.MAVLink_mission_request_int_message(ts, tc, r.randrange(0, 400), mtype)
+        if k == 1:
+            return mavlink.MAVLink_mission_request_message(ts, tc, r.randrange(0, 400), mtype)
+        if k == 2:
+            return mavlink.MAVLink_mission_ack_message(ts, tc, r.choice([0, 0, r.randrange(16)]), mtype)
+        if k == 3:
+            return mavlink.MAVLink_mission_count_message(ts, tc, r.randrange(0, 400), mtype)
+        if k == 4:
+            return mavlink.MAVLink_mission_item_int_message(
+                ts, tc, r.randrange(0, 400), 6, 16, 0, 1, 0, 0, 0, 0,
+                r.randrange(-900000000, 900000000), r.randrange(-1800000000, 1800000000),
+                r.uniform(0, 500), mtype)
+        return mavlink.MAVLink_heartbeat_message(
+            mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, 0, 0, mavlink.MAV_STATE_ACTIVE, 3)
+
+    def chaos_on_incoming(self, src, mtype):
+        """Adversarial extras triggered by an incoming mission message from `src`."""
+        if self.roll("other_type_ack"):
+            other = self.rng.choice([t for t in (0, 1, 2) if t != mtype])
+            self.send(mavlink.MAVLink_mission_ack_message(
+                src[0], src[1], self.rng.choice([0, self.rng.randrange(16)]), other))
+        if self.roll("second_sys"):
+            self.write_as(self.mav2, self.bogus_mission_message(src))
+        if self.roll("other_comp"):
+            self.write_as(self.mavc, self.bogus_mission_message(src))
+
+    def write_as(self, encoder, msg):
+        try:
+            encoder.send(msg)
+        except OSError:
+            pass
+
+    def write_raw(self, buf):
+        try:
+            self.conn.write(bytes(buf))
+        except OSError:
+            pass
+
+    def garbage(self):
+        r = self.rng
+        n = r.randrange(1, 300)
+        buf = bytearray(r.getrandbits(8) for _ in range(n))
+        if r.random() < 0.5:
+            buf[0] = 0xFD  # looks like the start of a MAVLink 2 frame
+            if n > 1 and r.random() < 0.5:
+                buf[1] = 255  # ... that claims a long payload
+        return buf
 
     # ---- output with faults ----
     def send(self, msg):
         a = self.a
         copies = 2 if self.rng.uniform(0, 100) < a.duplicate else 1
+        if self.roll("duplicate"):
+            copies += 1
         for _ in range(copies):
             if self.rng.uniform(0, 100) < a.drop_out:
                 self.stats["dropped_out"] += 1
                 continue
-            self.out.append((time.monotonic() + a.delay_ms / 1000.0, msg))
+            if self.roll("drop_out"):
+                self.stats["dropped_out"] += 1
+                continue
+            delay = a.delay_ms / 1000.0
+            if self.roll("delay"):
+                delay += self.rng.uniform(0.001, 0.040)
+            self.out.append((time.monotonic() + delay, msg))
 
     def flush(self):
         now = time.monotonic()
@@ -107,6 +227,22 @@ class Vehicle:
 
     def _write(self, m):
         self.stats["out"] += 1
+        if self.chaos is not None:
+            if self.roll("garbage"):
+                self.write_raw(self.garbage())
+            damage = [k for k in ("bitflip", "prefix", "truncate") if self.roll(k)]
+            if damage:
+                buf = bytearray(m.pack(self.conn.mav))
+                self.conn.mav.seq = (self.conn.mav.seq + 1) % 256
+                if "bitflip" in damage:
+                    bit = self.rng.randrange(8, len(buf) * 8)  # not in the magic byte
+                    buf[bit // 8] ^= 1 << (bit % 8)
+                if "truncate" in damage:
+                    buf = buf[:self.rng.randrange(1, len(buf))]
+                if "prefix" in damage:
+                    buf = self.garbage() + buf
+                self.write_raw(buf)
+                return
         try:
             self.conn.mav.send(m)
         except OSError:
@@ -117,6 +253,16 @@ class Vehicle:
         self.send(mavlink.MAVLink_mission_ack_message(to[0], to[1], result, mtype))
 
     def request(self, to, mtype, seq):
+        rx = self.rx
+        if rx is not None:
+            if self.roll("wrong_seq"):
+                self._request(to, mtype, self.rng.randrange(rx["count"]))
+            if self.roll("beyond"):
+                self._request(to, mtype, self.rng.choice(
+                    [rx["count"], rx["count"] + self.rng.randrange(1, 10), 65535]))
+        self._request(to, mtype, seq)
+
+    def _request(self, to, mtype, seq):
         if self.ap:
             self.send(mavlink.MAVLink_mission_request_message(to[0], to[1], seq, mtype))
         else:
@@ -202,12 +348,17 @@ class Vehicle:
         now = time.monotonic()
         rx["last_progress"] = rx["last_req"] = now
         if len(rx["items"]) == rx["count"]:
+            # The final ACCEPTED below is only ever sent with every item in hand.
+            assert [i["seq"] for i in rx["items"]] == list(range(rx["count"]))
+            self.stats["accepted_uploads"] += 1
             self.stored[mtype] = rx["items"]
             self.rx = None
             self.last_done = (mtype, m.seq + 1, src)
             self.save()
             self.ack(src, mtype, 0)
             return
+        if self.roll("early_ack"):
+            self.ack(src, mtype, 0)  # adversarial: "accepted" with items still missing
         self.request(src, mtype, len(rx["items"]))
 
     def on_request(self, src, m, is_int):
@@ -234,10 +385,13 @@ class Vehicle:
             self.stats["bad"] += 1
             return
         self.stats["in"] += 1
-        if self.rng.uniform(0, 100) < self.a.drop_in:
+        if self.rng.uniform(0, 100) < self.a.drop_in or (
+                t.startswith("MISSION_") and self.roll("drop_in")):
             self.stats["dropped_in"] += 1
             return
         src = (m.get_srcSystem(), m.get_srcComponent())
+        if self.chaos is not None and t.startswith("MISSION_"):
+            self.chaos_on_incoming(src, getattr(m, "mission_type", 0))
         if t == "COMMAND_LONG" and m.target_system == self.a.sysid:
             if m.command == 520 or (m.command == 512 and int(m.param1) == 148):
                 self.send(mavlink.MAVLink_command_ack_message(m.command, 0))
@@ -298,24 +452,46 @@ class Vehicle:
             print("READY %d" % port, flush=True)
         else:
             print("READY", flush=True)
+        signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
         end = time.monotonic() + a.lifetime
+        try:
+            self.loop(end)
+        finally:
+            self.flush()
+            sys.stderr.write("fake_vehicle: %s\n" % json.dumps(self.stats))
+            sys.stderr.flush()
+
+    def loop(self, end):
+        a = self.a
         next_hb = 0.0
         autopilot = mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA if self.ap else mavlink.MAV_AUTOPILOT_PX4
+        had_peer = False
         while time.monotonic() < end:
             now = time.monotonic()
+            # udpin: the heartbeat sent before the first packet reaches nobody; send one as soon
+            # as we know the peer instead of up to 1 s later.
+            peer = bool(getattr(self.conn, "clients", True))
+            if peer and not had_peer:
+                had_peer, next_hb = True, 0.0
             if now >= next_hb and not a.no_heartbeat:
                 next_hb = now + 1.0
                 # heartbeats bypass the fault injection so that the GCS can find us
-                self._write(mavlink.MAVLink_heartbeat_message(
-                    mavlink.MAV_TYPE_QUADROTOR, autopilot, 0, 0, mavlink.MAV_STATE_STANDBY, 3))
+                hb = mavlink.MAVLink_heartbeat_message(
+                    mavlink.MAV_TYPE_QUADROTOR, autopilot, 0, 0, mavlink.MAV_STATE_STANDBY, 3)
+                try:
+                    self.conn.mav.send(hb)
+                except OSError:
+                    pass
+                if self.chaos is not None:
+                    # A second vehicle, always right after ours (so that a GCS that takes the
+                    # first autopilot HEARTBEAT still finds us first).
+                    self.write_as(self.mav2, hb)
             m = self.conn.recv_match(blocking=True, timeout=0.002)
             while m is not None:
                 self.handle(m)
                 m = self.conn.recv_match(blocking=False)
             self.timers()
             self.flush()
-        self.flush()
-        sys.stderr.write("fake_vehicle: %s\n" % json.dumps(self.stats))
 
 
 def main():
@@ -342,6 +518,11 @@ def main():
     p.add_argument("--max-items", type=int, default=700)
     p.add_argument("--corrupt-readback", type=int, default=-1, metavar="SEQ",
                    help="report mission item SEQ with its longitude off by 1e-7 deg")
+    p.add_argument("--chaos", action="store_true", help="adversarial vehicle (see above)")
+    p.add_argument("--chaos-scale", type=float, default=1.0, help="multiply every chaos rate")
+    p.add_argument("--chaos-rates", metavar="NAME=PCT,...",
+                   help="override chaos rates: " + ", ".join("%s=%g" % kv for kv in CHAOS_RATES.items()))
+    p.add_argument("--chaos-sysid", type=int, default=None, help="the second system's id")
     p.add_argument("--store", metavar="FILE.json")
     p.add_argument("--lifetime", type=float, default=60.0)
     a = p.parse_args()

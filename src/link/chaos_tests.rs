@@ -524,15 +524,13 @@ impl DownloadMonitor {
                     if from_target
                         && (d.target_system == 0 || d.target_system == GCS.0)
                         && MissionType::from_mav(d.mission_type) == Some(self.ty)
-                        && self.count.is_none() =>
+                        && self.count.is_none()
+                        // the first valid COUNT decides (later ones are duplicates/noise)
+                        && out
+                            .iter()
+                            .any(|a| matches!(a, Action::Send(_) | Action::Done(_))) =>
                 {
-                    // the first valid COUNT decides (later ones are duplicates/noise)
-                    if out
-                        .iter()
-                        .any(|a| matches!(a, Action::Send(_) | Action::Done(_)))
-                    {
-                        self.count = Some(d.count);
-                    }
+                    self.count = Some(d.count);
                 }
                 MavMessage::MISSION_ITEM_INT(d)
                     if from_target

@@ -20,7 +20,8 @@
 //!   is ignored.
 //! - Download: MISSION_REQUEST_LIST → MISSION_COUNT → MISSION_REQUEST_INT(i) → MISSION_ITEM_INT
 //!   (or legacy MISSION_ITEM) → MISSION_ACK(ACCEPTED). Out-of-sequence items are dropped and the
-//!   expected one re-requested on the item timeout.
+//!   expected one re-requested on the item timeout. An INVALID_SEQUENCE ack is ignored too (we
+//!   never request beyond the count, so it is a late answer to the preceding upload).
 //! - Clear: MISSION_CLEAR_ALL → MISSION_ACK, re-sent on `timeout_ms`.
 
 // The legacy MISSION_REQUEST / MISSION_ITEM are deprecated in common.xml but the protocol
@@ -535,7 +536,12 @@ impl Transfer for Download {
                     MavMessage::MISSION_ACK(d)
                         if self.ids.addressed_to_us(d.target_system)
                             && MissionType::from_mav(d.mission_type) == ty
-                            && d.mavtype != MavMissionResult::MAV_MISSION_ACCEPTED =>
+                            && d.mavtype != MavMissionResult::MAV_MISSION_ACCEPTED
+                            // We only request seqs < count, so INVALID_SEQUENCE is never an
+                            // answer to this download: it is ArduPilot's late answer to an item
+                            // re-sent during the upload just before (seen in the chaos soak).
+                            // Ignored like an out-of-sequence item; the retries still bound us.
+                            && d.mavtype != MavMissionResult::MAV_MISSION_INVALID_SEQUENCE =>
                     {
                         let seq = (self.step == DownStep::Items).then(|| self.next());
                         self.step = DownStep::Finished;
@@ -1197,6 +1203,27 @@ mod tests {
         assert!(
             matches!(failed(&a), Some(TransferError::Nack { result, seq: Some(0), .. }) if result == "DENIED")
         );
+    }
+
+    #[test]
+    fn download_ignores_a_late_invalid_sequence_ack_of_the_upload() {
+        // Regression (chaos soak): ArduPilot answers an item re-sent during the upload with
+        // ACK INVALID_SEQUENCE; arriving after the upload finished, it ended the read-back.
+        let its = items(2, Autopilot::ArduPilot);
+        let mut d = Download::new(ids(), RetryPolicy::default(), MissionType::Mission);
+        d.start(0);
+        let late = ack(MavMissionResult::MAV_MISSION_INVALID_SEQUENCE);
+        assert!(d.handle(late.clone(), 1).is_empty());
+        d.handle(count_ev(2, MissionType::Mission), 2);
+        assert!(d.handle(late, 3).is_empty());
+        d.handle(item_ev(&its[0]), 4);
+        let a = d.handle(item_ev(&its[1]), 5);
+        assert!(matches!(done(&a), Some(Outcome::Downloaded(v)) if v.len() == 2));
+        // Other error ACKs still end it.
+        let mut d = Download::new(ids(), RetryPolicy::default(), MissionType::Mission);
+        d.start(0);
+        let a = d.handle(ack(MavMissionResult::MAV_MISSION_ERROR), 1);
+        assert!(matches!(failed(&a), Some(TransferError::Nack { .. })));
     }
 
     #[test]
