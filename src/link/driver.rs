@@ -597,6 +597,40 @@ mod tests {
         );
     }
 
+    /// Known limitation, not fixed (see docs/SOAK.md): the mavlink 0.21 crate decodes UDP as a
+    /// byte stream, so a datagram ending in what looks like the start of a long frame (0xFD,
+    /// length 255) holds back every following datagram until ~280 bytes have arrived. On a
+    /// quiet link that stalls reception for several re-request periods (seen as 1 % exit-11
+    /// timeouts in the chaos soak). Fixing it needs our own datagram-wise UDP transport.
+    /// `cargo test --lib udp_garbage -- --ignored` shows it.
+    #[tokio::test]
+    #[ignore = "known limitation of mavlink 0.21 on UDP; documents the soak finding"]
+    async fn udp_garbage_tail_does_not_hold_back_the_next_datagram() {
+        let port = {
+            let probe = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+            probe.local_addr().unwrap().port()
+        };
+        let c = MavConn::open(&format!("udpin:127.0.0.1:{port}"), 255, 190, None)
+            .await
+            .unwrap();
+        let tx = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+        let hdr = MavHeader {
+            system_id: 1,
+            component_id: 1,
+            sequence: 0,
+        };
+        let mut good = Vec::new();
+        mavlink::write_v2_msg(&mut good, hdr, &gcs_heartbeat()).unwrap();
+        tx.send_to(&[0x11, 0x22, 0xFD, 0xFF, 0x00], ("127.0.0.1", port))
+            .unwrap();
+        tx.send_to(&good, ("127.0.0.1", port)).unwrap();
+        let got = tokio::time::timeout(Duration::from_millis(500), c.recv()).await;
+        assert!(
+            matches!(got, Ok(Ok((1, 1, MavMessage::HEARTBEAT(_))))),
+            "the heartbeat after a garbage datagram was held back: {got:?}"
+        );
+    }
+
     #[tokio::test]
     async fn udp_loopback_send_before_peer_is_an_error() {
         // udpin with no peer yet: the crate returns Ok(0); we must report it.
