@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Soak test: many seeded `riskroute upload`s against the adversarial fake vehicle on loopback.
 
-    soak.py --runs 1000 --seed 1 [--parallel 2] [--time-budget 600] [--max-items 300]
+    soak.py --runs 1000 --seed 1 [--parallel 2] [--time-budget 600] [--max-items 300] [--first I]
             [--bin target/debug/riskroute] [--json runs.json] [--run-timeout 60]
 
 Run i draws (from seed S and i only) a random valid mission of 5..--max-items items near
@@ -199,15 +199,15 @@ def one_run(binary, spec, run_timeout, workroot):
 
 
 def soak(runs, seed, parallel=2, binary=None, time_budget=None, max_items=300, run_timeout=60,
-         progress=None):
-    """Runs the soak; returns (results, seconds)."""
+         progress=None, first=0):
+    """Runs runs first..runs-1 of the soak; returns (results, seconds)."""
     binary = rt.find_bin(binary)
     workroot = tempfile.mkdtemp(prefix="rr-soak-")
     t0 = time.monotonic()
     results = []
     with concurrent.futures.ThreadPoolExecutor(max_workers=parallel) as ex:
         pending = set()
-        i = 0
+        i = first
         while i < runs or pending:
             while i < runs and len(pending) < parallel and (
                     time_budget is None or time.monotonic() - t0 < time_budget):
@@ -277,6 +277,8 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--runs", type=int, default=100)
     p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--first", type=int, default=0, metavar="I",
+                   help="start at run I (to continue an interrupted soak: runs I..RUNS-1)")
     p.add_argument("--parallel", type=int, default=2)
     p.add_argument("--time-budget", type=float, default=None, metavar="S",
                    help="start no new run after S seconds")
@@ -298,8 +300,8 @@ def main():
             print("... %d runs" % k, file=sys.stderr, flush=True)
 
     results, secs = soak(a.runs, a.seed, a.parallel, a.bin, a.time_budget, a.max_items,
-                         a.run_timeout, progress)
-    print(summary(results, secs, a.runs, a.seed, a.parallel))
+                         a.run_timeout, progress, a.first)
+    print(summary(results, secs, a.runs - a.first, a.seed, a.parallel))
     if a.json:
         with open(a.json, "w") as f:
             json.dump(results, f, indent=1)
