@@ -33,9 +33,9 @@ pub enum NpyError {
     },
 }
 
-/// Encode f64 values of shape `shape` as `.npy` bytes.
-pub fn encode_f64(shape: &[u64], data: &[f64]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(data.len() * 8 + 128);
+/// Encode values of shape `shape` (C order) as `.npy` bytes, in memory.
+fn encode<T: npyz::AutoSerialize + Copy>(shape: &[u64], data: &[T]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(std::mem::size_of_val(data) + 128);
     {
         let mut w = npyz::WriteOptions::new()
             .default_dtype()
@@ -49,20 +49,14 @@ pub fn encode_f64(shape: &[u64], data: &[f64]) -> Vec<u8> {
     out
 }
 
+/// Encode f64 values of shape `shape` as `.npy` bytes.
+pub fn encode_f64(shape: &[u64], data: &[f64]) -> Vec<u8> {
+    encode(shape, data)
+}
+
 /// Encode u8 values of shape `shape` as `.npy` bytes.
 pub fn encode_u8(shape: &[u64], data: &[u8]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(data.len() + 128);
-    {
-        let mut w = npyz::WriteOptions::new()
-            .default_dtype()
-            .shape(shape)
-            .writer(&mut out)
-            .begin_nd()
-            .expect("in-memory write");
-        w.extend(data.iter().copied()).expect("in-memory write");
-        w.finish().expect("in-memory write");
-    }
-    out
+    encode(shape, data)
 }
 
 /// Decode a cost grid: a 3-D float64 or float32 array in C order. Returns (nz, ny, nx) and the
