@@ -55,7 +55,7 @@ impl OutputSet {
             std::fs::create_dir(&stage)
                 .with_context(|| format!("{}: cannot create folder", stage.display()))?;
             for (name, bytes) in &self.files {
-                std::fs::write(stage.join(name), bytes)
+                write_synced(&stage.join(name), bytes)
                     .with_context(|| format!("{}: cannot write", dir.join(name).display()))?;
             }
             std::fs::rename(&stage, dir).with_context(|| {
@@ -83,7 +83,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, bytes).with_context(|| format!("{}: cannot write", path.display()))?;
+    write_synced(&tmp, bytes).with_context(|| format!("{}: cannot write", path.display()))?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         anyhow::anyhow!("{}: cannot write: {e}", path.display())
@@ -150,4 +150,27 @@ pub fn read_text_limited(path: &Path, max_bytes: u64, what: &str) -> Result<Stri
     let bytes = read_file_limited(path, max_bytes, what)?;
     String::from_utf8(bytes)
         .map_err(|_| anyhow::anyhow!("{}: not valid UTF-8 text", path.display()))
+}
+
+/// Write and flush to disk, so a rename that follows never exposes a half-written file.
+fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut f = std::fs::File::create(path)?;
+    f.write_all(bytes)?;
+    f.sync_all()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_replaces_the_file() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("x.plan");
+        write_atomic(&p, b"one").unwrap();
+        write_atomic(&p, b"two").unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "two");
+        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
+    }
 }

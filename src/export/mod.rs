@@ -2,8 +2,8 @@
 //!
 //! The `to_*` writers are pure functions of a [`Mission`] returning the file text; they do not
 //! check anything, so tests can write broken files on purpose. Programs go through [`render`],
-//! which runs [`check_mission`] first and refuses a mission with any violation, and write with
-//! [`write_atomic`].
+//! which runs [`check_mission`] first and refuses a mission with any violation; the CLI writes the
+//! files atomically (`app::io::OutputSet`). No file I/O here.
 
 pub mod geojson_path;
 pub mod plan_file;
@@ -12,8 +12,6 @@ pub mod wpl;
 use crate::geo::LatLonAlt;
 use crate::mission::check::{check_mission, CheckContext, Violations};
 use crate::mission::Mission;
-use std::io::Write;
-use std::path::Path;
 
 /// The three mission files, rendered.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,33 +37,6 @@ pub fn render(
         waypoints: wpl::to_waypoints(m),
         geojson: geojson_path::to_geojson(m, path_amsl),
     })
-}
-
-/// Write `contents` to `path` atomically: a temporary file in the same directory, flushed to
-/// disk, then renamed over `path`, so a reader never sees a half-written file.
-pub fn write_atomic(path: &Path, contents: &str) -> std::io::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path.file_name().ok_or_else(|| {
-        std::io::Error::new(std::io::ErrorKind::InvalidInput, "path has no file name")
-    })?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(contents.as_bytes())?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }
 
 #[cfg(test)]
@@ -151,7 +122,7 @@ pub(crate) mod tests {
     }
 
     fn data(name: &str) -> std::path::PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR"))
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("tests/data")
             .join(name)
     }
@@ -188,8 +159,8 @@ pub(crate) mod tests {
         let r = render(&sample_mission(), None, None).unwrap();
         let (pp, wp) = (data("good.plan"), data("good.waypoints"));
         if std::env::var("RISKROUTE_BLESS").as_deref() == Ok("1") {
-            write_atomic(&pp, &r.plan).unwrap();
-            write_atomic(&wp, &r.waypoints).unwrap();
+            std::fs::write(&pp, &r.plan).unwrap();
+            std::fs::write(&wp, &r.waypoints).unwrap();
             return;
         }
         let gp = std::fs::read_to_string(&pp)
@@ -232,15 +203,5 @@ pub(crate) mod tests {
         m.items[3].alt_m = 131.0;
         let e = render(&m, None, None).unwrap_err();
         assert_eq!(e.to_string(), "item 4 (NAV_WAYPOINT): altitude 131.0 m above home exceeds the 120 m ceiling by 11.0 m");
-    }
-
-    #[test]
-    fn atomic_write_replaces_the_file() {
-        let d = tempfile::tempdir().unwrap();
-        let p = d.path().join("x.plan");
-        write_atomic(&p, "one").unwrap();
-        write_atomic(&p, "two").unwrap();
-        assert_eq!(std::fs::read_to_string(&p).unwrap(), "two");
-        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
     }
 }
