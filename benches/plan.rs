@@ -613,10 +613,64 @@ fn main() {
             Voxel::new(599, 599, 11),
             Objective::Vertex,
         );
-        let (t, r) = median(5, || planner::dijkstra(&g, &c, &q).unwrap());
-        println!("dijkstra {:?} expanded {}", t, r.expanded);
-        let (t, r) = median(5, || textbook_dijkstra(&g, &c, 0, g.len() - 1).unwrap());
-        println!("textbook {:?} expanded {}", t, r.2);
+        // Interleaved rounds, so that a load change hits both sides alike; per-round ratios.
+        let field = CostField::new(&g, &c).unwrap();
+        let mut ws = Workspace::new();
+        let mut exposure = q;
+        exposure.objective = Objective::Exposure {
+            cruise_speed_mps: 1.0,
+        };
+        let mut rows: Vec<[f64; 5]> = Vec::new();
+        for _ in 0..9 {
+            let t = Instant::now();
+            let r = planner::dijkstra(&g, &c, &q).unwrap();
+            let a = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            ws.dijkstra(&field, &q).unwrap();
+            let b = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            ws.astar(&field, &q).unwrap();
+            let e = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            ws.dijkstra(&field, &exposure).unwrap();
+            let x = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            let tb = textbook_dijkstra(&g, &c, 0, g.len() - 1).unwrap();
+            let z = t.elapsed().as_secs_f64();
+            assert!(close(tb.0, r.cost));
+            rows.push([a, b, e, x, z]);
+        }
+        let med = |f: &dyn Fn(&[f64; 5]) -> f64| {
+            let mut v: Vec<f64> = rows.iter().map(f).collect();
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        println!(
+            "median ms: dijkstra {:.1}  workspace {:.1}  astar {:.1}  exposure {:.1}  textbook {:.1}",
+            med(&|r| r[0] * 1e3),
+            med(&|r| r[1] * 1e3),
+            med(&|r| r[2] * 1e3),
+            med(&|r| r[3] * 1e3),
+            med(&|r| r[4] * 1e3)
+        );
+        println!(
+            "median per-round speed-up vs textbook: dijkstra {:.2}×  workspace {:.2}×  astar {:.2}×",
+            med(&|r| r[4] / r[0]),
+            med(&|r| r[4] / r[1]),
+            med(&|r| r[4] / r[2])
+        );
+        let min = |c: usize| rows.iter().map(|r| r[c]).fold(f64::INFINITY, f64::min);
+        println!(
+            "min ms: dijkstra {:.1}  workspace {:.1}  astar {:.1}  exposure {:.1}  textbook {:.1}  (ratios {:.2}× {:.2}× {:.2}×)",
+            min(0) * 1e3,
+            min(1) * 1e3,
+            min(2) * 1e3,
+            min(3) * 1e3,
+            min(4) * 1e3,
+            min(4) / min(0),
+            min(4) / min(1),
+            min(4) / min(2)
+        );
         return;
     }
     println!("riskroute planner benchmark (26-connected, vertex objective unless noted; start (0,0,0) → far top corner)\n");

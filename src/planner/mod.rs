@@ -30,6 +30,7 @@ mod search;
 mod tests;
 
 use crate::grid::{GridSpec, Voxel};
+use queue::BucketQueue;
 use search::{
     All, Bits, Edge, ExposureEdge, F64State, Geometry, LexState, LowerBound, Outcome, VertexEdge,
     Zero,
@@ -244,6 +245,7 @@ pub struct CostField<'a> {
     grid: GridSpec,
     cost: &'a [f64],
     min_free: f64,
+    max_free: f64,
     free: usize,
 }
 
@@ -266,24 +268,45 @@ impl<'a> CostField<'a> {
                 nz: grid.nz,
             });
         }
-        let mut min_free = f64::INFINITY;
-        let mut free = 0usize;
-        for (idx, &c) in cost.iter().enumerate() {
-            if c < 0.0 {
-                return Err(PlanError::InvalidCost {
-                    voxel: grid.voxel(idx),
-                    value: c,
-                });
+        // One branch-free pass (it runs before every search, over tens of MB): obstacles are
+        // replaced by the neutral value of each reduction (+inf for the minimum, 0 for the
+        // maximum), so every lane is a plain min / max / count the compiler vectorises. A
+        // negative cost (including -inf) shows up as a negative minimum and is then located.
+        const L: usize = 8;
+        let (mut cnt, mut lo, mut hi) = ([0usize; L], [f64::INFINITY; L], [0f64; L]);
+        let chunks = cost.chunks_exact(L);
+        let tail = chunks.remainder();
+        let mut lane = |l: usize, c: f64| {
+            let f = c < f64::INFINITY; // false for +inf and NaN (obstacles)
+            let x = if f { c } else { f64::INFINITY };
+            let y = if f { c } else { 0.0 };
+            cnt[l] += f as usize;
+            lo[l] = if x < lo[l] { x } else { lo[l] };
+            hi[l] = if y > hi[l] { y } else { hi[l] };
+        };
+        for ch in chunks {
+            for (l, &c) in ch.iter().enumerate() {
+                lane(l, c);
             }
-            if c < f64::INFINITY {
-                free += 1;
-                min_free = min_free.min(c);
-            }
+        }
+        for (l, &c) in tail.iter().enumerate() {
+            lane(l, c);
+        }
+        let free: usize = cnt.iter().sum();
+        let min_free = lo.iter().copied().fold(f64::INFINITY, f64::min);
+        let max_free = hi.iter().copied().fold(0f64, f64::max);
+        if min_free < 0.0 {
+            let idx = cost.iter().position(|&c| c < 0.0).expect("a negative cost");
+            return Err(PlanError::InvalidCost {
+                voxel: grid.voxel(idx),
+                value: cost[idx],
+            });
         }
         Ok(CostField {
             grid: *grid,
             cost,
             min_free: if free > 0 { min_free } else { 0.0 },
+            max_free,
             free,
         })
     }
@@ -401,6 +424,8 @@ pub enum Algorithm {
 pub struct Workspace {
     f64s: F64State,
     lex: LexState,
+    /// Tests: run Dijkstra on the radix heap even where the bucket queue applies.
+    pub(crate) radix_only: bool,
 }
 
 impl Workspace {
@@ -479,7 +504,15 @@ impl Workspace {
                 macro_rules! run_f64 {
                     ($e:expr, $h:expr) => {{
                         let (e, h) = ($e, $h);
-                        let outcome = with_admit!(a => if astar { ws.run(&geo, cost, s, g, &e, &h, &a) } else { ws.run(&geo, cost, s, g, &e, &Zero, &a) });
+                        // Dijkstra: Dial's bucket queue when the edge weights have a positive
+                        // lower bound (computed with the edge's own arithmetic, so it bounds
+                        // every weight the search forms), else the radix heap.
+                        let buckets = if astar || self.radix_only {
+                            None
+                        } else {
+                            bucket_layout(&e, field)
+                        };
+                        let outcome = with_admit!(a => if astar { ws.run(&geo, cost, s, g, &e, &h, &a, None) } else { ws.run(&geo, cost, s, g, &e, &Zero, &a, buckets) });
                         let path = match outcome {
                             Outcome::Found { .. } => ws.path(&geo, &e, s, g),
                             Outcome::Exhausted => Vec::new(),
@@ -563,6 +596,7 @@ impl Workspace {
     pub fn bytes_reserved(&self) -> usize {
         self.f64s.node.capacity() * 16
             + self.f64s.heap.capacity_bytes()
+            + self.f64s.buckets.capacity_bytes()
             + self.lex.label.capacity() * 16
             + self.lex.radix.capacity_bytes()
             + self.lex.heap.capacity() * std::mem::size_of::<(u128, u32)>()
@@ -570,8 +604,20 @@ impl Workspace {
 
     /// Largest number of queue entries held during the last `Vertex`/`Exposure` search.
     pub fn queue_peak(&self) -> usize {
-        self.f64s.heap.peak()
+        self.f64s.queue_peak()
     }
+}
+
+/// Dial bucket layout for Dijkstra with edge `e` on `field`, when every weight has a positive
+/// lower bound. The bounds are computed with the edge's own arithmetic on the extreme free
+/// costs (rounding is monotone), so they bound every weight the search forms.
+fn bucket_layout<E: Edge>(e: &E, field: &CostField<'_>) -> Option<(f64, usize)> {
+    let (mut lo, mut hi) = (f64::INFINITY, 0f64);
+    for d in 0..26 {
+        lo = lo.min(e.w(field.min_free, field.min_free, d));
+        hi = hi.max(e.w(field.max_free, field.max_free, d));
+    }
+    BucketQueue::layout(lo, hi, field.free)
 }
 
 fn check_query(grid: &GridSpec, cost: &[f64], q: &Query) -> Result<(), PlanError> {

@@ -161,6 +161,153 @@ impl<K: RadixKey> RadixHeap<K> {
     }
 }
 
+/// The frontier of a search core: a priority queue of voxel indices.
+pub(crate) trait Frontier {
+    /// Push voxel `item` with key `key` (an `f64` label or A* key, as bits).
+    fn push(&mut self, key: u64, item: u32);
+    /// Pop a voxel of minimum key (for [`BucketQueue`]: of the lowest non-empty bucket).
+    fn pop(&mut self) -> Option<u32>;
+    /// The item the next `pop` returns, when known cheaply (for prefetching).
+    fn peek_item(&self) -> Option<u32>;
+    /// An item popped a few pops from now, when known cheaply (for prefetching further ahead).
+    fn peek_ahead(&self) -> Option<u32> {
+        self.peek_item()
+    }
+}
+
+impl Frontier for RadixHeap<u64> {
+    #[inline(always)]
+    fn push(&mut self, key: u64, item: u32) {
+        RadixHeap::push(self, key, item)
+    }
+    #[inline(always)]
+    fn pop(&mut self) -> Option<u32> {
+        RadixHeap::pop(self).map(|e| e.1)
+    }
+    #[inline(always)]
+    fn peek_item(&self) -> Option<u32> {
+        RadixHeap::peek_item(self)
+    }
+}
+
+/// Dial's bucket queue for Dijkstra with real edge weights bounded below by `w_min > 0`.
+///
+/// Bucket `b` holds the labels in `[b·δ, (b+1)·δ)` with `δ = w_min / 4`. When bucket `b` is the
+/// lowest non-empty one, every label in it is final: relaxing any voxel of it adds at least
+/// `w_min = 4δ`, so it can only fill buckets ≥ `b + 3` (the margin of 4 absorbs the rounding of
+/// `label / δ`, see [`BucketQueue::layout`]). The voxels of one bucket can therefore be settled
+/// in any order, so a bucket is a plain `Vec<u32>` (push and pop O(1), no sift, no key stored):
+/// the labels the search computes are bit-identical to a heap Dijkstra's (each final label is
+/// the minimum of `label(u) + w(u, v)` over the same settled neighbours `u`). Live labels span at
+/// most `w_max`, so `C > w_max/δ + 2` buckets used circularly suffice.
+#[derive(Debug, Default)]
+pub(crate) struct BucketQueue {
+    buckets: Vec<Vec<u32>>,
+    mask: usize,
+    inv_width: f64,
+    /// Absolute index of the current (lowest possibly non-empty) bucket.
+    cur: usize,
+    len: usize,
+    peak: usize,
+}
+
+/// How many pops ahead the search prefetches from a bucket.
+const AHEAD: usize = 1;
+
+/// Largest number of buckets [`BucketQueue::layout`] accepts.
+const MAX_BUCKETS: usize = 1 << 16;
+
+impl BucketQueue {
+    /// `(1/δ, bucket count)` for edge weights in `[w_min, w_max]` and at most `free` voxels on a
+    /// path, or `None` when the bucket queue does not apply (`w_min = 0`, a weight ratio above
+    /// ~16 000, or labels so large that `label/δ` would lose integer precision: the largest
+    /// label is below `free · w_max`, and `free · w_max / δ < 2^47` keeps the rounding of the
+    /// bucket index far below the margin of 4 buckets).
+    pub(crate) fn layout(w_min: f64, w_max: f64, free: usize) -> Option<(f64, usize)> {
+        if !(w_min > 0.0 && w_max.is_finite() && w_max >= w_min) {
+            return None;
+        }
+        let inv = 4.0 / w_min;
+        let span = (w_max * inv).ceil() + 3.0;
+        if !(span < MAX_BUCKETS as f64) || (free as f64 + 1.0) * w_max * inv >= 2f64.powi(47) {
+            return None;
+        }
+        Some((inv, (span as usize).next_power_of_two()))
+    }
+
+    /// Empty the queue for a search with the given [`layout`](Self::layout), keeping capacity.
+    pub(crate) fn reset(&mut self, inv_width: f64, buckets: usize) {
+        debug_assert!(buckets.is_power_of_two());
+        for b in &mut self.buckets {
+            b.clear();
+        }
+        if self.buckets.len() < buckets {
+            self.buckets.resize_with(buckets, Vec::new);
+        }
+        self.mask = buckets - 1;
+        self.inv_width = inv_width;
+        self.cur = 0;
+        self.len = 0;
+        self.peak = 0;
+    }
+
+    /// Largest number of entries held at once since the last `reset`.
+    pub(crate) fn peak(&self) -> usize {
+        self.peak
+    }
+
+    /// Bytes currently reserved by the buckets.
+    pub(crate) fn capacity_bytes(&self) -> usize {
+        self.buckets.iter().map(|b| b.capacity() * 4).sum::<usize>()
+            + self.buckets.capacity() * std::mem::size_of::<Vec<u32>>()
+    }
+}
+
+impl Frontier for BucketQueue {
+    #[inline(always)]
+    fn push(&mut self, key: u64, item: u32) {
+        let b = (f64::from_bits(key) * self.inv_width) as usize;
+        debug_assert!(
+            b > self.cur || self.len == 0,
+            "bucket {b} not above the current {}",
+            self.cur
+        );
+        debug_assert!(b <= self.cur + self.mask, "bucket {b} beyond the ring");
+        // SAFETY-free indexing: the mask keeps the slot in range.
+        self.buckets[b & self.mask].push(item);
+        self.len += 1;
+        self.peak = self.peak.max(self.len);
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<u32> {
+        if self.len == 0 {
+            return None;
+        }
+        loop {
+            if let Some(v) = self.buckets[self.cur & self.mask].pop() {
+                self.len -= 1;
+                return Some(v);
+            }
+            self.cur += 1;
+        }
+    }
+
+    #[inline(always)]
+    fn peek_item(&self) -> Option<u32> {
+        self.buckets[self.cur & self.mask].last().copied()
+    }
+
+    /// The current bucket is a stack that only shrinks while it is processed (relaxations push
+    /// into later buckets), so the item `AHEAD` places below the top is popped `AHEAD` pops
+    /// from now (or skipped as stale).
+    #[inline(always)]
+    fn peek_ahead(&self) -> Option<u32> {
+        let b = &self.buckets[self.cur & self.mask];
+        b.len().checked_sub(1 + AHEAD).map(|i| b[i])
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -17,7 +17,7 @@
 //! of in-grid moves from a 64-entry table, so interior voxels run a plain 0..26 loop and no move
 //! needs a coordinate bounds check. Indices are then in range by construction and read unchecked.
 
-use super::queue::RadixHeap;
+use super::queue::{BucketQueue, Frontier, RadixHeap};
 use crate::grid::{GridSpec, MOVES};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -51,6 +51,33 @@ pub(crate) struct Geometry {
     valid: [u32; 64],
     /// Offsets of the first and last voxel of the nine 3-voxel row segments around a voxel.
     pub rows: [isize; 18],
+    div_nx: FastDiv,
+    div_ny: FastDiv,
+}
+
+/// Exact division of indices below 2^32 by a fixed divisor below 2^32 with one 64×64→128-bit
+/// multiply: `n / d = ⌊n · m / 2^64⌋` for `m = ⌊(2^64 − 1) / d⌋ + 1` (Lemire, Kaser & Kurz 2019,
+/// "Faster remainder by direct computation": exact whenever n and d fit in 32 bits). Grids are
+/// limited to 2^31 voxels, so every flat index qualifies.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FastDiv {
+    /// ⌊(2^64 − 1) / d⌋ + 1, which is 2^64 for d = 1 (hence u128).
+    m: u128,
+}
+
+impl FastDiv {
+    pub(crate) fn new(d: usize) -> FastDiv {
+        assert!(d >= 1 && d <= u32::MAX as usize, "divisor {d} out of range");
+        FastDiv {
+            m: (u64::MAX / d as u64) as u128 + 1,
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn div(self, n: usize) -> usize {
+        debug_assert!(n <= u32::MAX as usize);
+        ((n as u128 * self.m) >> 64) as usize
+    }
 }
 
 impl Geometry {
@@ -102,14 +129,18 @@ impl Geometry {
             lenq,
             valid,
             rows,
+            div_nx: FastDiv::new(grid.nx),
+            div_ny: FastDiv::new(grid.ny),
         }
     }
 
+    /// (i, j, k) of a flat index. Called once per expanded voxel, so the two divisions by the
+    /// run-time `nx` and `ny` use precomputed reciprocals ([`FastDiv`]) instead of `div`.
     #[inline(always)]
     pub(crate) fn coords(&self, idx: usize) -> (usize, usize, usize) {
-        let i = idx % self.nx;
-        let r = idx / self.nx;
-        (i, r % self.ny, r / self.ny)
+        let r = self.div_nx.div(idx);
+        let k = self.div_ny.div(r);
+        (idx - r * self.nx, r - k * self.ny, k)
     }
 
     /// Mask of the moves that stay inside the grid from (i, j, k).
@@ -357,6 +388,7 @@ pub(crate) enum Outcome {
 pub(crate) struct F64State {
     pub node: Vec<[u64; 2]>,
     pub heap: RadixHeap<u64>,
+    pub buckets: BucketQueue,
 }
 
 /// Hint the CPU to load the 3×3 row segments around voxel `v` (a no-op off x86-64). Addresses
@@ -397,6 +429,8 @@ impl F64State {
     }
 
     /// Dijkstra (with `Zero`) or A* (closed set, no re-opening: the heuristics are consistent).
+    /// `buckets` = a [`BucketQueue::layout`] to use Dial's bucket queue (Dijkstra only: its
+    /// keys are the labels) instead of the radix heap.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn run<E: Edge, H: Heuristic, A: Admit>(
         &mut self,
@@ -407,16 +441,53 @@ impl F64State {
         edge: &E,
         heur: &H,
         admit: &A,
+        buckets: Option<(f64, usize)>,
     ) -> Outcome {
         self.fill(cost, start, admit);
-        self.heap.clear();
-        let node = &mut self.node[..];
-        let heap = &mut self.heap;
+        match buckets {
+            Some((inv, count)) => {
+                self.buckets.reset(inv, count);
+                self.heap.clear();
+                search_f64(
+                    &mut self.node,
+                    &mut self.buckets,
+                    geo,
+                    start,
+                    goal,
+                    edge,
+                    heur,
+                )
+            }
+            None => {
+                self.heap.clear();
+                search_f64(&mut self.node, &mut self.heap, geo, start, goal, edge, heur)
+            }
+        }
+    }
+
+    /// Largest number of queue entries held during the last search.
+    pub(crate) fn queue_peak(&self) -> usize {
+        self.heap.peak().max(self.buckets.peak())
+    }
+}
+
+/// The search loop of [`F64State::run`] over any frontier.
+#[inline(always)]
+fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
+    node: &mut [[u64; 2]],
+    heap: &mut Q,
+    geo: &Geometry,
+    start: usize,
+    goal: usize,
+    edge: &E,
+    heur: &H,
+) -> Outcome {
+    {
         node[start][0] = 0f64.to_bits();
         let (si, sj, sk) = geo.coords(start);
         heap.push(heur.h(si, sj, sk).to_bits(), start as u32);
         let mut expanded = 0usize;
-        while let Some((_, u)) = heap.pop() {
+        while let Some(u) = heap.pop() {
             let u = u as usize;
             let [lu, cu] = node[u];
             if lu & CLOSED_BIT != 0 {
@@ -435,52 +506,83 @@ impl F64State {
             let (i, j, k) = geo.coords(u);
             // The search is bound by the latency of loading neighbour records: start loading the
             // neighbourhood of the next voxel to expand while this one's is processed.
-            if let Some(next) = heap.peek_item() {
+            if let Some(next) = heap.peek_ahead() {
                 prefetch_neighbourhood(node, geo, next as usize);
             }
-            let mut relax = |d: usize| {
-                let v = (u as isize + geo.off[d]) as usize;
-                // SAFETY: `d` is an in-grid move from `u` (interior voxel or set bit of the
-                // valid-move mask), so `v < n` = the length of `node`.
-                let rec = unsafe { node.get_unchecked_mut(v) };
-                let lv = rec[0];
-                if lv & CLOSED_BIT != 0 {
-                    return; // expanded, obstacle or outside the mask
-                }
-                let nd = (du + edge.w(cu, f64::from_bits(rec[1]), d)).to_bits();
-                if nd < lv {
-                    rec[0] = nd;
-                    let (di, dj, dk) = MOVES[d];
-                    let hv = heur.h(
-                        (i as isize + di as isize) as usize,
-                        (j as isize + dj as isize) as usize,
-                        (k as isize + dk as isize) as usize,
-                    );
-                    let key = if hv == 0.0 {
-                        nd
-                    } else {
-                        (f64::from_bits(nd) + hv).to_bits()
-                    };
-                    heap.push(key, v as u32);
-                }
-            };
+            // A macro rather than a closure, so that the interior case below unrolls into 26
+            // copies with constant move indices (a closure was left as a call per move on the
+            // boundary path).
+            macro_rules! relax {
+                ($d:expr) => {{
+                    let d: usize = $d;
+                    let v = (u as isize + geo.off[d]) as usize;
+                    // SAFETY: `d` is an in-grid move from `u` (interior voxel or set bit of the
+                    // valid-move mask), so `v < n` = the length of `node`.
+                    let rec = unsafe { node.get_unchecked_mut(v) };
+                    let lv = rec[0];
+                    // Closed: expanded, obstacle or outside the mask.
+                    if lv & CLOSED_BIT == 0 {
+                        let nd = (du + edge.w(cu, f64::from_bits(rec[1]), d)).to_bits();
+                        if nd < lv {
+                            rec[0] = nd;
+                            let (di, dj, dk) = MOVES[d];
+                            let hv = heur.h(
+                                (i as isize + di as isize) as usize,
+                                (j as isize + dj as isize) as usize,
+                                (k as isize + dk as isize) as usize,
+                            );
+                            let key = if hv == 0.0 {
+                                nd
+                            } else {
+                                (f64::from_bits(nd) + hv).to_bits()
+                            };
+                            heap.push(key, v as u32);
+                        }
+                    }
+                }};
+            }
             let mask = geo.valid_mask(i, j, k);
             if mask == FULL {
-                for d in 0..26 {
-                    relax(d);
-                }
+                relax!(0);
+                relax!(1);
+                relax!(2);
+                relax!(3);
+                relax!(4);
+                relax!(5);
+                relax!(6);
+                relax!(7);
+                relax!(8);
+                relax!(9);
+                relax!(10);
+                relax!(11);
+                relax!(12);
+                relax!(13);
+                relax!(14);
+                relax!(15);
+                relax!(16);
+                relax!(17);
+                relax!(18);
+                relax!(19);
+                relax!(20);
+                relax!(21);
+                relax!(22);
+                relax!(23);
+                relax!(24);
+                relax!(25);
             } else {
                 let mut bits = mask;
                 while bits != 0 {
                     let d = bits.trailing_zeros() as usize;
                     bits &= bits - 1;
-                    relax(d);
+                    relax!(d);
                 }
             }
         }
         Outcome::Exhausted
     }
+}
 
+impl F64State {
     /// The path start..=goal, by walking back over exact predecessors: a reached neighbour `u`
     /// of `v` with `label(u) + w(u, v) == label(v)` bit for bit. The voxel that last lowered
     /// `label(v)` is one, so one always exists, and any one gives a path of exactly the found
@@ -733,6 +835,31 @@ impl LexState {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn fast_div_is_exact() {
+        let ns = [
+            0usize,
+            1,
+            2,
+            3,
+            599,
+            600,
+            601,
+            4_319_999,
+            1 << 31,
+            u32::MAX as usize - 1,
+        ];
+        for d in (1usize..700).chain([1200, 65_535, 65_536, 1 << 31, u32::MAX as usize]) {
+            let f = super::FastDiv::new(d);
+            for &n in &ns {
+                for n in [n, n.saturating_sub(d), (n / d) * d, (n / d) * d + d - 1] {
+                    let n = n.min(u32::MAX as usize);
+                    assert_eq!(f.div(n), n / d, "{n} / {d}");
+                }
+            }
+        }
+    }
+
     use super::*;
 
     #[test]

@@ -488,6 +488,34 @@ proptest! {
         }
     }
 
+    /// Dial's bucket queue (Dijkstra with positive weights) settles voxels in another order than
+    /// the radix heap, but must compute bit-identical labels, hence the same cost bits and the
+    /// same path (recovered from the labels), on every input; weights are made positive by
+    /// raising every cost to at least `floor`, including grids with a wide weight range.
+    #[test]
+    fn bucket_queue_equals_radix_heap((grid, mut cost, s, t, lam) in arb_case(), floor in prop_oneof![Just(1e-6), Just(0.01), 0.001f64..0.3]) {
+        for c in cost.iter_mut() {
+            *c = c.max(floor);
+        }
+        cost[grid.index(s)] = cost[grid.index(s)].min(0.5);
+        cost[grid.index(t)] = cost[grid.index(t)].min(0.5);
+        let field = CostField::new(&grid, &cost).unwrap();
+        let (mut buckets, mut radix) = (Workspace::new(), Workspace::new());
+        radix.radix_only = true;
+        for obj in OBJECTIVES {
+            let q = Query::new(s, t, obj).with_distance_weight(lam);
+            match (buckets.dijkstra(&field, &q), radix.dijkstra(&field, &q)) {
+                (Ok(b), Ok(r)) => {
+                    check_path(&grid, &cost, &q, &b);
+                    prop_assert_eq!(b.cost.to_bits(), r.cost.to_bits(), "{:?}", obj);
+                    prop_assert_eq!(&b.path, &r.path, "{:?}", obj);
+                }
+                (Err(PlanError::NoPath { reachable_voxels: a, .. }), Err(PlanError::NoPath { reachable_voxels: b, .. })) => prop_assert_eq!(a, b),
+                (b, r) => prop_assert!(false, "{:?}: {:?} vs {:?}", obj, b, r),
+            }
+        }
+    }
+
     #[test]
     fn restricted_equals_masked_costs((grid, mut cost, s, t, lam) in arb_case(), seed in 0u64..1000) {
         cost[grid.index(s)] = cost[grid.index(s)].min(0.5);
