@@ -515,6 +515,13 @@ fn skimage(name: &str, grid: &GridSpec, cost: &[f64]) {
         },
     );
     let (t_ours, r) = median(5, || planner::dijkstra(grid, cost, &q).unwrap());
+    let (t_astar, ra) = median(5, || planner::astar(grid, cost, &q).unwrap());
+    assert!(
+        close(ra.cost, r.cost),
+        "astar {} vs dijkstra {}",
+        ra.cost,
+        r.cost
+    );
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/sitl_scripts/bench_skimage.py");
     let dir = tempfile::tempdir().expect("tempdir");
     let npy = dir.path().join("costs.npy");
@@ -548,6 +555,16 @@ fn skimage(name: &str, grid: &GridSpec, cost: &[f64]) {
         mem: None,
         voxels: grid.len(),
         reference: None,
+    });
+    print_row(&Row {
+        grid: name.into(),
+        planner: "riskroute astar, exposure 1 m/s".into(),
+        time: t_astar,
+        expanded: Some(ra.expanded),
+        cost: ra.cost,
+        mem: None,
+        voxels: grid.len(),
+        reference: Some(t_ours),
     });
     if !has_skimage {
         println!(
@@ -594,12 +611,16 @@ fn skimage(name: &str, grid: &GridSpec, cost: &[f64]) {
             reference: Some(t_ours),
         });
     }
+    let (d, a) = (t_ours.as_secs_f64(), t_astar.as_secs_f64());
     println!(
-        "\nscikit-image vs riskroute (exposure at 1 m/s = MCP_Geometric's cost model): optimum {} ({c_sk} vs {}, rel. diff {:.1e}); riskroute is {:.1}× faster than find_costs alone.",
+        "\nscikit-image vs riskroute (exposure at 1 m/s = MCP_Geometric's cost model): optimum {} ({c_sk} vs {}, rel. diff {:.1e}).\nriskroute dijkstra is {:.1}× faster than find_costs alone and {:.1}× faster than constructor + find_costs; riskroute astar {:.1}× and {:.1}×.",
         if same { "identical to 1e-9" } else { "DIFFERENT" },
         r.cost,
         (c_sk - r.cost).abs() / r.cost,
-        t_find / t_ours.as_secs_f64()
+        t_find / d,
+        t_total / d,
+        t_find / a,
+        t_total / a
     );
 }
 
@@ -620,7 +641,7 @@ fn main() {
         exposure.objective = Objective::Exposure {
             cruise_speed_mps: 1.0,
         };
-        let mut rows: Vec<[f64; 5]> = Vec::new();
+        let mut rows: Vec<[f64; 7]> = Vec::new();
         for _ in 0..9 {
             let t = Instant::now();
             let r = planner::dijkstra(&g, &c, &q).unwrap();
@@ -635,12 +656,15 @@ fn main() {
             ws.dijkstra(&field, &exposure).unwrap();
             let x = t.elapsed().as_secs_f64();
             let t = Instant::now();
+            let ax = ws.astar(&field, &exposure).unwrap();
+            let y = t.elapsed().as_secs_f64();
+            let t = Instant::now();
             let tb = textbook_dijkstra(&g, &c, 0, g.len() - 1).unwrap();
             let z = t.elapsed().as_secs_f64();
             assert!(close(tb.0, r.cost));
-            rows.push([a, b, e, x, z]);
+            rows.push([a, b, e, x, z, y, ax.expanded as f64]);
         }
-        let med = |f: &dyn Fn(&[f64; 5]) -> f64| {
+        let med = |f: &dyn Fn(&[f64; 7]) -> f64| {
             let mut v: Vec<f64> = rows.iter().map(f).collect();
             v.sort_by(f64::total_cmp);
             v[v.len() / 2]
@@ -670,6 +694,11 @@ fn main() {
             min(4) / min(0),
             min(4) / min(1),
             min(4) / min(2)
+        );
+        println!(
+            "min ms: astar exposure {:.1} (expanded {})",
+            min(5) * 1e3,
+            rows[0][6]
         );
         return;
     }

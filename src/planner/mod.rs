@@ -501,18 +501,41 @@ impl Workspace {
         let (outcome, path_idx) = match q.objective {
             Objective::Vertex | Objective::Exposure { .. } => {
                 let ws = &mut self.f64s;
+                // The heuristic's per-step and per-metre lower bounds (see `LowerBound`).
+                let (per_step, per_metre) = match q.objective {
+                    Objective::Exposure { cruise_speed_mps } => {
+                        (0.0, field.min_free / cruise_speed_mps + lam)
+                    }
+                    _ => (field.min_free, lam),
+                };
                 macro_rules! run_f64 {
-                    ($e:expr, $h:expr) => {{
-                        let (e, h) = ($e, $h);
-                        // Dijkstra: Dial's bucket queue when the edge weights have a positive
-                        // lower bound (computed with the edge's own arithmetic, so it bounds
-                        // every weight the search forms), else the radix heap.
-                        let buckets = if astar || self.radix_only {
-                            None
+                    ($e:expr) => {{
+                        let e = $e;
+                        // Dial's bucket queue when every (reduced) edge weight has a positive
+                        // lower bound, else the radix heap. Dijkstra: the bounds come from the
+                        // edge's own arithmetic on the extreme free costs, so they bound every
+                        // weight the search forms. A*: the heuristic is scaled by 1 − ε, which
+                        // keeps it consistent and makes every reduced weight
+                        // w − h'(u) + h'(v) ≥ ε·w (see `astar_bucket_layout`).
+                        let outcome = if astar {
+                            match (!self.radix_only)
+                                .then(|| astar_bucket_layout(&e, field, &geo, per_step, per_metre))
+                                .flatten()
+                            {
+                                Some(layout) => {
+                                    let k = 1.0 - ASTAR_BUCKET_EPS;
+                                    let h = LowerBound::new(&grid, goal_c, per_step * k, per_metre * k);
+                                    with_admit!(a => ws.run(&geo, cost, s, g, &e, &h, &a, Some(layout)))
+                                }
+                                None => {
+                                    let h = LowerBound::new(&grid, goal_c, per_step, per_metre);
+                                    with_admit!(a => ws.run(&geo, cost, s, g, &e, &h, &a, None))
+                                }
+                            }
                         } else {
-                            bucket_layout(&e, field)
+                            let buckets = (!self.radix_only).then(|| bucket_layout(&e, field)).flatten();
+                            with_admit!(a => ws.run(&geo, cost, s, g, &e, &Zero, &a, buckets))
                         };
-                        let outcome = with_admit!(a => if astar { ws.run(&geo, cost, s, g, &e, &h, &a, None) } else { ws.run(&geo, cost, s, g, &e, &Zero, &a, buckets) });
                         let path = match outcome {
                             Outcome::Found { .. } => ws.path(&geo, &e, s, g),
                             Outcome::Exhausted => Vec::new(),
@@ -521,19 +544,10 @@ impl Workspace {
                     }};
                 }
                 match q.objective {
-                    Objective::Vertex => run_f64!(
-                        VertexEdge::new(&geo, lam),
-                        LowerBound::new(&grid, goal_c, field.min_free, lam)
-                    ),
-                    Objective::Exposure { cruise_speed_mps } => run_f64!(
-                        ExposureEdge::new(&geo, cruise_speed_mps, lam),
-                        LowerBound::new(
-                            &grid,
-                            goal_c,
-                            0.0,
-                            field.min_free / cruise_speed_mps + lam
-                        )
-                    ),
+                    Objective::Vertex => run_f64!(VertexEdge::new(&geo, lam)),
+                    Objective::Exposure { cruise_speed_mps } => {
+                        run_f64!(ExposureEdge::new(&geo, cruise_speed_mps, lam))
+                    }
                     Objective::Distance { .. } => unreachable!(),
                 }
             }
@@ -618,6 +632,30 @@ fn bucket_layout<E: Edge>(e: &E, field: &CostField<'_>) -> Option<(f64, usize)> 
         hi = hi.max(e.w(field.max_free, field.max_free, d));
     }
     BucketQueue::layout(lo, hi, field.free)
+}
+
+/// Share of the A* heuristic given up so that A* can use the bucket queue (see
+/// [`astar_bucket_layout`]): the heuristic is multiplied by `1 − ε`.
+const ASTAR_BUCKET_EPS: f64 = 0.05;
+
+/// Dial bucket layout for A* with the heuristic `(1 − ε)·h`, `h = per_step · Chebyshev steps +
+/// per_metre · straight-line metres` (consistent, so `h(u) − h(v) ≤ w(u, v)`). Its reduced
+/// weights `w − (1 − ε)(h(u) − h(v))` lie in `[ε·w_min, w_max + max |h(u) − h(v)|]`, where one
+/// move changes h by at most `per_step + per_metre · length`; keys (g + h) stay below twice the
+/// largest label.
+fn astar_bucket_layout<E: Edge>(
+    e: &E,
+    field: &CostField<'_>,
+    geo: &Geometry,
+    per_step: f64,
+    per_metre: f64,
+) -> Option<(f64, usize)> {
+    let (mut lo, mut hi) = (f64::INFINITY, 0f64);
+    for d in 0..26 {
+        lo = lo.min(e.w(field.min_free, field.min_free, d));
+        hi = hi.max(e.w(field.max_free, field.max_free, d) + per_step + per_metre * geo.len[d]);
+    }
+    BucketQueue::layout(ASTAR_BUCKET_EPS * lo, hi, 2 * field.free)
 }
 
 fn check_query(grid: &GridSpec, cost: &[f64], q: &Query) -> Result<(), PlanError> {

@@ -209,6 +209,11 @@ pub(crate) struct BucketQueue {
     cur: usize,
     len: usize,
     peak: usize,
+    /// No push since the last `reset`.
+    fresh: bool,
+    /// Debug builds: the bucket of the last pop (pushes must land above it).
+    #[cfg(debug_assertions)]
+    popped: Option<usize>,
 }
 
 /// How many pops ahead the search prefetches from a bucket.
@@ -249,6 +254,11 @@ impl BucketQueue {
         self.cur = 0;
         self.len = 0;
         self.peak = 0;
+        self.fresh = true;
+        #[cfg(debug_assertions)]
+        {
+            self.popped = None;
+        }
     }
 
     /// Largest number of entries held at once since the last `reset`.
@@ -267,13 +277,23 @@ impl Frontier for BucketQueue {
     #[inline(always)]
     fn push(&mut self, key: u64, item: u32) {
         let b = (f64::from_bits(key) * self.inv_width) as usize;
-        debug_assert!(
-            b > self.cur || self.len == 0,
-            "bucket {b} not above the current {}",
-            self.cur
-        );
+        if self.fresh {
+            // The first push after `reset` places the ring (A*'s first key is h(start), not 0).
+            // Only then: later, an empty queue still has relaxations of the voxel being
+            // expanded to come, which may land below this one.
+            self.cur = b;
+            self.fresh = false;
+        }
+        #[cfg(debug_assertions)]
+        {
+            assert!(
+                self.popped.is_none_or(|p| b > p),
+                "bucket {b} not above that of the voxel being expanded ({:?})",
+                self.popped
+            );
+        }
         debug_assert!(b <= self.cur + self.mask, "bucket {b} beyond the ring");
-        // SAFETY-free indexing: the mask keeps the slot in range.
+        // The mask keeps the slot in range.
         self.buckets[b & self.mask].push(item);
         self.len += 1;
         self.peak = self.peak.max(self.len);
@@ -287,6 +307,10 @@ impl Frontier for BucketQueue {
         loop {
             if let Some(v) = self.buckets[self.cur & self.mask].pop() {
                 self.len -= 1;
+                #[cfg(debug_assertions)]
+                {
+                    self.popped = Some(self.cur);
+                }
                 return Some(v);
             }
             self.cur += 1;
