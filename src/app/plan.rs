@@ -25,7 +25,7 @@ use std::time::Instant;
 /// Planner choice.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum PlannerKind {
-    /// Exact Dijkstra (radix heap), stops when the goal is settled.
+    /// Exact Dijkstra (bucket queue or radix heap), stops when the goal is settled.
     Dijkstra,
     /// Exact A* with an admissible, consistent heuristic; same cost as Dijkstra.
     Astar,

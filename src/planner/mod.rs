@@ -419,7 +419,7 @@ pub enum Algorithm {
 ///
 /// Per-voxel memory: 16 bytes, `[f64 label, cost]` for `Vertex`/`Exposure` and a `u128`
 /// (length, risk) label for `Distance`, no parent array; plus the queue, which holds the search
-/// frontier (16 bytes per entry).
+/// frontier (4 bytes per entry on the bucket queue, 16 on the radix heap).
 #[derive(Debug, Default)]
 pub struct Workspace {
     f64s: F64State,

@@ -513,6 +513,16 @@ proptest! {
                 (Err(PlanError::NoPath { reachable_voxels: a, .. }), Err(PlanError::NoPath { reachable_voxels: b, .. })) => prop_assert_eq!(a, b),
                 (b, r) => prop_assert!(false, "{:?}: {:?} vs {:?}", obj, b, r),
             }
+            // A* on the buckets (heuristic scaled by 1 − ε) and on the radix heap (full
+            // heuristic): the same optimum.
+            match (buckets.astar(&field, &q), radix.astar(&field, &q)) {
+                (Ok(b), Ok(r)) => {
+                    check_path(&grid, &cost, &q, &b);
+                    prop_assert!(rel_eq(b.cost, r.cost), "{:?}: {} vs {}", obj, b.cost, r.cost);
+                }
+                (Err(PlanError::NoPath { .. }), Err(PlanError::NoPath { .. })) => {}
+                (b, r) => prop_assert!(false, "{:?}: {:?} vs {:?}", obj, b, r),
+            }
         }
     }
 
