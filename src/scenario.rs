@@ -183,9 +183,35 @@ impl Default for RawLimits {
     }
 }
 
-/// The default memory budget: 8 GiB (a third of this project's 24 GiB machines).
+/// Budget when the machine's memory cannot be read (not Linux, or no `/proc/meminfo`).
+pub const FALLBACK_MEMORY_BUDGET_MIB: u64 = 8 * 1024;
+
+/// The default memory budget: half of the machine's physical memory (`MemTotal` in
+/// `/proc/meminfo`), so that a grid the machine cannot hold is refused up front with the bytes it
+/// needs instead of being swapped or killed; [`FALLBACK_MEMORY_BUDGET_MIB`] where it cannot be
+/// read. Half, not all: the risk map, the planner and the outputs are estimated together at 64
+/// bytes per voxel, and the rest of the machine keeps running. `MemTotal` rather than
+/// `MemAvailable` so that the same scenario is accepted or refused the same way on one machine
+/// whatever else is running. Read once per process.
 pub fn default_memory_budget_mib() -> u64 {
-    8 * 1024
+    static BUDGET: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *BUDGET.get_or_init(|| {
+        std::fs::read_to_string("/proc/meminfo")
+            .ok()
+            .and_then(|text| budget_from_meminfo(&text))
+            .unwrap_or(FALLBACK_MEMORY_BUDGET_MIB)
+    })
+}
+
+/// Half of `MemTotal` (kB) from a `/proc/meminfo` text, in MiB, at least 256 MiB.
+fn budget_from_meminfo(text: &str) -> Option<u64> {
+    let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let mut parts = line.split_whitespace().skip(1);
+    let kib: u64 = parts.next()?.parse().ok()?;
+    if parts.next() != Some("kB") {
+        return None;
+    }
+    Some((kib / 1024 / 2).max(256))
 }
 
 /// City input files (paths as written, relative to the scenario file's folder).
@@ -529,6 +555,23 @@ fn one_line_toml_error(e: &toml::de::Error) -> String {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn memory_budget_is_half_of_memtotal() {
+        let text =
+            "MemTotal:       24579580 kB\nMemFree:         1000 kB\nMemAvailable:   20000000 kB\n";
+        assert_eq!(super::budget_from_meminfo(text), Some(24579580 / 1024 / 2));
+        assert_eq!(super::budget_from_meminfo("MemTotal: 100 kB\n"), Some(256));
+        assert_eq!(super::budget_from_meminfo("MemFree: 5 kB\n"), None);
+        assert_eq!(super::budget_from_meminfo("MemTotal: lots kB\n"), None);
+        let b = super::default_memory_budget_mib();
+        assert!(b >= 256, "{b}");
+        #[cfg(target_os = "linux")]
+        {
+            let total = std::fs::read_to_string("/proc/meminfo").unwrap();
+            assert_eq!(Some(b), super::budget_from_meminfo(&total));
+        }
+    }
+
     use super::*;
 
     #[test]

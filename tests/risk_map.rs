@@ -67,7 +67,7 @@ fn bad_scenarios_fail_cleanly_without_output() {
             "traffic_density",
         ),
         ("l_z_m = 30.0", "l_z_m = nan", "layer thickness"),
-        ("l_xy_m = 100.0", "l_xy_m = 1.0", "MiB"),
+        ("l_xy_m = 100.0", "l_xy_m = 0.1", "MiB"),
         (
             "from = { voxel = [0, 0, 0] }",
             "from = { voxel = [0, 0, 9] }",

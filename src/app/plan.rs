@@ -168,7 +168,7 @@ pub struct PlanArgs {
     pub upload: Option<String>,
     /// Memory budget in MiB: a grid (scenario or --cost-grid header) whose estimated peak need
     /// is larger is refused before anything is allocated (default: the scenario's [limits]
-    /// memory_budget_mib, else 8192).
+    /// memory_budget_mib, else half the machine's memory).
     #[arg(long, value_name = "MIB")]
     pub memory_budget_mib: Option<u64>,
 }

@@ -22,7 +22,8 @@ pub struct RiskMapArgs {
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// Memory budget in MiB: a grid whose estimated peak need is larger is refused before
-    /// anything is allocated (default: the scenario's [limits] memory_budget_mib, else 8192).
+    /// anything is allocated (default: the scenario's [limits] memory_budget_mib, else half the
+    /// machine's memory).
     #[arg(long, value_name = "MIB")]
     pub memory_budget_mib: Option<u64>,
 }
