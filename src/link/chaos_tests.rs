@@ -1,36 +1,20 @@
-//! Invariant checks of the sans-IO [`Upload`] and [`Download`] machines under arbitrary MAVLink
-//! traffic (issue 7: "the upload state machine fed arbitrary MAVLink message sequences and
-//! ticks").
+//! Seeded generator of arbitrary MAVLink traffic for the sans-IO `Upload` and `Download`
+//! machines (issue 7: "the upload state machine fed arbitrary MAVLink message sequences and
+//! ticks"); the invariants themselves live in [`super::monitor`], shared with the fuzz target.
 //!
-//! A seeded generator (deterministic, fast, thousands of cases in `cargo test`) mixes a mostly
+//! The generator (deterministic, fast, thousands of cases in `cargo test`) mixes a mostly
 //! helpful vehicle (so that success paths are reached often) with adversarial traffic: requests
 //! for random seqs including beyond the count and `u16::MAX`, legacy MISSION_REQUEST, ACKs of every
 //! MAV_MISSION_RESULT and every mission type (including early ACCEPTED), the same messages from
 //! other system / component ids or addressed to another GCS, unrelated messages, and ticks at
-//! random times. A monitor checks every action the machine returns:
-//!
-//! Upload
-//! - an item is only sent with `seq < count`, with the right mission type, target and content,
-//!   and only after the target requested that seq (MISSION_REQUEST_INT or MISSION_REQUEST);
-//! - MISSION_COUNT is never sent once an item has been sent;
-//! - success (`Done(Uploaded)`) is only ever the answer to an ACCEPTED ack for the upload's
-//!   mission type, from the target, addressed to us, fed after every item had been sent, and
-//!   reports the right count;
-//! - once finished it stays silent; while running it always has a deadline; after traffic stops
-//!   it finishes within `retries + 2` deadline ticks.
-//!
-//! Download
-//! - requests only `seq < count` of a COUNT received from the target for the right type;
-//! - success returns exactly `count` items, item `i` with seq `i`, the right mission type and the
-//!   content of an item message the target really sent for that seq, and sends ACK ACCEPTED;
-//! - the same silence / deadline / termination rules.
+//! random times. Every answer of the machine goes through the monitor.
 
 #![allow(deprecated)] // MISSION_REQUEST / MISSION_ITEM are deprecated but part of the protocol.
 
 use super::fake::{simulate, FakeAutopilot, FakeConfig, NetConfig};
+use super::monitor::{self, sample_items};
 use super::proto::{self, Autopilot, ItemInt, MissionType};
-use super::transfer::{Action, Download, Event, Ids, Outcome, RetryPolicy, Transfer, Upload};
-use super::TransferError;
+use super::transfer::{Action, Event, Ids, RetryPolicy, Upload};
 use mavlink::dialects::common::{
     MavAutopilot, MavMessage, MavMissionResult, MavModeFlag, MavState, MavType, HEARTBEAT_DATA,
     MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA,
@@ -59,23 +43,8 @@ const TYPES: [MissionType; 4] = [
     MissionType::All,
 ];
 
-/// `n` distinct valid-looking wire items of type `ty` (content is irrelevant to the machines,
-/// but distinct so that a wrong item is noticed).
 fn items(n: usize, ty: MissionType) -> Vec<ItemInt> {
-    (0..n)
-        .map(|i| ItemInt {
-            seq: i as u16,
-            frame: 6,
-            command: 16,
-            current: (i == 0 && ty == MissionType::Mission) as u8,
-            autocontinue: 1,
-            params: [0.0, i as f32, 0.0, f32::NAN],
-            x: 12_700_000 + i as i32,
-            y: 1_038_000_000 - i as i32,
-            z: 30.0 + i as f32 * 0.01,
-            mission_type: ty,
-        })
-        .collect()
+    sample_items(n, ty)
 }
 
 /// Who a generated message claims to come from and whom it addresses.
@@ -83,12 +52,6 @@ fn items(n: usize, ty: MissionType) -> Vec<ItemInt> {
 struct Hdr {
     from: (u8, u8),
     to_sys: u8,
-}
-
-impl Hdr {
-    fn valid_from_target(&self) -> bool {
-        self.from == VEH && (self.to_sys == 0 || self.to_sys == GCS.0)
-    }
 }
 
 fn gen_hdr(rng: &mut ChaCha8Rng) -> Hdr {
@@ -185,142 +148,6 @@ fn unrelated(rng: &mut ChaCha8Rng, hdr: Hdr) -> Event {
     Event::Msg(hdr.from.0, hdr.from.1, msg)
 }
 
-fn is_valid_request_for(ev: &Event, ty: MissionType) -> Option<u16> {
-    let Event::Msg(s, c, msg) = ev else {
-        return None;
-    };
-    let (seq, to, t) = match msg {
-        MavMessage::MISSION_REQUEST_INT(d) => (d.seq, d.target_system, d.mission_type),
-        MavMessage::MISSION_REQUEST(d) => (d.seq, d.target_system, d.mission_type),
-        _ => return None,
-    };
-    let hdr = Hdr {
-        from: (*s, *c),
-        to_sys: to,
-    };
-    (hdr.valid_from_target() && MissionType::from_mav(t) == Some(ty)).then_some(seq)
-}
-
-fn is_valid_accepted(ev: &Event, ty: MissionType) -> bool {
-    match ev {
-        Event::Msg(s, c, MavMessage::MISSION_ACK(d)) => {
-            let hdr = Hdr {
-                from: (*s, *c),
-                to_sys: d.target_system,
-            };
-            hdr.valid_from_target()
-                && MissionType::from_mav(d.mission_type) == Some(ty)
-                && d.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED
-        }
-        _ => false,
-    }
-}
-
-/// Checks the upload invariants on every step; returns the outcome.
-struct UploadMonitor {
-    ty: MissionType,
-    items: Vec<ItemInt>,
-    requested: Vec<bool>,
-    sent: Vec<bool>,
-    finished: Option<Result<u16, TransferError>>,
-    ctx: String,
-}
-
-impl UploadMonitor {
-    fn new(ty: MissionType, items: Vec<ItemInt>, ctx: String) -> Self {
-        let n = items.len();
-        UploadMonitor {
-            ty,
-            items,
-            requested: vec![false; n],
-            sent: vec![false; n],
-            finished: None,
-            ctx,
-        }
-    }
-
-    /// `ev` is the event fed (None for start), `out` what the machine answered.
-    fn check(&mut self, ev: Option<&Event>, out: &[Action]) {
-        let ctx = &self.ctx;
-        if self.finished.is_some() {
-            assert!(out.is_empty(), "{ctx}: actions after finishing: {out:?}");
-            return;
-        }
-        if let Some(seq) = ev.and_then(|e| is_valid_request_for(e, self.ty)) {
-            if let Some(r) = self.requested.get_mut(seq as usize) {
-                *r = true;
-            }
-        }
-        let n = self.items.len();
-        for a in out {
-            assert!(
-                self.finished.is_none(),
-                "{ctx}: action after Done/Failed: {a:?}"
-            );
-            match a {
-                Action::Send(MavMessage::MISSION_ITEM_INT(d)) => {
-                    let s = d.seq as usize;
-                    assert!(s < n, "{ctx}: sent item {s} of {n}");
-                    assert!(self.requested[s], "{ctx}: sent item {s} never requested");
-                    assert_eq!((d.target_system, d.target_component), VEH, "{ctx}");
-                    assert_eq!(
-                        MissionType::from_mav(d.mission_type),
-                        Some(self.ty),
-                        "{ctx}"
-                    );
-                    let it = proto::from_item_int(d);
-                    assert!(
-                        proto::compare(&self.items[s..=s], &[it], Autopilot::Px4).is_ok()
-                            && it.seq == self.items[s].seq
-                            && it.current == self.items[s].current,
-                        "{ctx}: item {s} content {it:?}"
-                    );
-                    self.sent[s] = true;
-                }
-                Action::Send(MavMessage::MISSION_COUNT(d)) => {
-                    assert!(
-                        !self.sent.iter().any(|&x| x),
-                        "{ctx}: MISSION_COUNT after items were sent"
-                    );
-                    assert_eq!(d.count as usize, n, "{ctx}");
-                    assert_eq!(
-                        MissionType::from_mav(d.mission_type),
-                        Some(self.ty),
-                        "{ctx}"
-                    );
-                }
-                Action::Send(MavMessage::MISSION_ACK(d)) => {
-                    // only ever our cancel when giving up
-                    assert_eq!(
-                        d.mavtype,
-                        MavMissionResult::MAV_MISSION_OPERATION_CANCELLED,
-                        "{ctx}"
-                    );
-                }
-                Action::Send(m) => panic!("{ctx}: unexpected send {m:?}"),
-                Action::Progress { done, total } => {
-                    assert!(done <= total && *total as usize == n, "{ctx}: {a:?}")
-                }
-                Action::Done(o) => {
-                    let ev = ev.unwrap_or_else(|| panic!("{ctx}: Done from start()"));
-                    assert!(
-                        is_valid_accepted(ev, self.ty),
-                        "{ctx}: success on {ev:?}, not an ACCEPTED ack from the target"
-                    );
-                    let missing: Vec<usize> = (0..n).filter(|&i| !self.sent[i]).collect();
-                    assert!(
-                        missing.is_empty(),
-                        "{ctx}: success but items {missing:?} never sent"
-                    );
-                    assert_eq!(o, &Outcome::Uploaded { count: n as u16 }, "{ctx}");
-                    self.finished = Some(Ok(n as u16));
-                }
-                Action::Failed(e) => self.finished = Some(Err(e.clone())),
-            }
-        }
-    }
-}
-
 /// A vehicle model that mostly asks for what it needs, so that success is reachable.
 struct HelpfulVehicle {
     count: u16,
@@ -409,21 +236,19 @@ fn upload_case(seed: u64) -> bool {
     let pol = policy(&mut rng);
     let adversity = [0.05, 0.3, 0.7, 1.0][rng.gen_range(0..4)];
     let loss = rng.gen_range(0.0..0.4);
-    let its = items(n, ty);
     let ctx = format!("upload seed {seed} ({ty}, {n} items, {ap}, {pol:?}, adversity {adversity})");
-    let mut m = Upload::new(ids(), pol, ap, ty, its.clone());
-    let mut mon = UploadMonitor::new(ty, its, ctx.clone());
+    let ok = |r: Result<Vec<Action>, String>| r.unwrap_or_else(|e| panic!("{ctx}: {e}"));
+    let mut m = monitor::upload(ids(), pol, ap, ty, items(n, ty));
     let mut v = HelpfulVehicle {
         count: n as u16,
         next: 0,
     };
     let mut now = rng.gen_range(0..1_000_000u64);
-    let out = m.start(now);
-    mon.check(None, &out);
+    let out = ok(m.start(now));
     v.on_sent(&out, &mut rng, loss);
     let steps = rng.gen_range(1..=(n * 6 + 50));
     for _ in 0..steps {
-        if mon.finished.is_some() {
+        if m.finished() {
             break;
         }
         // time moves by 0, a little, or past the deadline
@@ -433,57 +258,12 @@ fn upload_case(seed: u64) -> bool {
             _ => rng.gen_range(0..=2 * pol.timeout_ms.max(pol.item_timeout_ms)),
         };
         let ev = gen_upload_event(&mut rng, &v, ty, adversity).unwrap_or(Event::Tick);
-        let out = m.handle(ev.clone(), now);
-        mon.check(Some(&ev), &out);
+        let out = ok(m.feed(ev, now));
         v.on_sent(&out, &mut rng, loss);
-        if mon.finished.is_none() {
-            let d = m.deadline();
-            assert!(d.is_some(), "{ctx}: running without a deadline");
-        }
     }
-    // Traffic stops: it must finish within retries + 2 deadline ticks.
-    let mut ticks = 0;
-    while mon.finished.is_none() {
-        let d = m.deadline().unwrap_or_else(|| panic!("{ctx}: no deadline"));
-        assert!(
-            d <= now + pol.timeout_ms.max(pol.item_timeout_ms),
-            "{ctx}: deadline {d} too far after {now}"
-        );
-        now = now.max(d);
-        let out = m.handle(Event::Tick, now);
-        mon.check(Some(&Event::Tick), &out);
-        ticks += 1;
-        assert!(
-            ticks <= pol.retries + 2,
-            "{ctx}: no end after {ticks} ticks"
-        );
-    }
-    // Finished machines stay finished.
-    assert!(m.deadline().is_none(), "{ctx}");
-    for ev in [
-        Event::Tick,
-        ack(
-            Hdr {
-                from: VEH,
-                to_sys: GCS.0,
-            },
-            ty,
-            0,
-        ),
-        request(
-            Hdr {
-                from: VEH,
-                to_sys: GCS.0,
-            },
-            ty,
-            0,
-            false,
-        ),
-    ] {
-        assert!(m.handle(ev, now + 10_000_000).is_empty(), "{ctx}");
-    }
-    assert!(m.cancel(now).is_empty(), "{ctx}");
-    matches!(mon.finished, Some(Ok(_)))
+    // Traffic stops: it must finish within retries + 2 deadline ticks, then stay silent.
+    m.finish().unwrap_or_else(|e| panic!("{ctx}: {e}"));
+    matches!(m.monitor.outcome, Some(Ok(_)))
 }
 
 #[test]
@@ -500,101 +280,6 @@ fn upload_invariants_under_arbitrary_traffic() {
     );
 }
 
-/// Download monitor: what the target really sent, per seq, and the COUNT it announced.
-struct DownloadMonitor {
-    ty: MissionType,
-    count: Option<u16>,
-    offered: Vec<Vec<ItemInt>>,
-    finished: bool,
-    succeeded: bool,
-    ctx: String,
-}
-
-impl DownloadMonitor {
-    fn check(&mut self, ev: Option<&Event>, out: &[Action]) {
-        let ctx = self.ctx.clone();
-        if self.finished {
-            assert!(out.is_empty(), "{ctx}: actions after finishing: {out:?}");
-            return;
-        }
-        if let Some(Event::Msg(s, c, msg)) = ev {
-            let from_target = (*s, *c) == VEH;
-            match msg {
-                MavMessage::MISSION_COUNT(d)
-                    if from_target
-                        && (d.target_system == 0 || d.target_system == GCS.0)
-                        && MissionType::from_mav(d.mission_type) == Some(self.ty)
-                        && self.count.is_none()
-                        // the first valid COUNT decides (later ones are duplicates/noise)
-                        && out
-                            .iter()
-                            .any(|a| matches!(a, Action::Send(_) | Action::Done(_))) =>
-                {
-                    self.count = Some(d.count);
-                }
-                MavMessage::MISSION_ITEM_INT(d)
-                    if from_target
-                        && (d.target_system == 0 || d.target_system == GCS.0)
-                        && MissionType::from_mav(d.mission_type) == Some(self.ty) =>
-                {
-                    let it = proto::from_item_int(d);
-                    let s = it.seq as usize;
-                    if self.offered.len() <= s {
-                        self.offered.resize(s + 1, vec![]);
-                    }
-                    self.offered[s].push(it);
-                }
-                _ => {}
-            }
-        }
-        for a in out {
-            assert!(!self.finished, "{ctx}: action after Done/Failed: {a:?}");
-            match a {
-                Action::Send(MavMessage::MISSION_REQUEST_LIST(d)) => {
-                    assert!(self.count.is_none(), "{ctx}: REQUEST_LIST after COUNT");
-                    assert_eq!(MissionType::from_mav(d.mission_type), Some(self.ty));
-                }
-                Action::Send(MavMessage::MISSION_REQUEST_INT(d)) => {
-                    let c = self
-                        .count
-                        .unwrap_or_else(|| panic!("{ctx}: request before COUNT"));
-                    assert!(d.seq < c, "{ctx}: requested {} of {c}", d.seq);
-                    assert_eq!(MissionType::from_mav(d.mission_type), Some(self.ty));
-                }
-                Action::Send(MavMessage::MISSION_ACK(_)) => {}
-                Action::Send(m) => panic!("{ctx}: unexpected send {m:?}"),
-                Action::Progress { done, total } => assert!(done <= total, "{ctx}"),
-                Action::Done(Outcome::Downloaded(v)) => {
-                    let c = self
-                        .count
-                        .unwrap_or_else(|| panic!("{ctx}: done without COUNT"));
-                    assert_eq!(v.len(), c as usize, "{ctx}");
-                    for (i, it) in v.iter().enumerate() {
-                        assert_eq!(it.seq as usize, i, "{ctx}");
-                        assert_eq!(it.mission_type, self.ty, "{ctx}");
-                        assert!(
-                            self.offered.get(i).is_some_and(|o| o.iter().any(|x| x == it
-                                || x.seq == it.seq
-                                    && proto::compare(&[*x], &[*it], Autopilot::Px4).is_ok())),
-                            "{ctx}: item {i} was never sent by the target: {it:?}"
-                        );
-                    }
-                    assert!(
-                        out.iter()
-                            .any(|a| matches!(a, Action::Send(MavMessage::MISSION_ACK(k))
-                            if k.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED)),
-                        "{ctx}: no ACK ACCEPTED at the end"
-                    );
-                    self.finished = true;
-                    self.succeeded = true;
-                }
-                Action::Done(o) => panic!("{ctx}: {o:?}"),
-                Action::Failed(_) => self.finished = true,
-            }
-        }
-    }
-}
-
 fn download_case(seed: u64) -> bool {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xD0D0);
     let ty = TYPES[rng.gen_range(0..3)];
@@ -607,18 +292,10 @@ fn download_case(seed: u64) -> bool {
     let adversity = [0.05, 0.3, 0.7, 1.0][rng.gen_range(0..4)];
     let stored = items(n as usize, ty);
     let ctx = format!("download seed {seed} ({ty}, {n} items, {pol:?}, adversity {adversity})");
-    let mut m = Download::new(ids(), pol, ty);
-    let mut mon = DownloadMonitor {
-        ty,
-        count: None,
-        offered: vec![],
-        finished: false,
-        succeeded: false,
-        ctx: ctx.clone(),
-    };
+    let ok = |r: Result<Vec<Action>, String>| r.unwrap_or_else(|e| panic!("{ctx}: {e}"));
+    let mut m = monitor::download(ids(), pol, ty);
     let mut now = rng.gen_range(0..1_000_000u64);
-    let out = m.start(now);
-    mon.check(None, &out);
+    let out = ok(m.start(now));
     // the seq the machine last asked for (helpful answers)
     let mut asked: Option<u16> = None;
     let note = |out: &[Action], asked: &mut Option<u16>| {
@@ -631,7 +308,7 @@ fn download_case(seed: u64) -> bool {
     note(&out, &mut asked);
     let steps = rng.gen_range(1..=(n as usize * 15 + 60));
     for _ in 0..steps {
-        if mon.finished {
+        if m.finished() {
             break;
         }
         now += rng.gen_range(0..=pol.item_timeout_ms + 10);
@@ -689,29 +366,11 @@ fn download_case(seed: u64) -> bool {
             7 | 8 => unrelated(&mut rng, hdr),
             _ => Event::Tick,
         };
-        let out = m.handle(ev.clone(), now);
-        mon.check(Some(&ev), &out);
+        let out = ok(m.feed(ev, now));
         note(&out, &mut asked);
-        if !mon.finished {
-            assert!(m.deadline().is_some(), "{ctx}");
-        }
     }
-    let mut ticks = 0;
-    while !mon.finished {
-        let d = m.deadline().unwrap_or_else(|| panic!("{ctx}: no deadline"));
-        assert!(d <= now + pol.timeout_ms.max(pol.item_timeout_ms), "{ctx}");
-        now = now.max(d);
-        let out = m.handle(Event::Tick, now);
-        mon.check(Some(&Event::Tick), &out);
-        ticks += 1;
-        assert!(
-            ticks <= pol.retries + 2,
-            "{ctx}: no end after {ticks} ticks"
-        );
-    }
-    assert!(m.deadline().is_none(), "{ctx}");
-    assert!(m.handle(Event::Tick, now + 10_000_000).is_empty(), "{ctx}");
-    mon.succeeded
+    m.finish().unwrap_or_else(|e| panic!("{ctx}: {e}"));
+    matches!(m.monitor.outcome, Some(Ok(_)))
 }
 
 #[test]

@@ -17,6 +17,8 @@ pub mod driver;
 pub mod error;
 #[doc(hidden)]
 pub mod fake;
+#[doc(hidden)]
+pub mod monitor;
 pub mod proto;
 pub mod transfer;
 
