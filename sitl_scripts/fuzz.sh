@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
-# Bounded fuzzing of riskroute's input readers (not part of the test suite; see docs/FUZZING.md).
+# Bounded fuzzing of riskroute's input readers and of the mission upload/download state machines
+# (not part of the test suite; see docs/FUZZING.md).
 #
 #   sitl_scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]
 #
-# Runs each cargo-fuzz target (default: all five) for SECONDS_PER_TARGET (default 60) on one
-# core, starting from the committed seeds in fuzz/seeds/<target>/ plus the working corpus kept
-# in fuzz/target/corpus/<target>/ (not committed), then prints executions and crashes per target.
+# Targets: scenario geojson plan_check osm_pbf npy upload. Runs each (default: all six) for
+# SECONDS_PER_TARGET (default 60) on one core, starting from the committed seeds in
+# fuzz/seeds/<target>/ plus the working corpus kept in fuzz/target/corpus/<target>/ (not
+# committed), then prints executions and crashes per target.
 # Crash inputs land in fuzz/target/artifacts/<target>/; replay one with
 #   RUSTC_BOOTSTRAP=1 cargo fuzz run -s none -a <target> <file>
 #
@@ -21,7 +23,7 @@ SECS="${1:-60}"
 shift || true
 TARGETS=("$@")
 if [ ${#TARGETS[@]} -eq 0 ]; then
-  TARGETS=(scenario geojson plan_check osm_pbf npy)
+  TARGETS=(scenario geojson plan_check osm_pbf npy upload)
 fi
 SAN="${FUZZ_SANITIZER:-none}"
 export RUSTC_BOOTSTRAP=1

@@ -66,6 +66,8 @@ pub trait Monitor {
     fn check(&mut self, input: Input<'_>, out: &[Action]) -> Result<(), Violation>;
     /// Whether the machine has returned `Done` or `Failed`.
     fn finished(&self) -> bool;
+    /// How it finished, for a human ("running" before that).
+    fn outcome(&self) -> String;
 }
 
 fn is_from_target(ids: &Ids, sys: u8, comp: u8) -> bool {
@@ -204,6 +206,14 @@ impl Monitor for UploadMonitor {
         self.outcome.is_some()
     }
 
+    fn outcome(&self) -> String {
+        match &self.outcome {
+            None => "running".into(),
+            Some(Ok(n)) => format!("uploaded {n} items"),
+            Some(Err(e)) => format!("failed: {e}"),
+        }
+    }
+
     fn check(&mut self, input: Input<'_>, out: &[Action]) -> Result<(), Violation> {
         if self.outcome.is_some() {
             return match out.is_empty() {
@@ -328,6 +338,14 @@ impl DownloadMonitor {
 impl Monitor for DownloadMonitor {
     fn finished(&self) -> bool {
         self.outcome.is_some()
+    }
+
+    fn outcome(&self) -> String {
+        match &self.outcome {
+            None => "running".into(),
+            Some(Ok(n)) => format!("downloaded {n} items"),
+            Some(Err(e)) => format!("failed: {e}"),
+        }
     }
 
     fn check(&mut self, input: Input<'_>, out: &[Action]) -> Result<(), Violation> {
