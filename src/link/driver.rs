@@ -169,6 +169,13 @@ impl MavTransport for MavConn {
     }
 }
 
+/// `t + ms`, or about 30 years from now if that does not fit an `Instant` (`Instant + Duration`
+/// panics on overflow, and every timeout flag takes any u64). Fuzz finding, docs/FUZZING.md.
+fn instant_after(t: Instant, ms: u64) -> Instant {
+    t.checked_add(Duration::from_millis(ms))
+        .unwrap_or_else(|| Instant::now() + Duration::from_secs(30 * 365 * 86_400))
+}
+
 fn gcs_heartbeat() -> MavMessage {
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
         custom_mode: 0,
@@ -225,7 +232,7 @@ impl<T: MavTransport> Link<T> {
             }
         });
         let clock0 = Instant::now();
-        let deadline = clock0 + Duration::from_millis(cfg.heartbeat_timeout_ms);
+        let deadline = instant_after(clock0, cfg.heartbeat_timeout_ms);
         let no_hb = || LinkError::NoHeartbeat {
             addr: cfg.address.clone(),
             target: match (cfg.target_system, cfg.target_component) {
@@ -305,7 +312,7 @@ impl<T: MavTransport> Link<T> {
                 }
             }
             let due = m.deadline().unwrap_or(self.now() + 100);
-            let at = self.clock0 + Duration::from_millis(due);
+            let at = instant_after(self.clock0, due);
             match tokio::time::timeout_at(at, self.t.recv()).await {
                 Ok(Ok((s, c, msg))) => {
                     actions = m.handle(Event::Msg(s, c, msg), self.now());
@@ -356,7 +363,7 @@ impl<T: MavTransport> Link<T> {
     pub async fn clear(&self, ty: MissionType, settle_ms: u64) -> Result<(), LinkError> {
         let mut m = Clear::new(self.ids, self.policy, ty);
         self.run(&mut m, &mut |_, _| {}).await?;
-        let until = Instant::now() + Duration::from_millis(settle_ms);
+        let until = instant_after(Instant::now(), settle_ms);
         while tokio::time::timeout_at(until, self.t.recv()).await.is_ok() {}
         Ok(())
     }
@@ -484,6 +491,28 @@ mod tests {
             .upload_verified(MissionType::Fence, &fence, true, &mut |_, _| {})
             .await
             .unwrap());
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn huge_timeouts_do_not_overflow_the_clock() {
+        // Fuzz finding (docs/FUZZING.md): `clock0 + Duration::from_millis(u64::MAX)` panicked
+        // (also in release builds) for --heartbeat-timeout-ms / --timeout-ms near u64::MAX.
+        let (t, _done) = spawn_vehicle(FakeConfig::new(Autopilot::Px4), true);
+        let mut cfg = LinkConfig::new("mem");
+        cfg.heartbeat_timeout_ms = u64::MAX;
+        cfg.policy = RetryPolicy {
+            timeout_ms: u64::MAX,
+            item_timeout_ms: u64::MAX - 1,
+            retries: 5,
+        };
+        let link = Link::over(t, &cfg).await.unwrap();
+        let items = proto::mission_items(&sample_mission(3), Autopilot::Px4).unwrap();
+        assert!(link
+            .upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
+            .await
+            .unwrap());
+        let far = instant_after(Instant::now(), u64::MAX);
+        assert!(far > Instant::now() + Duration::from_secs(86_400 * 365));
     }
 
     #[tokio::test(start_paused = true)]

@@ -135,6 +135,13 @@ pub trait Transfer {
     fn deadline(&self) -> Option<u64>;
 }
 
+/// `now + ms`, saturating: a timeout of any size (the CLI takes any u64) means "that much
+/// later, or never", not an overflow panic (debug) or a deadline in the past (release).
+/// Fuzz finding, see docs/FUZZING.md.
+fn later(now: u64, ms: u64) -> u64 {
+    now.saturating_add(ms)
+}
+
 fn ack_msg(ids: &Ids, ty: MissionType, result: MavMissionResult) -> MavMessage {
     MavMessage::MISSION_ACK(MISSION_ACK_DATA {
         target_system: ids.target_system,
@@ -282,7 +289,7 @@ impl Upload {
             self.attempts += 1;
         }
         self.last_sent = seq;
-        self.deadline = now + self.policy.item_timeout_ms;
+        self.deadline = later(now, self.policy.item_timeout_ms);
         out.push(Action::Send(self.item_msg(seq)));
         out
     }
@@ -327,7 +334,7 @@ impl Transfer for Upload {
     fn start(&mut self, now: u64) -> Vec<Action> {
         self.step = UpStep::SendCount;
         self.attempts = 1;
-        self.deadline = now + self.policy.timeout_ms;
+        self.deadline = later(now, self.policy.timeout_ms);
         vec![Action::Send(self.count_msg())]
     }
 
@@ -372,10 +379,10 @@ impl Transfer for Upload {
                 }
                 self.attempts += 1;
                 if self.step == UpStep::SendCount {
-                    self.deadline = now + self.policy.timeout_ms;
+                    self.deadline = later(now, self.policy.timeout_ms);
                     vec![Action::Send(self.count_msg())]
                 } else {
-                    self.deadline = now + self.policy.item_timeout_ms;
+                    self.deadline = later(now, self.policy.item_timeout_ms);
                     vec![Action::Send(self.item_msg(self.last_sent))]
                 }
             }
@@ -475,7 +482,7 @@ impl Download {
         if self.next() == self.count {
             return self.done();
         }
-        self.deadline = now + self.policy.item_timeout_ms;
+        self.deadline = later(now, self.policy.item_timeout_ms);
         vec![
             Action::Progress {
                 done: self.next(),
@@ -490,7 +497,7 @@ impl Transfer for Download {
     fn start(&mut self, now: u64) -> Vec<Action> {
         self.step = DownStep::RequestList;
         self.attempts = 1;
-        self.deadline = now + self.policy.timeout_ms;
+        self.deadline = later(now, self.policy.timeout_ms);
         vec![Action::Send(self.list_msg())]
     }
 
@@ -518,7 +525,7 @@ impl Transfer for Download {
                         }
                         self.step = DownStep::Items;
                         self.attempts = 1;
-                        self.deadline = now + self.policy.item_timeout_ms;
+                        self.deadline = later(now, self.policy.item_timeout_ms);
                         vec![Action::Send(request_int_msg(&self.ids, self.ty, 0))]
                     }
                     MavMessage::MISSION_ITEM_INT(d)
@@ -576,10 +583,10 @@ impl Transfer for Download {
                 }
                 self.attempts += 1;
                 if self.step == DownStep::RequestList {
-                    self.deadline = now + self.policy.timeout_ms;
+                    self.deadline = later(now, self.policy.timeout_ms);
                     vec![Action::Send(self.list_msg())]
                 } else {
-                    self.deadline = now + self.policy.item_timeout_ms;
+                    self.deadline = later(now, self.policy.item_timeout_ms);
                     vec![Action::Send(request_int_msg(
                         &self.ids,
                         self.ty,
@@ -647,7 +654,7 @@ impl Transfer for Clear {
     fn start(&mut self, now: u64) -> Vec<Action> {
         self.running = true;
         self.attempts = 1;
-        self.deadline = now + self.policy.timeout_ms;
+        self.deadline = later(now, self.policy.timeout_ms);
         vec![Action::Send(self.msg())]
     }
 
@@ -685,7 +692,7 @@ impl Transfer for Clear {
                     })];
                 }
                 self.attempts += 1;
-                self.deadline = now + self.policy.timeout_ms;
+                self.deadline = later(now, self.policy.timeout_ms);
                 vec![Action::Send(self.msg())]
             }
         }
@@ -1023,6 +1030,41 @@ mod tests {
             .handle(ack(MavMissionResult::MAV_MISSION_INVALID_SEQUENCE), 1)
             .is_empty());
         assert_eq!(sent_item_seq(&u.handle(req_legacy(1), 2)), vec![1]);
+    }
+
+    #[test]
+    fn huge_timeouts_saturate_instead_of_overflowing() {
+        // Fuzz finding (docs/FUZZING.md): `now + item_timeout_ms` overflowed for timeouts near
+        // u64::MAX (the CLI takes any u64): a panic in debug builds, a deadline in the past
+        // (immediate re-sends) in release. Now "that much later" saturates at u64::MAX.
+        let huge = RetryPolicy {
+            timeout_ms: u64::MAX - 3,
+            item_timeout_ms: u64::MAX,
+            retries: 1,
+        };
+        let mut u = Upload::new(
+            ids(),
+            huge,
+            Autopilot::Px4,
+            MissionType::Mission,
+            items(2, Autopilot::Px4),
+        );
+        u.start(1000);
+        assert_eq!(u.deadline(), Some(u64::MAX));
+        assert_eq!(sent_item_seq(&u.handle(req(0), 2000)), vec![0]);
+        assert_eq!(u.deadline(), Some(u64::MAX));
+        assert!(u.handle(Event::Tick, u64::MAX - 1).is_empty());
+        assert_eq!(sent_item_seq(&u.handle(Event::Tick, u64::MAX)), vec![0]);
+        assert!(failed(&u.handle(Event::Tick, u64::MAX)).is_some());
+
+        let mut d = Download::new(ids(), huge, MissionType::Mission);
+        d.start(2);
+        assert_eq!(d.deadline(), Some(u64::MAX - 1));
+        d.handle(count_ev(2, MissionType::Mission), 10);
+        assert_eq!(d.deadline(), Some(u64::MAX));
+        let mut c = Clear::new(ids(), huge, MissionType::Mission);
+        c.start(u64::MAX - 1);
+        assert_eq!(c.deadline(), Some(u64::MAX));
     }
 
     #[test]
