@@ -1,18 +1,25 @@
-//! The only code that touches tokio and sockets: connects with the `mavlink` crate (MAVLink 2),
-//! waits for the vehicle's HEARTBEAT, sends ours (MAV_TYPE_GCS) at 1 Hz, optionally signs, and
-//! runs the [`transfer`](super::transfer) state machines.
+//! Tokio and sockets live here and in [`udp`](super::udp): connects (MAVLink 2), waits for the
+//! vehicle's HEARTBEAT, sends ours (MAV_TYPE_GCS) at 1 Hz, optionally signs, and runs the
+//! [`transfer`](super::transfer) state machines.
 //!
-//! Traps of `mavlink` 0.21 handled here: async `recv()` on UDP retries every error forever, so
-//! every wait is bounded by `tokio::time::timeout_at`; on `udpin` a send before the first
-//! received packet returns `Ok(0)` and sends nothing, so we wait for a HEARTBEAT first and
-//! treat `Ok(0)` as a failed send (the heartbeat task alone tolerates it, because with `udpout`
-//! our heartbeat is what tells the vehicle where we are).
+//! Transports ([`Conn`]): UDP (`udpin:`, `udpout:`, `udpbcast:`) is our own
+//! datagram-at-a-time [`UdpConn`], because the `mavlink` 0.21 crate decodes UDP as a byte stream
+//! and a datagram ending in a partial frame held back the following ones; TCP and serial use
+//! the crate's connection ([`MavConn`]).
+//!
+//! Every receive may wait forever (the crate's UDP `recv()` retries every error, ours waits for
+//! the next datagram), so every wait is bounded by `tokio::time::timeout_at`. On `udpin` the
+//! peer is unknown until a datagram arrives: a send then fails (exit 15; the crate returned
+//! `Ok(0)` and sent nothing, which [`MavConn`] also reports as an error), so we wait for a
+//! HEARTBEAT first; the heartbeat task alone tolerates it, because with `udpout` our heartbeat
+//! is what tells the vehicle where we are.
 
 use super::error::LinkError;
 use super::proto::{self, Autopilot, ItemInt, MissionType};
 use super::transfer::{
     Action, Clear, Download, Event, Ids, Outcome, RetryPolicy, Transfer, Upload,
 };
+pub use super::udp::UdpConn;
 use mavlink::dialects::common::{
     MavAutopilot, MavMessage, MavModeFlag, MavState, MavType, HEARTBEAT_DATA,
 };
@@ -102,8 +109,9 @@ pub fn signing_key_from_text(text: &str) -> Result<[u8; 32], String> {
     Ok(k)
 }
 
-/// What the driver needs from a MAVLink connection; implemented for the `mavlink` crate's
-/// async connection ([`MavConn`]) and, in tests, for in-memory channels.
+/// What the driver needs from a MAVLink connection; implemented for our UDP transport
+/// ([`UdpConn`]), the `mavlink` crate's async connection ([`MavConn`], TCP and serial), either
+/// of them ([`Conn`]) and, in tests, for in-memory channels.
 pub trait MavTransport: Send + Sync + 'static {
     /// Sends one message; a send that writes nothing is an error.
     fn send(&self, msg: &MavMessage) -> impl Future<Output = Result<(), LinkError>> + Send;
@@ -112,7 +120,7 @@ pub trait MavTransport: Send + Sync + 'static {
     fn recv(&self) -> impl Future<Output = Result<(u8, u8, MavMessage), LinkError>> + Send;
 }
 
-/// A `mavlink` crate async connection with our header.
+/// A `mavlink` crate async connection with our header (used for TCP and serial).
 pub struct MavConn {
     conn: mavlink::AsyncConnection<MavMessage>,
     header: MavHeader,
@@ -169,6 +177,60 @@ impl MavTransport for MavConn {
     }
 }
 
+impl MavTransport for UdpConn {
+    async fn send(&self, msg: &MavMessage) -> Result<(), LinkError> {
+        UdpConn::send(self, msg).await
+    }
+
+    async fn recv(&self) -> Result<(u8, u8, MavMessage), LinkError> {
+        UdpConn::recv(self).await
+    }
+}
+
+/// The transport for an address: [`UdpConn`] for `udp*:` addresses, [`MavConn`] otherwise.
+pub enum Conn {
+    /// `udpin:`, `udpout:`, `udpbcast:`.
+    Udp(UdpConn),
+    /// `tcpin:`, `tcpout:`, `serial:` (the `mavlink` crate's connection).
+    Mav(MavConn),
+}
+
+impl Conn {
+    /// Opens `address` (MAVLink 2, signing if `key` is given).
+    pub async fn open(
+        address: &str,
+        gcs_system: u8,
+        gcs_component: u8,
+        key: Option<[u8; 32]>,
+    ) -> Result<Self, LinkError> {
+        if UdpConn::handles(address) {
+            Ok(Conn::Udp(
+                UdpConn::open(address, gcs_system, gcs_component, key).await?,
+            ))
+        } else {
+            Ok(Conn::Mav(
+                MavConn::open(address, gcs_system, gcs_component, key).await?,
+            ))
+        }
+    }
+}
+
+impl MavTransport for Conn {
+    async fn send(&self, msg: &MavMessage) -> Result<(), LinkError> {
+        match self {
+            Conn::Udp(c) => c.send(msg).await,
+            Conn::Mav(c) => MavTransport::send(c, msg).await,
+        }
+    }
+
+    async fn recv(&self) -> Result<(u8, u8, MavMessage), LinkError> {
+        match self {
+            Conn::Udp(c) => c.recv().await,
+            Conn::Mav(c) => MavTransport::recv(c).await,
+        }
+    }
+}
+
 /// `t + ms`, or about 30 years from now if that does not fit an `Instant` (`Instant + Duration`
 /// panics on overflow, and every timeout flag takes any u64). Fuzz finding, docs/FUZZING.md.
 fn instant_after(t: Instant, ms: u64) -> Instant {
@@ -203,10 +265,10 @@ impl<T: MavTransport> Drop for Link<T> {
     }
 }
 
-impl Link<MavConn> {
+impl Link<Conn> {
     /// Opens `cfg.address` and waits for the vehicle's HEARTBEAT.
     pub async fn connect(cfg: &LinkConfig) -> Result<Self, LinkError> {
-        let t = MavConn::open(
+        let t = Conn::open(
             &cfg.address,
             cfg.gcs_system,
             cfg.gcs_component,
@@ -626,44 +688,105 @@ mod tests {
         );
     }
 
-    /// Known limitation, not fixed (see docs/SOAK.md): the mavlink 0.21 crate decodes UDP as a
-    /// byte stream, so a datagram ending in what looks like the start of a long frame (0xFD,
-    /// length 255) holds back every following datagram until ~280 bytes have arrived. On a
-    /// quiet link that stalls reception for several re-request periods (seen as 1 % exit-11
-    /// timeouts in the chaos soak). Fixing it needs our own datagram-wise UDP transport.
-    /// `cargo test --lib udp_garbage -- --ignored` shows it.
-    #[tokio::test]
-    #[ignore = "known limitation of mavlink 0.21 on UDP; documents the soak finding"]
-    async fn udp_garbage_tail_does_not_hold_back_the_next_datagram() {
-        let port = {
-            let probe = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-            probe.local_addr().unwrap().port()
-        };
-        let c = MavConn::open(&format!("udpin:127.0.0.1:{port}"), 255, 190, None)
+    /// A udpin [`Conn`] on a free loopback port, and a socket to send raw datagrams to it.
+    async fn udpin_pair() -> (Conn, std::net::UdpSocket, u16) {
+        let c = Conn::open("udpin:127.0.0.1:0", 255, 190, None)
             .await
             .unwrap();
-        let tx = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+        let Conn::Udp(u) = &c else {
+            panic!("udpin must use the datagram transport")
+        };
+        let port = u.local_addr().unwrap().port();
+        (c, std::net::UdpSocket::bind("127.0.0.1:0").unwrap(), port)
+    }
+
+    fn frame_from(sys: u8, msg: &MavMessage) -> Vec<u8> {
         let hdr = MavHeader {
-            system_id: 1,
+            system_id: sys as u32,
             component_id: 1,
             sequence: 0,
         };
-        let mut good = Vec::new();
-        mavlink::write_v2_msg(&mut good, hdr, &gcs_heartbeat()).unwrap();
+        let mut v = Vec::new();
+        mavlink::write_v2_msg(&mut v, hdr, msg).unwrap();
+        v
+    }
+
+    async fn recv_within(c: &Conn, ms: u64) -> Option<(u8, u8, MavMessage)> {
+        tokio::time::timeout(Duration::from_millis(ms), c.recv())
+            .await
+            .ok()
+            .map(|r| r.unwrap())
+    }
+
+    /// Regression (chaos soak): the mavlink 0.21 crate decodes UDP as a byte stream, so a
+    /// datagram ending in what looks like the start of a long frame (0xFD, length 255) held back
+    /// every following datagram until ~280 bytes had arrived, stalling a quiet link for several
+    /// re-request periods (1 % exit-11 timeouts in the soak). [`UdpConn`] parses each datagram
+    /// on its own.
+    #[tokio::test]
+    async fn udp_garbage_tail_does_not_hold_back_the_next_datagram() {
+        let (c, tx, port) = udpin_pair().await;
         tx.send_to(&[0x11, 0x22, 0xFD, 0xFF, 0x00], ("127.0.0.1", port))
             .unwrap();
-        tx.send_to(&good, ("127.0.0.1", port)).unwrap();
-        let got = tokio::time::timeout(Duration::from_millis(500), c.recv()).await;
+        tx.send_to(&frame_from(1, &gcs_heartbeat()), ("127.0.0.1", port))
+            .unwrap();
+        let got = recv_within(&c, 500).await;
         assert!(
-            matches!(got, Ok(Ok((1, 1, MavMessage::HEARTBEAT(_))))),
+            matches!(got, Some((1, 1, MavMessage::HEARTBEAT(_)))),
             "the heartbeat after a garbage datagram was held back: {got:?}"
         );
     }
 
     #[tokio::test]
+    async fn udp_several_frames_in_one_datagram_are_all_delivered() {
+        let (c, tx, port) = udpin_pair().await;
+        let dgram = [1u8, 2, 3]
+            .iter()
+            .flat_map(|&s| frame_from(s, &gcs_heartbeat()))
+            .collect::<Vec<_>>();
+        tx.send_to(&dgram, ("127.0.0.1", port)).unwrap();
+        for want in [1u8, 2, 3] {
+            let got = recv_within(&c, 500).await;
+            assert!(
+                matches!(got, Some((s, 1, MavMessage::HEARTBEAT(_))) if s == want),
+                "{got:?}"
+            );
+        }
+        // and the peer was learnt from that datagram: replies reach the sender
+        c.send(&gcs_heartbeat()).await.unwrap();
+        let mut buf = [0u8; 300];
+        tx.set_read_timeout(Some(std::time::Duration::from_secs(2)))
+            .unwrap();
+        let (n, _) = tx.recv_from(&mut buf).unwrap();
+        let got = crate::link::udp::parse_datagram(&buf[..n], None);
+        assert!(matches!(&got[..], [(h, MavMessage::HEARTBEAT(_))] if h.system_id == 255));
+    }
+
+    #[tokio::test]
+    async fn udp_corrupted_frame_then_a_good_one() {
+        let (c, tx, port) = udpin_pair().await;
+        let mut bad = frame_from(1, &gcs_heartbeat());
+        bad[12] ^= 0x01; // payload bit: the CRC fails
+        let good = frame_from(2, &gcs_heartbeat());
+        // in one datagram, and in two
+        tx.send_to(&[bad.clone(), good.clone()].concat(), ("127.0.0.1", port))
+            .unwrap();
+        tx.send_to(&bad, ("127.0.0.1", port)).unwrap();
+        tx.send_to(&good, ("127.0.0.1", port)).unwrap();
+        for _ in 0..2 {
+            let got = recv_within(&c, 500).await;
+            assert!(
+                matches!(got, Some((2, 1, MavMessage::HEARTBEAT(_)))),
+                "{got:?}"
+            );
+        }
+        assert!(recv_within(&c, 100).await.is_none());
+    }
+
+    #[tokio::test]
     async fn udp_loopback_send_before_peer_is_an_error() {
-        // udpin with no peer yet: the crate returns Ok(0); we must report it.
-        let c = MavConn::open("udpin:127.0.0.1:0", 255, 190, None)
+        // udpin with no peer yet: nowhere to send to; we must report it.
+        let c = Conn::open("udpin:127.0.0.1:0", 255, 190, None)
             .await
             .unwrap();
         let e = c.send(&gcs_heartbeat()).await.unwrap_err();

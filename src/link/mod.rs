@@ -5,8 +5,8 @@
 //!   degree → degE7 conversion, autopilot conventions, validation, read-back comparison.
 //! - [`transfer`]: sans-IO state machines (upload, download, clear) driven by events and a
 //!   millisecond clock.
-//! - [`driver`]: the only code that touches tokio and sockets: connects, waits for the
-//!   vehicle's HEARTBEAT, sends ours at 1 Hz, signs, and runs the state machines.
+//! - [`driver`]: tokio and sockets: connects, waits for the vehicle's HEARTBEAT, sends ours at
+//!   1 Hz, signs, and runs the state machines; [`udp`] is its datagram-at-a-time UDP transport.
 //! - [`error`]: [`LinkError`] and its exit codes.
 //!
 //! See `src/link/README.md` for decisions and measured numbers.
@@ -21,8 +21,9 @@ pub mod fake;
 pub mod monitor;
 pub mod proto;
 pub mod transfer;
+pub mod udp;
 
-pub use driver::{load_signing_key, Link, LinkConfig, MavTransport, Vehicle};
+pub use driver::{load_signing_key, Conn, Link, LinkConfig, MavTransport, Vehicle};
 pub use error::{LinkError, TransferError};
 pub use proto::{Autopilot, ItemInt, MissionType};
 pub use transfer::{Action, Event, Ids, Outcome, RetryPolicy, Transfer};
