@@ -13,6 +13,9 @@
 //!   type and exactly the content of that item, and only after the target requested that seq
 //!   (MISSION_REQUEST_INT or legacy MISSION_REQUEST, from the target, addressed to us, for the
 //!   upload's mission type);
+//! - an item re-sent on a tick (timeout) is the newest item sent so far (the vehicle has every
+//!   earlier one once it asked for the newest; after the last item only that one can bring a
+//!   lost final ACK back);
 //! - MISSION_COUNT (with the right count and type) is never sent once an item has been sent;
 //! - the only ACK it sends is OPERATION_CANCELLED, in the same answer as its failure;
 //! - success (`Done(Uploaded)`) is only ever the answer to an ACCEPTED ack for the upload's
@@ -230,6 +233,8 @@ impl Monitor for UploadMonitor {
         }
         // Success must follow items sent by *earlier* answers, not this one.
         let all_sent_before = self.sent.iter().all(|&x| x);
+        let newest = self.sent.iter().rposition(|&x| x);
+        let tick = matches!(input, Input::Event(Event::Tick));
         let n = self.items.len();
         for a in out {
             if self.outcome.is_some() {
@@ -252,6 +257,11 @@ impl Monitor for UploadMonitor {
                         || !same_item(&it, &self.items[s])
                     {
                         return Err(format!("item {s} sent as {it:?}, is {:?}", self.items[s]));
+                    }
+                    if tick && newest.is_some_and(|k| s != k) {
+                        return Err(format!(
+                            "re-sent item {s} on a timeout, the newest sent is {newest:?}"
+                        ));
                     }
                     self.sent[s] = true;
                 }

@@ -7,7 +7,9 @@
 //! Protocol (mavlink-devguide `services/mission.md`), with these decisions:
 //! - Upload: MISSION_COUNT → answer MISSION_REQUEST_INT **and legacy MISSION_REQUEST (40)** with
 //!   MISSION_ITEM_INT → MISSION_ACK. Silence after COUNT re-sends COUNT every `timeout_ms`;
-//!   silence after an item re-sends that item every `item_timeout_ms`. A re-request of an earlier
+//!   silence after an item re-sends the newest item sent every `item_timeout_ms` (not an
+//!   earlier one answered to a stale re-request: once all are out, only the last item can bring
+//!   back a lost final ACK). A re-request of an earlier
 //!   item is answered again and counts as a retry of the current item; a request beyond the next
 //!   item is ignored. A new (next) request resets the retry budget. After `retries` re-sends the
 //!   machine sends MISSION_ACK(OPERATION_CANCELLED) and fails with a timeout.
@@ -188,6 +190,7 @@ pub struct Upload {
     step: UpStep,
     /// Number of distinct items sent (the next new request must be for this seq).
     sent_upto: u16,
+    /// The item sent last (a re-request may have been answered after the newest item).
     last_sent: u16,
     attempts: u32,
     deadline: u64,
@@ -382,8 +385,12 @@ impl Transfer for Upload {
                     self.deadline = later(now, self.policy.timeout_ms);
                     vec![Action::Send(self.count_msg())]
                 } else {
+                    // Re-send the newest item, not the last one answered: a vehicle that asked
+                    // for item j already has 0..j-1, so a later request for an earlier item is a
+                    // stale duplicate, and once every item is out only the last one can bring
+                    // the final ACK back (PX4 re-ACKs a duplicate last item). Chaos soak finding.
                     self.deadline = later(now, self.policy.item_timeout_ms);
-                    vec![Action::Send(self.item_msg(self.last_sent))]
+                    vec![Action::Send(self.item_msg(self.sent_upto - 1))]
                 }
             }
         }
@@ -1030,6 +1037,23 @@ mod tests {
             .handle(ack(MavMissionResult::MAV_MISSION_INVALID_SEQUENCE), 1)
             .is_empty());
         assert_eq!(sent_item_seq(&u.handle(req_legacy(1), 2)), vec![1]);
+    }
+
+    #[test]
+    fn a_stale_re_request_at_the_end_does_not_hide_the_last_item() {
+        // Regression (chaos soak): requests 0, 1, 2, then a stale duplicate request for 1
+        // (answered), then the final ACK is lost. The re-send on timeout was item 1 (the last
+        // one answered), which a vehicle that already finished ignores, so the upload timed
+        // out although the vehicle had stored it. It must re-send item 2.
+        let mut u = up(3);
+        u.start(0);
+        for s in 0..3 {
+            assert_eq!(sent_item_seq(&u.handle(req(s), 1)), vec![s]);
+        }
+        assert_eq!(sent_item_seq(&u.handle(req(1), 2)), vec![1]);
+        assert_eq!(sent_item_seq(&u.handle(Event::Tick, 2 + 250)), vec![2]);
+        assert_eq!(sent_item_seq(&u.handle(Event::Tick, 2 + 500)), vec![2]);
+        assert!(done(&u.handle(ack(MavMissionResult::MAV_MISSION_ACCEPTED), 600)).is_some());
     }
 
     #[test]
