@@ -3,6 +3,7 @@
 
     soak.py --runs 1000 --seed 1 [--parallel 2] [--time-budget 600] [--max-items 300] [--first I]
             [--bin target/debug/riskroute] [--json runs.json] [--run-timeout 60]
+    soak.py --combine part1.json part2.json ...   (one summary of parts run separately)
 
 Run i draws (from seed S and i only) a random valid mission of 5..--max-items items near
 1.27 N 103.8 E (takeoff first, waypoints with the odd DO_CHANGE_SPEED, LAND or RTL last,
@@ -229,10 +230,11 @@ def soak(runs, seed, parallel=2, binary=None, time_budget=None, max_items=300, r
 def summary(results, seconds, runs_requested, seed, parallel):
     out = []
     n = len(results)
-    out.append("soak: %d of %d runs (seed %d, %d in parallel) in %.1f s, %.2f s per run wall, "
-               "%.2f s per upload" % (n, runs_requested, seed, parallel, seconds,
-                                      seconds / max(n, 1),
-                                      sum(r.get("seconds", 0) for r in results) / max(n, 1)))
+    wall = ("in %.1f s, %.2f s per run wall" % (seconds, seconds / max(n, 1))
+            if seconds is not None else "(wall time not recorded in every part)")
+    out.append("soak: %d of %d runs (seed %s, %s in parallel) %s, %.2f s per upload" % (
+        n, runs_requested, seed, parallel, wall,
+        sum(r.get("seconds", 0) for r in results) / max(n, 1)))
     c = collections.Counter(r["outcome"] for r in results)
     out.append("")
     out.append("%-24s %6s" % ("outcome", "runs"))
@@ -287,7 +289,22 @@ def main():
     p.add_argument("--bin")
     p.add_argument("--json", metavar="FILE", help="write every run's result")
     p.add_argument("-v", "--verbose", action="store_true", help="one line per run")
+    p.add_argument("--combine", nargs="+", metavar="JSON",
+                   help="print one summary of parts written by --json, run nothing")
     a = p.parse_args()
+    if a.combine:
+        results, secs, meta = [], 0.0, {}
+        for path in a.combine:
+            with open(path) as f:
+                doc = json.load(f)
+            if isinstance(doc, list):  # written before --json recorded the wall time
+                doc = dict(results=doc, seconds=None)
+            results += doc["results"]
+            secs = None if secs is None or doc["seconds"] is None else secs + doc["seconds"]
+            meta = doc
+        results.sort(key=lambda r: r["index"])
+        print(summary(results, secs, len(results), meta.get("seed", "?"), meta.get("parallel", "?")))
+        return 1 if any(r["outcome"] in BAD for r in results) else 0
     if not (5 <= a.max_items <= 300) or a.runs < 1 or not (1 <= a.parallel <= 8):
         p.error("--max-items in [5, 300], --runs >= 1, --parallel in [1, 8]")
 
@@ -304,7 +321,8 @@ def main():
     print(summary(results, secs, a.runs - a.first, a.seed, a.parallel))
     if a.json:
         with open(a.json, "w") as f:
-            json.dump(results, f, indent=1)
+            json.dump(dict(seed=a.seed, parallel=a.parallel, first=a.first, runs=a.runs,
+                           seconds=round(secs, 1), results=results), f, indent=1)
     return 1 if any(r["outcome"] in BAD for r in results) else 0
 
 
