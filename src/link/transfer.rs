@@ -7,7 +7,9 @@
 //! Protocol (mavlink-devguide `services/mission.md`), with these decisions:
 //! - Upload: MISSION_COUNT → answer MISSION_REQUEST_INT **and legacy MISSION_REQUEST (40)** with
 //!   MISSION_ITEM_INT → MISSION_ACK. Silence after COUNT re-sends COUNT every `timeout_ms`;
-//!   silence after an item re-sends that item every `item_timeout_ms`. A re-request of an earlier
+//!   silence after an item re-sends the newest item sent every `item_timeout_ms` (not an
+//!   earlier one answered to a stale re-request: once all are out, only the last item can bring
+//!   back a lost final ACK). A re-request of an earlier
 //!   item is answered again and counts as a retry of the current item; a request beyond the next
 //!   item is ignored. A new (next) request resets the retry budget. After `retries` re-sends the
 //!   machine sends MISSION_ACK(OPERATION_CANCELLED) and fails with a timeout.
@@ -135,6 +137,13 @@ pub trait Transfer {
     fn deadline(&self) -> Option<u64>;
 }
 
+/// `now + ms`, saturating: a timeout of any size (the CLI takes any u64) means "that much
+/// later, or never", not an overflow panic (debug) or a deadline in the past (release).
+/// Fuzz finding, see docs/FUZZING.md.
+fn later(now: u64, ms: u64) -> u64 {
+    now.saturating_add(ms)
+}
+
 fn ack_msg(ids: &Ids, ty: MissionType, result: MavMissionResult) -> MavMessage {
     MavMessage::MISSION_ACK(MISSION_ACK_DATA {
         target_system: ids.target_system,
@@ -181,6 +190,7 @@ pub struct Upload {
     step: UpStep,
     /// Number of distinct items sent (the next new request must be for this seq).
     sent_upto: u16,
+    /// The item sent last (a re-request may have been answered after the newest item).
     last_sent: u16,
     attempts: u32,
     deadline: u64,
@@ -282,7 +292,7 @@ impl Upload {
             self.attempts += 1;
         }
         self.last_sent = seq;
-        self.deadline = now + self.policy.item_timeout_ms;
+        self.deadline = later(now, self.policy.item_timeout_ms);
         out.push(Action::Send(self.item_msg(seq)));
         out
     }
@@ -327,7 +337,7 @@ impl Transfer for Upload {
     fn start(&mut self, now: u64) -> Vec<Action> {
         self.step = UpStep::SendCount;
         self.attempts = 1;
-        self.deadline = now + self.policy.timeout_ms;
+        self.deadline = later(now, self.policy.timeout_ms);
         vec![Action::Send(self.count_msg())]
     }
 
@@ -372,11 +382,15 @@ impl Transfer for Upload {
                 }
                 self.attempts += 1;
                 if self.step == UpStep::SendCount {
-                    self.deadline = now + self.policy.timeout_ms;
+                    self.deadline = later(now, self.policy.timeout_ms);
                     vec![Action::Send(self.count_msg())]
                 } else {
-                    self.deadline = now + self.policy.item_timeout_ms;
-                    vec![Action::Send(self.item_msg(self.last_sent))]
+                    // Re-send the newest item, not the last one answered: a vehicle that asked
+                    // for item j already has 0..j-1, so a later request for an earlier item is a
+                    // stale duplicate, and once every item is out only the last one can bring
+                    // the final ACK back (PX4 re-ACKs a duplicate last item). Chaos soak finding.
+                    self.deadline = later(now, self.policy.item_timeout_ms);
+                    vec![Action::Send(self.item_msg(self.sent_upto - 1))]
                 }
             }
         }
@@ -475,7 +489,7 @@ impl Download {
         if self.next() == self.count {
             return self.done();
         }
-        self.deadline = now + self.policy.item_timeout_ms;
+        self.deadline = later(now, self.policy.item_timeout_ms);
         vec![
             Action::Progress {
                 done: self.next(),
@@ -490,7 +504,7 @@ impl Transfer for Download {
     fn start(&mut self, now: u64) -> Vec<Action> {
         self.step = DownStep::RequestList;
         self.attempts = 1;
-        self.deadline = now + self.policy.timeout_ms;
+        self.deadline = later(now, self.policy.timeout_ms);
         vec![Action::Send(self.list_msg())]
     }
 
@@ -518,7 +532,7 @@ impl Transfer for Download {
                         }
                         self.step = DownStep::Items;
                         self.attempts = 1;
-                        self.deadline = now + self.policy.item_timeout_ms;
+                        self.deadline = later(now, self.policy.item_timeout_ms);
                         vec![Action::Send(request_int_msg(&self.ids, self.ty, 0))]
                     }
                     MavMessage::MISSION_ITEM_INT(d)
@@ -576,10 +590,10 @@ impl Transfer for Download {
                 }
                 self.attempts += 1;
                 if self.step == DownStep::RequestList {
-                    self.deadline = now + self.policy.timeout_ms;
+                    self.deadline = later(now, self.policy.timeout_ms);
                     vec![Action::Send(self.list_msg())]
                 } else {
-                    self.deadline = now + self.policy.item_timeout_ms;
+                    self.deadline = later(now, self.policy.item_timeout_ms);
                     vec![Action::Send(request_int_msg(
                         &self.ids,
                         self.ty,
@@ -647,7 +661,7 @@ impl Transfer for Clear {
     fn start(&mut self, now: u64) -> Vec<Action> {
         self.running = true;
         self.attempts = 1;
-        self.deadline = now + self.policy.timeout_ms;
+        self.deadline = later(now, self.policy.timeout_ms);
         vec![Action::Send(self.msg())]
     }
 
@@ -685,7 +699,7 @@ impl Transfer for Clear {
                     })];
                 }
                 self.attempts += 1;
-                self.deadline = now + self.policy.timeout_ms;
+                self.deadline = later(now, self.policy.timeout_ms);
                 vec![Action::Send(self.msg())]
             }
         }
@@ -1023,6 +1037,58 @@ mod tests {
             .handle(ack(MavMissionResult::MAV_MISSION_INVALID_SEQUENCE), 1)
             .is_empty());
         assert_eq!(sent_item_seq(&u.handle(req_legacy(1), 2)), vec![1]);
+    }
+
+    #[test]
+    fn a_stale_re_request_at_the_end_does_not_hide_the_last_item() {
+        // Regression (chaos soak): requests 0, 1, 2, then a stale duplicate request for 1
+        // (answered), then the final ACK is lost. The re-send on timeout was item 1 (the last
+        // one answered), which a vehicle that already finished ignores, so the upload timed
+        // out although the vehicle had stored it. It must re-send item 2.
+        let mut u = up(3);
+        u.start(0);
+        for s in 0..3 {
+            assert_eq!(sent_item_seq(&u.handle(req(s), 1)), vec![s]);
+        }
+        assert_eq!(sent_item_seq(&u.handle(req(1), 2)), vec![1]);
+        assert_eq!(sent_item_seq(&u.handle(Event::Tick, 2 + 250)), vec![2]);
+        assert_eq!(sent_item_seq(&u.handle(Event::Tick, 2 + 500)), vec![2]);
+        assert!(done(&u.handle(ack(MavMissionResult::MAV_MISSION_ACCEPTED), 600)).is_some());
+    }
+
+    #[test]
+    fn huge_timeouts_saturate_instead_of_overflowing() {
+        // Fuzz finding (docs/FUZZING.md): `now + item_timeout_ms` overflowed for timeouts near
+        // u64::MAX (the CLI takes any u64): a panic in debug builds, a deadline in the past
+        // (immediate re-sends) in release. Now "that much later" saturates at u64::MAX.
+        let huge = RetryPolicy {
+            timeout_ms: u64::MAX - 3,
+            item_timeout_ms: u64::MAX,
+            retries: 1,
+        };
+        let mut u = Upload::new(
+            ids(),
+            huge,
+            Autopilot::Px4,
+            MissionType::Mission,
+            items(2, Autopilot::Px4),
+        );
+        u.start(1000);
+        assert_eq!(u.deadline(), Some(u64::MAX));
+        assert_eq!(sent_item_seq(&u.handle(req(0), 2000)), vec![0]);
+        assert_eq!(u.deadline(), Some(u64::MAX));
+        assert!(u.handle(Event::Tick, u64::MAX - 1).is_empty());
+        assert_eq!(sent_item_seq(&u.handle(Event::Tick, u64::MAX)), vec![0]);
+        assert!(failed(&u.handle(Event::Tick, u64::MAX)).is_some());
+
+        let mut d = Download::new(ids(), huge, MissionType::Mission);
+        d.start(2);
+        assert_eq!(d.deadline(), Some(u64::MAX - 1));
+        d.handle(count_ev(2, MissionType::Mission), 10);
+        assert_eq!(d.deadline(), Some(u64::MAX));
+        let mut c = Clear::new(ids(), huge, MissionType::Mission);
+        c.start(u64::MAX - 1);
+        assert_eq!(c.deadline(), Some(u64::MAX));
     }
 
     #[test]
