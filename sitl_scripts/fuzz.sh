@@ -23,7 +23,7 @@ SECS="${1:-60}"
 shift || true
 TARGETS=("$@")
 if [ ${#TARGETS[@]} -eq 0 ]; then
-  TARGETS=(scenario geojson plan_check osm_pbf npy upload)
+  TARGETS=(scenario geojson plan_check osm_pbf npy upload terrain)
 fi
 SAN="${FUZZ_SANITIZER:-none}"
 export RUSTC_BOOTSTRAP=1
