@@ -561,3 +561,46 @@ fn fence_violation_on_check() {
     let err = fails(&["check", &p], 4);
     has_all(&err, &["nofence.plan", "no inclusion fence"]);
 }
+
+#[test]
+fn absurd_link_timeouts_and_retries_are_refused_before_connecting() {
+    let good = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/good.plan");
+    let plan = path_str(&good);
+    // Port 9 (discard) on loopback: nothing is ever sent, the flags are refused first.
+    for (flag, value, want) in [
+        (
+            "--timeout-ms",
+            "18446744073709551615",
+            "--timeout-ms 18446744073709551615 is out of range",
+        ),
+        (
+            "--item-timeout-ms",
+            "0",
+            "--item-timeout-ms 0 is out of range",
+        ),
+        (
+            "--heartbeat-timeout-ms",
+            "3600001",
+            "--heartbeat-timeout-ms 3600001 is out of range",
+        ),
+        (
+            "--retries",
+            "4000000000",
+            "--retries 4000000000 is out of range",
+        ),
+    ] {
+        let err = fails(
+            &[
+                "upload",
+                "--plan",
+                plan,
+                "--connect",
+                "udpout:127.0.0.1:9",
+                flag,
+                value,
+            ],
+            2,
+        );
+        has_all(&err, &[want]);
+    }
+}

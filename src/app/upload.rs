@@ -58,6 +58,11 @@ pub struct LinkArgs {
     pub heartbeat_timeout_ms: u64,
 }
 
+/// Longest accepted timeout, ms (one hour).
+const MAX_WAIT_MS: u64 = 3_600_000;
+/// Most re-sends of one message.
+const MAX_RETRIES: u32 = 1000;
+
 impl LinkArgs {
     fn config(&self) -> Result<LinkConfig, LinkError> {
         let mut c = LinkConfig::new(&self.connect);
@@ -68,8 +73,24 @@ impl LinkArgs {
             item_timeout_ms: self.item_timeout_ms,
             retries: self.retries,
         };
-        if self.timeout_ms == 0 || self.item_timeout_ms == 0 {
-            return Err(LinkError::BadInput("timeouts must be > 0 ms".into()));
+        // Every wait is bounded by these: refuse values that would make "bounded" meaningless
+        // (a u64::MAX timeout, billions of re-sends) before anything is sent.
+        for (flag, v, min) in [
+            ("--timeout-ms", self.timeout_ms, 1),
+            ("--item-timeout-ms", self.item_timeout_ms, 1),
+            ("--heartbeat-timeout-ms", self.heartbeat_timeout_ms, 0),
+        ] {
+            if !(min..=MAX_WAIT_MS).contains(&v) {
+                return Err(LinkError::BadInput(format!(
+                    "{flag} {v} is out of range: must be {min}..={MAX_WAIT_MS} ms (one hour)"
+                )));
+            }
+        }
+        if self.retries > MAX_RETRIES {
+            return Err(LinkError::BadInput(format!(
+                "--retries {} is out of range: must be 0..={MAX_RETRIES}",
+                self.retries
+            )));
         }
         c.heartbeat_timeout_ms = self.heartbeat_timeout_ms;
         if let Some(p) = &self.signing_key {
