@@ -23,8 +23,8 @@
 
 use libfuzzer_sys::fuzz_target;
 use mavlink::dialects::common::{
-    MavAutopilot, MavCmd, MavFrame, MavMessage, MavMissionResult, MavModeFlag, MavState, MavType,
-    HEARTBEAT_DATA, MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_ITEM_DATA, MISSION_REQUEST_DATA,
+    MavAutopilot, MavMessage, MavMissionResult, MavModeFlag, MavState, MavType,
+    HEARTBEAT_DATA, MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_REQUEST_DATA,
     MISSION_REQUEST_INT_DATA,
 };
 use mavlink::{MavlinkVersion, Message};
@@ -234,23 +234,7 @@ fn event(b: &mut Bytes, w: &World, kind: u8, download: bool) -> Option<Event> {
             let msg = if kind == 5 {
                 proto::item_message(&it, to, 190)
             } else {
-                MavMessage::MISSION_ITEM(MISSION_ITEM_DATA {
-                    param1: it.params[0],
-                    param2: it.params[1],
-                    param3: it.params[2],
-                    param4: it.params[3],
-                    x: proto::e7_to_deg(it.x) as f32,
-                    y: proto::e7_to_deg(it.y) as f32,
-                    z: it.z,
-                    seq: it.seq,
-                    command: MavCmd::from_u16(it.command).unwrap_or(MavCmd::MAV_CMD_NAV_WAYPOINT),
-                    target_system: to,
-                    target_component: 190,
-                    frame: MavFrame::from_u8(it.frame).unwrap_or(MavFrame::MAV_FRAME_MISSION),
-                    current: it.current,
-                    autocontinue: it.autocontinue,
-                    mission_type: ty.to_mav(),
-                })
+                proto::legacy_item_message(&it, to, 190)
             };
             Event::Msg(s, c, msg)
         }

@@ -13,10 +13,9 @@ use super::proto::{self, Autopilot, ItemInt, MissionType};
 use super::transfer::{Action, Event, Outcome, Transfer};
 use super::TransferError;
 use mavlink::dialects::common::{
-    MavCmd, MavFrame, MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_COUNT_DATA,
-    MISSION_ITEM_DATA, MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA,
+    MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_REQUEST_DATA,
+    MISSION_REQUEST_INT_DATA,
 };
-use num_traits::FromPrimitive;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::collections::{HashMap, VecDeque};
@@ -257,26 +256,9 @@ impl FakeAutopilot {
                 let ty = wire_ty(d.mission_type);
                 match self.stored.get(&ty).and_then(|v| v.get(d.seq as usize)) {
                     Some(it) => {
-                        let r = self.readback(it);
-                        vec![MavMessage::MISSION_ITEM(MISSION_ITEM_DATA {
-                            param1: r.params[0],
-                            param2: r.params[1],
-                            param3: r.params[2],
-                            param4: r.params[3],
-                            x: proto::e7_to_deg(r.x) as f32,
-                            y: proto::e7_to_deg(r.y) as f32,
-                            z: r.z,
-                            seq: r.seq,
-                            command: MavCmd::from_u16(r.command)
-                                .unwrap_or(MavCmd::MAV_CMD_NAV_WAYPOINT),
-                            target_system: sys,
-                            target_component: comp,
-                            frame: MavFrame::from_u8(r.frame)
-                                .unwrap_or(MavFrame::MAV_FRAME_MISSION),
-                            current: r.current,
-                            autocontinue: r.autocontinue,
-                            mission_type: ty.to_mav(),
-                        })]
+                        let mut r = self.readback(it);
+                        r.mission_type = ty;
+                        vec![proto::legacy_item_message(&r, sys, comp)]
                     }
                     None => {
                         vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE)]

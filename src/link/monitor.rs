@@ -73,6 +73,26 @@ pub trait Monitor {
     fn outcome(&self) -> String;
 }
 
+/// [`Monitor::outcome`] of a machine whose result is `outcome` (`verb` = "uploaded"...).
+fn outcome_text<T: std::fmt::Display>(
+    verb: &str,
+    outcome: &Option<Result<T, TransferError>>,
+) -> String {
+    match outcome {
+        None => "running".into(),
+        Some(Ok(n)) => format!("{verb} {n} items"),
+        Some(Err(e)) => format!("failed: {e}"),
+    }
+}
+
+/// Once a machine has finished it must stay silent: `Some(verdict)` when it has finished.
+fn silent_after_end<T>(outcome: &Option<T>, out: &[Action]) -> Option<Result<(), Violation>> {
+    outcome.as_ref().map(|_| match out.is_empty() {
+        true => Ok(()),
+        false => Err(format!("actions after finishing: {out:?}")),
+    })
+}
+
 fn is_from_target(ids: &Ids, sys: u8, comp: u8) -> bool {
     sys == ids.target_system && (ids.target_component == 0 || comp == ids.target_component)
 }
@@ -210,19 +230,12 @@ impl Monitor for UploadMonitor {
     }
 
     fn outcome(&self) -> String {
-        match &self.outcome {
-            None => "running".into(),
-            Some(Ok(n)) => format!("uploaded {n} items"),
-            Some(Err(e)) => format!("failed: {e}"),
-        }
+        outcome_text("uploaded", &self.outcome)
     }
 
     fn check(&mut self, input: Input<'_>, out: &[Action]) -> Result<(), Violation> {
-        if self.outcome.is_some() {
-            return match out.is_empty() {
-                true => Ok(()),
-                false => Err(format!("actions after finishing: {out:?}")),
-            };
+        if let Some(verdict) = silent_after_end(&self.outcome, out) {
+            return verdict;
         }
         if let Input::Event(ev) = input {
             if let Some(seq) = valid_request(&self.ids, ev, self.ty) {
@@ -351,19 +364,12 @@ impl Monitor for DownloadMonitor {
     }
 
     fn outcome(&self) -> String {
-        match &self.outcome {
-            None => "running".into(),
-            Some(Ok(n)) => format!("downloaded {n} items"),
-            Some(Err(e)) => format!("failed: {e}"),
-        }
+        outcome_text("downloaded", &self.outcome)
     }
 
     fn check(&mut self, input: Input<'_>, out: &[Action]) -> Result<(), Violation> {
-        if self.outcome.is_some() {
-            return match out.is_empty() {
-                true => Ok(()),
-                false => Err(format!("actions after finishing: {out:?}")),
-            };
+        if let Some(verdict) = silent_after_end(&self.outcome, out) {
+            return verdict;
         }
         if let Input::Event(Event::Msg(s, c, msg)) = input {
             let from_target = is_from_target(&self.ids, *s, *c);

@@ -475,6 +475,35 @@ pub fn from_item_float(d: &MISSION_ITEM_DATA) -> ItemInt {
     }
 }
 
+/// `it` as a legacy MISSION_ITEM (float degrees in x/y for global frames), the inverse of
+/// [`from_item_float`]; for vehicles and tests that answer with the deprecated message.
+#[allow(deprecated)]
+pub fn legacy_item_message(it: &ItemInt, target_system: u8, target_component: u8) -> MavMessage {
+    let global = matches!(it.frame, 0 | 3 | 5 | 6 | 10 | 11);
+    let (x, y) = if global {
+        (e7_to_deg(it.x) as f32, e7_to_deg(it.y) as f32)
+    } else {
+        (it.x as f32, it.y as f32)
+    };
+    MavMessage::MISSION_ITEM(MISSION_ITEM_DATA {
+        param1: it.params[0],
+        param2: it.params[1],
+        param3: it.params[2],
+        param4: it.params[3],
+        x,
+        y,
+        z: it.z,
+        seq: it.seq,
+        command: MavCmd::from_u16(it.command).unwrap_or(MavCmd::MAV_CMD_NAV_WAYPOINT),
+        target_system,
+        target_component,
+        frame: MavFrame::from_u8(it.frame).unwrap_or(MavFrame::MAV_FRAME_MISSION),
+        current: it.current,
+        autocontinue: it.autocontinue,
+        mission_type: it.mission_type.to_mav(),
+    })
+}
+
 fn same_f32(a: f32, b: f32) -> bool {
     a == b || (a.is_nan() && b.is_nan())
 }

@@ -268,33 +268,18 @@ impl<'a> CostField<'a> {
                 nz: grid.nz,
             });
         }
-        // One branch-free pass (it runs before every search, over tens of MB): obstacles are
-        // replaced by the neutral value of each reduction (+inf for the minimum, 0 for the
-        // maximum), so every lane is a plain min / max / count the compiler vectorises. A
-        // negative cost (including -inf) shows up as a negative minimum and is then located.
-        const L: usize = 8;
-        let (mut cnt, mut lo, mut hi) = ([0usize; L], [f64::INFINITY; L], [0f64; L]);
-        let chunks = cost.chunks_exact(L);
-        let tail = chunks.remainder();
-        let mut lane = |l: usize, c: f64| {
+        // One pass without early exit: obstacles (+inf, NaN) count as the neutral value of each
+        // reduction, and a negative cost (including -inf) shows up as a negative minimum and is
+        // only then located.
+        let (mut free, mut min_free, mut max_free) = (0usize, f64::INFINITY, 0f64);
+        for &c in cost {
             let f = c < f64::INFINITY; // false for +inf and NaN (obstacles)
-            let x = if f { c } else { f64::INFINITY };
-            let y = if f { c } else { 0.0 };
-            cnt[l] += f as usize;
-            lo[l] = if x < lo[l] { x } else { lo[l] };
-            hi[l] = if y > hi[l] { y } else { hi[l] };
-        };
-        for ch in chunks {
-            for (l, &c) in ch.iter().enumerate() {
-                lane(l, c);
+            free += f as usize;
+            if f {
+                min_free = min_free.min(c);
+                max_free = max_free.max(c);
             }
         }
-        for (l, &c) in tail.iter().enumerate() {
-            lane(l, c);
-        }
-        let free: usize = cnt.iter().sum();
-        let min_free = lo.iter().copied().fold(f64::INFINITY, f64::min);
-        let max_free = hi.iter().copied().fold(0f64, f64::max);
         if min_free < 0.0 {
             let idx = cost.iter().position(|&c| c < 0.0).expect("a negative cost");
             return Err(PlanError::InvalidCost {
@@ -622,15 +607,26 @@ impl Workspace {
     }
 }
 
-/// Dial bucket layout for Dijkstra with edge `e` on `field`, when every weight has a positive
-/// lower bound. The bounds are computed with the edge's own arithmetic on the extreme free
-/// costs (rounding is monotone), so they bound every weight the search forms.
-fn bucket_layout<E: Edge>(e: &E, field: &CostField<'_>) -> Option<(f64, usize)> {
+/// Lowest and highest edge weight of `e` on `field`, each move's highest raised by
+/// `extra(move)`. Computed with the edge's own arithmetic on the extreme free costs (rounding
+/// is monotone), so they bound every weight the search forms.
+fn weight_bounds<E: Edge>(
+    e: &E,
+    field: &CostField<'_>,
+    extra: impl Fn(usize) -> f64,
+) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, 0f64);
     for d in 0..26 {
         lo = lo.min(e.w(field.min_free, field.min_free, d));
-        hi = hi.max(e.w(field.max_free, field.max_free, d));
+        hi = hi.max(e.w(field.max_free, field.max_free, d) + extra(d));
     }
+    (lo, hi)
+}
+
+/// Dial bucket layout for Dijkstra with edge `e` on `field`, when every weight has a positive
+/// lower bound.
+fn bucket_layout<E: Edge>(e: &E, field: &CostField<'_>) -> Option<(f64, usize)> {
+    let (lo, hi) = weight_bounds(e, field, |_| 0.0);
     BucketQueue::layout(lo, hi, field.free)
 }
 
@@ -650,11 +646,7 @@ fn astar_bucket_layout<E: Edge>(
     per_step: f64,
     per_metre: f64,
 ) -> Option<(f64, usize)> {
-    let (mut lo, mut hi) = (f64::INFINITY, 0f64);
-    for d in 0..26 {
-        lo = lo.min(e.w(field.min_free, field.min_free, d));
-        hi = hi.max(e.w(field.max_free, field.max_free, d) + per_step + per_metre * geo.len[d]);
-    }
+    let (lo, hi) = weight_bounds(e, field, |d| per_step + per_metre * geo.len[d]);
     BucketQueue::layout(ASTAR_BUCKET_EPS * lo, hi, 2 * field.free)
 }
 
