@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 /// riskroute: plan minimum-risk UAV paths over a 3D urban risk map and turn them into MAVLink
 /// missions that never exceed the 120 m ceiling.
 #[derive(Debug, Parser)]
-#[command(name = "riskroute", version, about, long_about = None, after_help = app::EXIT_CODES_HELP)]
+#[command(name = "riskroute", version, about, long_about = None, after_help = app::all_exit_codes_help())]
 pub struct Cli {
     /// More log output on stderr (-v info, -vv debug).
     #[arg(short, long, global = true, action = clap::ArgAction::Count)]

@@ -2,7 +2,9 @@
 //! MAVLink missions that never exceed the 120 m ceiling.
 //!
 //! Pipeline, one module per stage: [`scenario`] → [`city`] → [`grid`] → [`risk`] → [`planner`]
-//! → waypoints → [`mission`] → export / upload.
+//! → waypoints → [`mission`] → export / upload. [`pipeline`] runs the stages from a scenario and
+//! a route to a checked mission and its files, as the `riskroute` binary and batch planning call
+//! it.
 #![warn(missing_docs)]
 
 pub mod airspace;
@@ -15,6 +17,7 @@ pub mod link;
 pub mod metrics;
 pub mod mission;
 pub mod npy;
+pub mod pipeline;
 pub mod planner;
 pub mod render;
 pub mod risk;

@@ -1,8 +1,16 @@
-//! The metrics every plan reports (SPEC §4).
+//! The metrics every plan reports (SPEC §4), and the one risk-index function.
 
 use crate::grid::{GridSpec, Voxel};
 use crate::risk::RiskMap;
 use serde::{Deserialize, Serialize};
+
+/// Risk index of a voxel path: Σ `cost` over its voxels, start included (SPEC §4, the paper's
+/// Tables 1–2). `cost` is a per-voxel array of `grid` (e.g. [`RiskMap::total`]); every voxel of
+/// `path` must be in the grid. This is the one place the sum is written: the experiments, the
+/// waypoint report and [`PathMetrics`] all call it.
+pub fn risk_index(grid: &GridSpec, cost: &[f64], path: &[Voxel]) -> f64 {
+    path.iter().map(|&v| cost[grid.index(v)]).sum()
+}
 
 /// Metrics of a voxel path on a risk map.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -29,7 +37,7 @@ impl PathMetrics {
     pub fn compute(map: &RiskMap, path: &[Voxel], cruise_speed_mps: f64) -> PathMetrics {
         let g: &GridSpec = &map.grid;
         let cost = |v: Voxel| map.total[g.index(v)];
-        let risk_index: f64 = path.iter().map(|&v| cost(v)).sum();
+        let risk_index = risk_index(g, &map.total, path);
         let mut length = 0.0;
         let mut fatalities_h = 0.0; // Σ C_r_f · seconds
         for w in path.windows(2) {

@@ -228,13 +228,17 @@ pub struct CityFiles {
     pub no_fly: Vec<String>,
     /// Terrain raster (`.asc` or GeoTIFF, EPSG:4326).
     pub terrain: Option<String>,
-    /// Height of buildings without a height tag, metres (default 10).
-    #[serde(default = "ten")]
+    /// Height of buildings without a height tag, metres (default
+    /// [`DEFAULT_BUILDING_HEIGHT_M`]).
+    #[serde(default = "default_building_height_m")]
     pub default_building_height_m: f64,
 }
 
-fn ten() -> f64 {
-    10.0
+/// Height of buildings without a height tag when the scenario does not say, metres.
+pub const DEFAULT_BUILDING_HEIGHT_M: f64 = 10.0;
+
+fn default_building_height_m() -> f64 {
+    DEFAULT_BUILDING_HEIGHT_M
 }
 
 /// Where the city comes from.

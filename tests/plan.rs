@@ -264,3 +264,84 @@ fn stochastic_planners_are_seeded_legal_and_never_beat_dijkstra() {
         ok(&["check", path_str(&out.join("paper-6km.plan"))]);
     }
 }
+
+/// The golden fingerprint of the default plan's mission files and risk map, so that a refactoring
+/// that changes a byte shows here. A deliberate change (a new default, a fixed bug) updates it
+/// with one command, and the commit says why:
+///
+///     RISKROUTE_BLESS=1 cargo test --test integration golden
+#[test]
+fn default_plan_matches_its_golden_fingerprint() {
+    use sha2::{Digest, Sha256};
+    let golden = fixture("golden/default-plan.sha256");
+    let d = Dir::new("plan-golden");
+    let out = d.join("out");
+    ok(&["plan", "--out", path_str(&out)]);
+    let mut now = String::new();
+    for f in [
+        "paper-6km.plan",
+        "paper-6km.waypoints",
+        "paper-6km.geojson",
+        "risk.npy",
+    ] {
+        let hash = Sha256::digest(std::fs::read(out.join(f)).unwrap());
+        let hex: String = hash.iter().map(|b| format!("{b:02x}")).collect();
+        now.push_str(&format!("{hex}  {f}\n"));
+    }
+    if std::env::var_os("RISKROUTE_BLESS").is_some() {
+        std::fs::create_dir_all(golden.parent().unwrap()).unwrap();
+        std::fs::write(&golden, &now).unwrap();
+    }
+    let want = std::fs::read_to_string(&golden).unwrap_or_default();
+    assert_eq!(
+        now, want,
+        "the default plan's files changed; if that is deliberate, run \
+         RISKROUTE_BLESS=1 cargo test --test integration golden and say why in the commit"
+    );
+}
+
+/// The README's example output is what `plan --out out/` prints today (the planning time
+/// masked; the README shortens the list of files with "…").
+#[test]
+fn readme_example_output_is_what_plan_prints() {
+    let readme =
+        std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md"))
+            .unwrap();
+    let section = readme
+        .split("### Output of `riskroute plan --out out/`")
+        .nth(1)
+        .expect("the README has its Output of riskroute plan section");
+    let block = section
+        .split("```")
+        .nth(1)
+        .expect("a code block")
+        .trim_start_matches('\n');
+    let d = Dir::new("plan-readme");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_riskroute"))
+        .args(["plan", "--out", "out/"])
+        .current_dir(&d.path)
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    let printed = String::from_utf8(run.stdout).unwrap();
+    let mask = |l: &str| {
+        if l.trim_start().starts_with("planning time") {
+            "  planning time <masked>".to_string()
+        } else {
+            l.to_string()
+        }
+    };
+    let want: Vec<String> = block.lines().map(mask).collect();
+    let got: Vec<String> = printed.lines().map(mask).collect();
+    assert_eq!(
+        want.len(),
+        got.len(),
+        "README:\n{block}\nprinted:\n{printed}"
+    );
+    for (w, g) in want.iter().zip(&got) {
+        match w.strip_suffix('…') {
+            Some(prefix) => assert!(g.starts_with(prefix), "README: {w}\nprinted: {g}"),
+            None => assert_eq!(w, g, "README:\n{block}\nprinted:\n{printed}"),
+        }
+    }
+}

@@ -110,3 +110,150 @@ fn bad_scenarios_fail_cleanly_without_output() {
     );
     assert!(err.contains("missing.toml"), "{err}");
 }
+
+/// Every voxel of every category of the map in `out`, recomputed from its `risk.json` and
+/// `city.geojson` alone (SPEC §8), equals the written arrays.
+fn recompute_from_sidecar(out: &std::path::Path) {
+    use riskroute::airspace::Airspace;
+    use riskroute::city::geojson_in::load_geojson;
+    use riskroute::geo::GeoFrame;
+    use riskroute::risk::build::build_risk_map;
+    use riskroute::risk::sidecar::RiskSidecar;
+    let read = |f: &str| std::fs::read_to_string(out.join(f)).unwrap();
+    let sidecar = RiskSidecar::from_json(&read("risk.json")).unwrap();
+    assert!(
+        !sidecar.city.terrain,
+        "terrain is not in risk.json + city.geojson"
+    );
+    let frame = GeoFrame::new(sidecar.origin());
+    let parts = load_geojson(
+        &read("city.geojson"),
+        &frame,
+        sidecar.default_building_height_m,
+        "city.geojson",
+    )
+    .unwrap();
+    let city = parts.into_city(sidecar.defaults.into(), None);
+    assert_eq!(city.buildings.len(), sidecar.city.buildings);
+    assert_eq!(city.districts.len(), sidecar.city.districts);
+    let air = Airspace {
+        grid: sidecar.grid(),
+        frame,
+        ceiling_m: sidecar.ceiling_m,
+        terrain: None,
+    };
+    let map = build_risk_map(&air, &city, &sidecar.params());
+    // city.geojson holds lon/lat: positions come back to well under 1 mm, not bit for bit, so
+    // values agree to rounding, not exactly (measured: at most ~1e-10 relative, in the property
+    // fit over the footprints, ~1e-12 in the gravity model's amenity distances; noise exact).
+    let close = |a: f64, b: f64| a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+    let m = sidecar.normalisation_maxima;
+    for (a, b) in map.maxima.iter().zip([m.fatality, m.property, m.noise]) {
+        assert!(
+            close(*a, b),
+            "normalisation maximum {a} recomputed, {b} in risk.json"
+        );
+    }
+    let g = map.grid;
+    for (file, values) in [
+        ("risk.npy", &map.total),
+        ("risk_fatality.npy", &map.fatality),
+        ("risk_property.npy", &map.property),
+        ("risk_noise.npy", &map.noise),
+    ] {
+        let f = std::fs::File::open(out.join(file)).unwrap();
+        let (shape, saved) = riskroute::npy::read_cost_grid(f, u64::MAX).unwrap();
+        assert_eq!(shape, [g.nz, g.ny, g.nx], "{file}");
+        let mut worst = 0.0f64;
+        for (idx, (a, b)) in saved.iter().zip(values.iter()).enumerate() {
+            if a != b {
+                worst = worst.max((a - b).abs() / a.abs().max(b.abs()));
+            }
+            assert!(
+                close(*a, *b),
+                "{file}: voxel {} is {a} in the file, {b} recomputed",
+                g.voxel(idx)
+            );
+        }
+        eprintln!("{file}: largest relative difference {worst:e}");
+    }
+    let obstacles = std::fs::read(out.join("obstacles.npy")).unwrap();
+    let header = 10 + u16::from_le_bytes([obstacles[8], obstacles[9]]) as usize;
+    let recomputed: Vec<u8> = map.obstacle.iter().map(|&o| o as u8).collect();
+    assert_eq!(&obstacles[header..], &recomputed[..], "obstacles.npy");
+}
+
+/// SPEC §8 (revised): `risk.json` records the values used outside every district and the height
+/// of untagged buildings, and with `city.geojson` they recompute the whole map: for a file-based
+/// city (OSM + GeoJSON, `[city.defaults]`) and for the synthetic default.
+#[test]
+fn risk_json_and_city_geojson_recompute_the_map() {
+    let d = Dir::new("rm-recompute");
+    let sc = files_city_scenario(&d);
+    let out = d.join("files");
+    ok(&[
+        "risk-map",
+        "--scenario",
+        path_str(&sc),
+        "--out",
+        path_str(&out),
+    ]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("risk.json")).unwrap()).unwrap();
+    assert_eq!(
+        json["defaults"],
+        serde_json::json!({"population_density": 8000.0, "traffic_density": 7000.0, "sheltering": 0.5})
+    );
+    assert_eq!(json["default_building_height_m"], 12.5);
+    recompute_from_sidecar(&out);
+
+    let out = d.join("synthetic");
+    ok(&["risk-map", "--out", path_str(&out)]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("risk.json")).unwrap()).unwrap();
+    // The generator's values outside its districts (missions/paper-6km.toml).
+    assert_eq!(json["defaults"]["traffic_density"], 7120.0);
+    assert_eq!(json["default_building_height_m"], 10.0);
+    recompute_from_sidecar(&out);
+}
+
+/// `plan --cost-grid risk.npy` reads the `risk.json` beside it as its sidecar (cell sizes and
+/// shape), and plans the same path as on the scenario.
+#[test]
+fn a_written_map_plans_as_a_cost_grid() {
+    let d = Dir::new("rm-costgrid");
+    let out = d.join("map");
+    ok(&["risk-map", "--out", path_str(&out)]);
+    let on_grid = d.join("grid");
+    ok(&[
+        "plan",
+        "--cost-grid",
+        path_str(&out.join("risk.npy")),
+        "--out",
+        path_str(&on_grid),
+    ]);
+    let on_scenario = d.join("scenario");
+    ok(&["plan", "--out", path_str(&on_scenario)]);
+    let path = |dir: &std::path::Path| {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("path.json")).unwrap()).unwrap();
+        (
+            v["path"].clone(),
+            v["cost"].clone(),
+            v["metrics"]["distance_km"].clone(),
+        )
+    };
+    assert_eq!(path(&on_grid), path(&on_scenario));
+    // A sidecar whose shape disagrees with the array is refused.
+    let text = std::fs::read_to_string(out.join("risk.json")).unwrap();
+    std::fs::write(
+        out.join("risk.json"),
+        text.replace("\"nx\": 60", "\"nx\": 61"),
+    )
+    .unwrap();
+    let err = fails(&["plan", "--cost-grid", path_str(&out.join("risk.npy"))], 2);
+    assert!(
+        err.contains("risk.json") && err.contains("disagrees"),
+        "{err}"
+    );
+}

@@ -604,3 +604,42 @@ fn absurd_link_timeouts_and_retries_are_refused_before_connecting() {
         has_all(&err, &[want]);
     }
 }
+
+/// A run killed while writing leaves its staging folder `.NAME.partial-PID`; the next run into the
+/// same parent removes those whose process is gone, and only those (issue 13, debris).
+#[cfg(target_os = "linux")]
+#[test]
+fn staging_folders_of_killed_runs_are_removed() {
+    let d = Dir::new("rob-debris");
+    let mut child = std::process::Command::new("true").spawn().unwrap();
+    let dead = child.id();
+    child.wait().unwrap();
+    // This test's own process is alive for the whole run.
+    let live = std::process::id();
+    let stale = d.join(&format!(".out.partial-{dead}"));
+    let running = d.join(&format!(".other.partial-{live}"));
+    let unrelated = d.join(&format!("out.partial-{dead}"));
+    for dir in [&stale, &running, &unrelated] {
+        std::fs::create_dir(dir).unwrap();
+        std::fs::write(dir.join("risk.npy"), vec![0u8; 4096]).unwrap();
+    }
+    ok(&["plan", "--out", path_str(&d.join("out"))]);
+    assert!(
+        !stale.exists(),
+        "the dead run's staging folder is still there"
+    );
+    assert!(
+        running.join("risk.npy").is_file(),
+        "a live run's staging folder was touched"
+    );
+    assert!(
+        unrelated.exists(),
+        "a folder not named like ours was removed"
+    );
+    assert!(d.join("out").join("paper-6km.plan").is_file());
+    // Into an existing folder: a dead run's temporary file goes too.
+    let tmp = d.join("out").join(format!(".paper-6km.plan.tmp-{dead}"));
+    std::fs::write(&tmp, "half a plan").unwrap();
+    ok(&["plan", "--out", path_str(&d.join("out"))]);
+    assert!(!tmp.exists());
+}

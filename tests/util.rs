@@ -82,3 +82,51 @@ pub fn default_scenario() -> String {
 pub fn path_str(p: &Path) -> &str {
     p.to_str().unwrap()
 }
+
+/// A test fixture under tests/data.
+pub fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+}
+
+/// A file-based city scenario in `d`: the OSM fixture `small.osm.pbf` plus a GeoJSON with a
+/// district, an amenity and a full-height no-fly zone, 6 km × 6 km at 100 m × 30 m cells.
+pub fn files_city_scenario(d: &Dir) -> PathBuf {
+    d.write(
+        "zones.geojson",
+        r#"{"type": "FeatureCollection", "features": [
+ {"type": "Feature", "properties": {"riskroute:no_fly": true, "name": "airbase"},
+  "geometry": {"type": "Polygon", "coordinates": [[[103.82, 1.29], [103.83, 1.29], [103.83, 1.30], [103.82, 1.30], [103.82, 1.29]]]}},
+ {"type": "Feature", "properties": {"population_density": 20000, "traffic_density": 5000, "sheltering": 0.7, "name": "core"},
+  "geometry": {"type": "Polygon", "coordinates": [[[103.80, 1.27], [103.83, 1.27], [103.83, 1.30], [103.80, 1.30], [103.80, 1.27]]]}},
+ {"type": "Feature", "properties": {"amenity": "school"}, "geometry": {"type": "Point", "coordinates": [103.81, 1.28]}}
+]}"#,
+    );
+    let text = format!(
+        r#"name = "files-city"
+[grid]
+origin = {{ lat = 1.27, lon = 103.80, alt_m = 5.0 }}
+x_m = 6000.0
+y_m = 6000.0
+l_xy_m = 100.0
+l_z_m = 30.0
+ceiling_m = 120.0
+[route]
+from = {{ voxel = [0, 0, 0] }}
+to = {{ lat = 1.32, lon = 103.85, layer = 2 }}
+[city]
+source = "files"
+[city.defaults]
+population_density = 8000.0
+traffic_density = 7000.0
+sheltering = 0.5
+[city.files]
+osm_pbf = "{pbf}"
+geojson = ["zones.geojson"]
+default_building_height_m = 12.5
+"#,
+        pbf = fixture("small.osm.pbf").display()
+    );
+    d.write("city.toml", &text)
+}

@@ -1,6 +1,9 @@
 //! File output that is never half-written: every output is computed in memory first, then the
-//! whole set is committed. A new folder is staged beside the target and renamed into place in
-//! one step; into an existing folder each file is written to a temporary name and renamed.
+//! whole set is committed. A new folder is staged beside the target (`.NAME.partial-PID`) and
+//! renamed into place in one step; into an existing folder each file is written to a temporary
+//! name (`.FILE.tmp-PID`) and renamed. A run killed while writing leaves its staging folder or
+//! temporary file behind; the next commit into the same place removes those whose process is
+//! gone ([`remove_debris`]). Also the size-limited reading of the inputs that are read whole.
 
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
@@ -33,6 +36,7 @@ impl OutputSet {
             if !dir.is_dir() {
                 anyhow::bail!("{}: exists and is not a folder", dir.display());
             }
+            remove_debris(dir, Debris::TempFile);
             for (name, bytes) in &self.files {
                 write_atomic(&dir.join(name), bytes)?;
             }
@@ -44,6 +48,7 @@ impl OutputSet {
         };
         std::fs::create_dir_all(&parent)
             .with_context(|| format!("{}: cannot create folder", parent.display()))?;
+        remove_debris(&parent, Debris::StagingFolder);
         let stage = parent.join(format!(
             ".{}.partial-{}",
             dir.file_name()
@@ -69,6 +74,76 @@ impl OutputSet {
             let _ = std::fs::remove_dir_all(&stage);
         }
         result
+    }
+}
+
+/// What a killed run leaves behind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Debris {
+    /// `.NAME.partial-PID`, a folder beside the output folder.
+    StagingFolder,
+    /// `.FILE.tmp-PID`, a file inside the output folder.
+    TempFile,
+}
+
+impl Debris {
+    fn marker(self) -> &'static str {
+        match self {
+            Debris::StagingFolder => ".partial-",
+            Debris::TempFile => ".tmp-",
+        }
+    }
+}
+
+/// The process id in a debris name `.NAME<marker>PID` (NAME non-empty, PID all digits), if the
+/// name is one.
+fn debris_pid(name: &str, kind: Debris) -> Option<u32> {
+    let rest = name.strip_prefix('.')?;
+    let (stem, pid) = rest.rsplit_once(kind.marker())?;
+    if stem.is_empty() || pid.is_empty() || !pid.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    pid.parse().ok()
+}
+
+/// True when process `pid` is known to be gone: `/proc` is there (Linux) and `/proc/PID` is not.
+/// Where it cannot be told, a process counts as alive.
+fn process_is_gone(pid: u32) -> bool {
+    Path::new("/proc/self").exists() && !Path::new(&format!("/proc/{pid}")).exists()
+}
+
+/// Remove from `dir` the debris of `kind` (exact naming pattern only, folders for staging and
+/// files for temporaries) whose process is gone; never one whose process is alive, nor our own.
+/// Best effort: what cannot be removed stays, and is tried again next time.
+pub fn remove_debris(dir: &Path, kind: Debris) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(pid) = name.to_str().and_then(|n| debris_pid(n, kind)) else {
+            continue;
+        };
+        let Ok(ft) = e.file_type() else { continue };
+        let right_type = match kind {
+            Debris::StagingFolder => ft.is_dir(),
+            Debris::TempFile => ft.is_file(),
+        };
+        if !right_type || pid == std::process::id() || !process_is_gone(pid) {
+            continue;
+        }
+        let path = e.path();
+        let removed = match kind {
+            Debris::StagingFolder => std::fs::remove_dir_all(&path),
+            Debris::TempFile => std::fs::remove_file(&path),
+        };
+        match removed {
+            Ok(()) => tracing::info!(
+                "removed {} left by process {pid}, which is gone",
+                path.display()
+            ),
+            Err(e) => tracing::warn!("cannot remove {}: {e}", path.display()),
+        }
     }
 }
 
@@ -163,6 +238,60 @@ fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn debris_names_follow_the_exact_pattern() {
+        let s = Debris::StagingFolder;
+        assert_eq!(debris_pid(".out.partial-123", s), Some(123));
+        assert_eq!(debris_pid(".a.partial-b.partial-7", s), Some(7));
+        for not in [
+            "out.partial-123",
+            "..partial-1",
+            ".partial-1",
+            ".out.partial-",
+            ".out.partial-12x",
+            ".out.partial--1",
+            ".out.tmp-5",
+        ] {
+            assert_eq!(debris_pid(not, s), None, "{not}");
+        }
+        assert_eq!(debris_pid(".x.plan.tmp-42", Debris::TempFile), Some(42));
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn only_debris_of_gone_processes_is_removed() {
+        let d = tempfile::tempdir().unwrap();
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let live = std::process::id();
+        let mk = |n: &str| {
+            std::fs::create_dir(d.path().join(n)).unwrap();
+            std::fs::write(d.path().join(n).join("risk.npy"), b"x").unwrap();
+        };
+        mk(&format!(".out.partial-{dead}"));
+        mk(&format!(".out.partial-{live}"));
+        mk(&format!("out.partial-{dead}"));
+        std::fs::write(d.path().join(format!(".f.partial-{dead}")), b"a file").unwrap();
+        std::fs::write(d.path().join(format!(".f.tmp-{dead}")), b"tmp").unwrap();
+        remove_debris(d.path(), Debris::StagingFolder);
+        let mut left: Vec<String> = std::fs::read_dir(d.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        left.sort();
+        let mut want = vec![
+            format!(".f.partial-{dead}"),
+            format!(".f.tmp-{dead}"),
+            format!(".out.partial-{live}"),
+            format!("out.partial-{dead}"),
+        ];
+        want.sort();
+        assert_eq!(left, want);
+        remove_debris(d.path(), Debris::TempFile);
+        assert!(!d.path().join(format!(".f.tmp-{dead}")).exists());
+    }
 
     #[test]
     fn atomic_write_replaces_the_file() {

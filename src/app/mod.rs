@@ -1,5 +1,9 @@
-//! Glue between the CLI and the library: the only place that uses `anyhow` and does file I/O
-//! for the pipeline's inputs and outputs.
+//! The command line's glue over the library: it parses flags, calls the library
+//! ([`riskroute::pipeline`] for `plan` and `risk-map`, [`riskroute::link`] for `upload` and
+//! `download`), maps errors to exit codes ([`EXIT_CODES`]) and prints. Its file I/O is reading the
+//! inputs that are read whole (size-limited, `io.rs`), opening the streamed ones for the library
+//! (which also opens `.osm.pbf` and terrain files itself), and committing outputs atomically. The
+//! only `anyhow` in the crate is here.
 
 pub mod check;
 pub mod city_files;
@@ -11,24 +15,77 @@ pub mod scenario_input;
 pub mod upload;
 
 use crate::cli::{Cli, Command};
+use riskroute::pipeline::ErrorKind;
 
-/// Exit codes, documented in `--help` and the README.
-pub const EXIT_CODES_HELP: &str = "Exit codes:
-  0   success
-  1   internal error (a bug: please report it)
-  2   bad input: scenario, file, flag or value (the message names it)
-  3   no plan: start/goal blocked or unreachable
-  4   safety refusal: the mission would break the ceiling, a fence or an obstacle
-  10  upload/download: no HEARTBEAT from the vehicle within --heartbeat-timeout-ms
-  11  upload/download: timeout, the vehicle stopped answering after --retries re-sends
-  12  upload/download: the vehicle refused (NACK); its MAV_MISSION_RESULT name is printed
-  13  upload: verification failed, read-back differs (first differing item printed)
-  14  upload/download: protocol error by the vehicle (e.g. ACCEPTED before the last item)
-  15  upload/download: I/O error (socket, a send that sent nothing)";
+/// One exit code and what it means.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ExitCodeRow {
+    /// The process exit code.
+    pub code: u8,
+    /// What it means, as `--help` prints it.
+    pub meaning: &'static str,
+}
+
+const fn row(code: u8, meaning: &'static str) -> ExitCodeRow {
+    ExitCodeRow { code, meaning }
+}
+
+/// Every exit code of `riskroute`: the one table `--help` (of the program and of each command)
+/// is generated from, and that docs/EXIT_CODES.md describes.
+pub const EXIT_CODES: &[ExitCodeRow] = &[
+    row(0, "success"),
+    row(1, "internal error (a bug: please report it)"),
+    row(
+        2,
+        "bad input: scenario, file, flag or value (the message names it)",
+    ),
+    row(3, "no plan: start/goal blocked or unreachable"),
+    row(
+        4,
+        "safety refusal: the mission would break the ceiling, a fence or an obstacle",
+    ),
+    row(
+        10,
+        "upload/download: no HEARTBEAT from the vehicle within --heartbeat-timeout-ms",
+    ),
+    row(
+        11,
+        "upload/download: timeout, the vehicle stopped answering after --retries re-sends",
+    ),
+    row(
+        12,
+        "upload/download: the vehicle refused (NACK); its MAV_MISSION_RESULT name is printed",
+    ),
+    row(
+        13,
+        "upload: verification failed, read-back differs (first differing item printed)",
+    ),
+    row(
+        14,
+        "upload/download: protocol error by the vehicle (e.g. ACCEPTED before the last item)",
+    ),
+    row(
+        15,
+        "upload/download: I/O error (socket, a send that sent nothing)",
+    ),
+];
+
+/// The "Exit codes:" section of `--help` for the codes `codes` selects.
+pub fn exit_codes_help(codes: impl Fn(u8) -> bool) -> String {
+    let mut s = String::from("Exit codes:");
+    for r in EXIT_CODES.iter().filter(|r| codes(r.code)) {
+        s.push_str(&format!("\n  {:<4}{}", r.code, r.meaning));
+    }
+    s
+}
+
+/// The program's `--help` section: every code.
+pub fn all_exit_codes_help() -> String {
+    exit_codes_help(|_| true)
+}
 
 /// Classes of failure, each with its exit code.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[allow(dead_code)]
 pub enum ExitClass {
     /// Bad input (2).
     BadInput,
@@ -39,7 +96,7 @@ pub enum ExitClass {
 }
 
 impl ExitClass {
-    /// The process exit code.
+    /// The process exit code (a row of [`EXIT_CODES`]).
     pub fn code(self) -> u8 {
         match self {
             ExitClass::BadInput => 2,
@@ -96,6 +153,14 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
         if let Some(e) = cause.downcast_ref::<riskroute::link::LinkError>() {
             return e.exit_code();
         }
+        if let Some(e) = cause.downcast_ref::<riskroute::pipeline::PipelineError>() {
+            return match e.kind() {
+                ErrorKind::BadInput => ExitClass::BadInput.code(),
+                ErrorKind::NoPlan => ExitClass::NoPlan.code(),
+                ErrorKind::Safety => ExitClass::Safety.code(),
+                ErrorKind::Internal => 1,
+            };
+        }
     }
     1
 }
@@ -125,5 +190,31 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Upload(args) => upload::run_upload(args),
         Command::Download(args) => upload::run_download(args),
         Command::Experiment(args) => experiment::run(args),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The help text has one line per code, and every code the program can exit with is in the
+    /// table: the classes here and the link errors' codes.
+    #[test]
+    fn the_table_covers_every_exit_code() {
+        let codes: Vec<u8> = EXIT_CODES.iter().map(|r| r.code).collect();
+        assert!(codes.windows(2).all(|w| w[0] < w[1]), "{codes:?}");
+        for c in [ExitClass::BadInput, ExitClass::NoPlan, ExitClass::Safety] {
+            assert!(codes.contains(&c.code()), "{c:?}");
+        }
+        for c in 10..=15 {
+            assert!(codes.contains(&c), "{c}");
+        }
+        let help = all_exit_codes_help();
+        assert_eq!(help.lines().count(), EXIT_CODES.len() + 1);
+        assert!(help.contains("\n  4   safety refusal"), "{help}");
+        assert!(
+            help.contains("\n  15  upload/download: I/O error"),
+            "{help}"
+        );
     }
 }

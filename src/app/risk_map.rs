@@ -1,12 +1,10 @@
 //! `riskroute risk-map`: build the risk map of a scenario and write it out.
 
 use super::io::OutputSet;
-use super::scenario_input::{self, Loaded};
+use super::scenario_input;
 use super::{ClassExt, ExitClass};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
-use riskroute::render::render_layer;
-use riskroute::risk::build::build_risk_map;
 use riskroute::risk::RiskMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -30,17 +28,20 @@ pub struct RiskMapArgs {
 
 /// Run `risk-map`.
 pub fn run(args: RiskMapArgs) -> Result<()> {
-    let loaded = scenario_input::load(args.scenario.as_deref(), args.memory_budget_mib)?;
+    let geo = scenario_input::load(args.scenario.as_deref(), args.memory_budget_mib)?;
     let t = std::time::Instant::now();
-    let map = build_risk_map(&loaded.airspace, &loaded.city, &loaded.scenario.risk);
+    let ctx = riskroute::pipeline::prepare(geo);
     let build_ms = t.elapsed().as_secs_f64() * 1e3;
     let mut out = OutputSet::new();
-    add_risk_outputs(&mut out, &loaded, &map, None)?;
+    for f in ctx.risk_map_files()? {
+        out.add(f.name, f.bytes);
+    }
     out.commit(&args.out).class(ExitClass::BadInput)?;
-    print!("{}", summary_table(&map));
+    let map = ctx.map();
+    print!("{}", summary_table(map));
     println!(
         "risk map of {:?}: {}×{}×{} voxels built in {build_ms:.1} ms; wrote {} files to {}",
-        loaded.scenario.name,
+        ctx.name(),
         map.grid.nx,
         map.grid.ny,
         map.grid.nz,
@@ -48,123 +49,6 @@ pub fn run(args: RiskMapArgs) -> Result<()> {
         args.out.display()
     );
     Ok(())
-}
-
-/// The risk-map files: `.npy` layers, `risk.json`, `city.geojson` and the pictures (one PNG per
-/// layer of the total cost, one per category for the lowest layer), with `path` (local metres)
-/// drawn on every picture when given.
-pub fn add_risk_outputs(
-    out: &mut OutputSet,
-    loaded: &Loaded,
-    map: &RiskMap,
-    path: Option<&[(f64, f64)]>,
-) -> Result<()> {
-    let g = map.grid;
-    let shape = [g.nz as u64, g.ny as u64, g.nx as u64];
-    out.add("risk.npy", riskroute::npy::encode_f64(&shape, &map.total));
-    out.add(
-        "risk_fatality.npy",
-        riskroute::npy::encode_f64(&shape, &map.fatality),
-    );
-    out.add(
-        "risk_property.npy",
-        riskroute::npy::encode_f64(&shape, &map.property),
-    );
-    out.add(
-        "risk_noise.npy",
-        riskroute::npy::encode_f64(&shape, &map.noise),
-    );
-    let obs: Vec<u8> = map.obstacle.iter().map(|&o| o as u8).collect();
-    out.add("obstacles.npy", riskroute::npy::encode_u8(&shape, &obs));
-    out.add(
-        "risk.json",
-        serde_json::to_string_pretty(&risk_json(loaded, map))? + "\n",
-    );
-    out.add(
-        "city.geojson",
-        riskroute::city::geojson_out::city_to_geojson(&loaded.city, &loaded.airspace.frame),
-    );
-    let name = &loaded.scenario.name;
-    for k in 0..g.nz {
-        let title = format!("{name}: total risk");
-        let png = render_layer(
-            map,
-            &map.total,
-            k,
-            &title,
-            &loaded.city,
-            path,
-            "C_total (normalised)",
-        )
-        .with_context(|| format!("rendering layer {k}"))?;
-        out.add(format!("risk_layer{k}.png"), png);
-    }
-    for (file, values, what, label) in [
-        (
-            "risk_fatality_layer0.png",
-            &map.fatality,
-            "fatality",
-            "expected fatalities per flight hour",
-        ),
-        (
-            "risk_property_layer0.png",
-            &map.property,
-            "property damage",
-            "C_r_pd (unnormalised)",
-        ),
-        (
-            "risk_noise_layer0.png",
-            &map.noise,
-            "noise",
-            "C_r_n (unnormalised)",
-        ),
-    ] {
-        let title = format!("{name}: {what}");
-        let png = render_layer(map, values, 0, &title, &loaded.city, path, label)
-            .with_context(|| format!("rendering {file}"))?;
-        out.add(file, png);
-    }
-    Ok(())
-}
-
-/// The `risk.json` sidecar: everything needed to interpret (and recompute) the arrays.
-pub fn risk_json(loaded: &Loaded, map: &RiskMap) -> serde_json::Value {
-    let s = &loaded.scenario;
-    let g = map.grid;
-    serde_json::json!({
-        "riskroute_version": env!("CARGO_PKG_VERSION"),
-        "scenario": s.name,
-        "scenario_source": loaded.source_name,
-        "description": s.description,
-        "origin": { "lat_deg": s.origin.lat_deg, "lon_deg": s.origin.lon_deg, "ground_alt_m_amsl": s.origin.alt_m },
-        "l_xy_m": g.l_xy_m,
-        "l_z_m": g.l_z_m,
-        "nx": g.nx, "ny": g.ny, "nz": g.nz,
-        "ceiling_m": s.ceiling_m,
-        "axis_order": "arrays have shape (nz, ny, nx) in C order: value[k][j][i] is voxel (i east, j north, k up); voxel centroid = ((i+0.5)*l_xy_m, (j+0.5)*l_xy_m, (k+0.5)*l_z_m) in ENU metres from the origin, altitude above local ground",
-        "layer_altitudes_m": (0..g.nz).map(|k| g.layer_altitude(k)).collect::<Vec<_>>(),
-        "arrays": {
-            "risk.npy": "C_total = sum_i alpha_i * omega_i * C_i (Eq. 19), +inf at obstacles",
-            "risk_fatality.npy": "C_r_f = C_r_p + C_r_v, expected fatalities per flight hour in the voxel (unnormalised)",
-            "risk_property.npy": "C_r_pd = rho_b * f(max(h, e^mu); mu, sigma) (unnormalised)",
-            "risk_noise.npy": "C_r_n = varpi * L_h / (h^2 + d^2) for h <= h_thr (unnormalised)",
-            "obstacles.npy": "uint8, 1 = obstacle (building or no-fly zone)"
-        },
-        "weights": map.weights,
-        "normalisation_maxima": { "fatality": map.maxima[0], "property": map.maxima[1], "noise": map.maxima[2] },
-        "uav": s.risk.uav,
-        "model": s.risk,
-        "noise_weight_varpi": riskroute::risk::model::noise_weight(&s.risk.constants),
-        "obstacle_voxels": map.obstacle.iter().filter(|&&o| o).count(),
-        "city": {
-            "districts": loaded.city.districts.len(),
-            "amenities": loaded.city.amenities.len(),
-            "buildings": loaded.city.buildings.len(),
-            "roads": loaded.city.roads.len(),
-            "no_fly_zones": loaded.city.no_fly.len(),
-            "terrain": loaded.city.terrain.is_some(),
-        }
-    })
 }
 
 /// Per layer: mean/max of each category and of the total (non-obstacle voxels), obstacle share.

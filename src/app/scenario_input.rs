@@ -1,24 +1,14 @@
-//! Loading a scenario and its city from disk (or the embedded default).
+//! Loading a scenario and its city from disk (or the embedded default): the inputs' file I/O.
 
 use super::{io, ClassExt, ExitClass};
 use anyhow::Result;
-use riskroute::airspace::Airspace;
-use riskroute::city::{synthetic, City};
+use riskroute::city::synthetic;
 use riskroute::geo::GeoFrame;
 use riskroute::scenario::{CitySource, Scenario, DEFAULT_SCENARIO, DEFAULT_SCENARIO_NAME};
 use std::path::{Path, PathBuf};
 
 /// A loaded scenario with its city, on its airspace.
-pub struct Loaded {
-    /// The scenario.
-    pub scenario: Scenario,
-    /// Where it came from (for messages).
-    pub source_name: String,
-    /// The city in local metres.
-    pub city: City,
-    /// The airspace.
-    pub airspace: Airspace,
-}
+pub use riskroute::pipeline::Geography as Loaded;
 
 /// Load `path` (or the embedded default when None), then its city. `memory_budget_mib`
 /// (`--memory-budget-mib`) replaces the scenario's `[limits] memory_budget_mib` when given.
@@ -49,16 +39,5 @@ pub fn load(path: Option<&Path>, memory_budget_mib: Option<u64>) -> Result<Loade
                 .class(ExitClass::BadInput)?
         }
     };
-    let airspace = Airspace {
-        grid: scenario.grid,
-        frame,
-        ceiling_m: scenario.ceiling_m,
-        terrain: city.terrain.clone(),
-    };
-    Ok(Loaded {
-        scenario,
-        source_name: name,
-        city,
-        airspace,
-    })
+    Ok(Loaded::new(scenario, name, city))
 }

@@ -13,18 +13,15 @@ use riskroute::mission::Mission;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-/// Exit codes, shown in `--help` (mapping in [`LinkError::exit_code`]).
-pub const EXIT_CODES_HELP: &str = "\
-Exit codes:
-   0  success (uploaded and verified, unless --no-verify)
-   1  other error (e.g. cannot write the output file)
-   2  bad input (mission, flags, key file); nothing was sent
-  10  no HEARTBEAT from the vehicle within --heartbeat-timeout-ms
-  11  timeout: the vehicle stopped answering after --retries re-sends
-  12  the vehicle refused (NACK); its MAV_MISSION_RESULT name is printed
-  13  verification failed: read-back differs (first differing item printed)
-  14  protocol error by the vehicle (e.g. ACCEPTED before the last item)
-  15  I/O error (socket, send that sent nothing)";
+/// The exit codes `upload` can end with (the table is [`super::EXIT_CODES`]).
+fn upload_exit_codes(code: u8) -> bool {
+    matches!(code, 0..=2 | 4 | 10..=15)
+}
+
+/// The exit codes `download` can end with.
+fn download_exit_codes(code: u8) -> bool {
+    matches!(code, 0..=2 | 10..=12 | 14 | 15)
+}
 
 /// Connection flags shared by upload and download.
 #[derive(Args, Debug, Clone)]
@@ -102,7 +99,7 @@ impl LinkArgs {
 
 /// `riskroute upload`: send a mission (and optionally fence/rally) and verify it by read-back.
 #[derive(Args, Debug, Clone)]
-#[command(after_help = EXIT_CODES_HELP)]
+#[command(after_help = super::exit_codes_help(upload_exit_codes))]
 #[command(group(ArgGroup::new("source").required(true).args(["plan", "mission_json"])))]
 pub struct UploadArgs {
     /// Connection.
@@ -130,7 +127,7 @@ pub struct UploadArgs {
 
 /// `riskroute download`: read mission, fence and rally from the vehicle.
 #[derive(Args, Debug, Clone)]
-#[command(after_help = EXIT_CODES_HELP)]
+#[command(after_help = super::exit_codes_help(download_exit_codes))]
 pub struct DownloadArgs {
     /// Connection.
     #[command(flatten)]
@@ -144,7 +141,7 @@ fn read_mission(args: &UploadArgs) -> Result<Mission, LinkError> {
     if let Some(p) = &args.mission_json {
         let text = std::fs::read_to_string(p)
             .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())))?;
-        return mission_from_json(&text)
+        return riskroute::export::mission_json::from_json(&text)
             .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())));
     }
     let p = args.plan.as_deref().unwrap_or(Path::new("-"));
@@ -152,30 +149,6 @@ fn read_mission(args: &UploadArgs) -> Result<Mission, LinkError> {
         .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())))?;
     riskroute::export::plan_file::read_plan(&text)
         .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())))
-}
-
-/// Parses a serde JSON [`Mission`], reading `null` item params as NaN (serde_json writes NaN
-/// as `null` but cannot read it back into an `f64`).
-pub fn mission_from_json(text: &str) -> Result<Mission, serde_json::Error> {
-    let mut v: serde_json::Value = serde_json::from_str(text)?;
-    let mut nans = Vec::new();
-    if let Some(items) = v.get_mut("items").and_then(|i| i.as_array_mut()) {
-        for (i, it) in items.iter_mut().enumerate() {
-            if let Some(ps) = it.get_mut("params").and_then(|p| p.as_array_mut()) {
-                for (k, p) in ps.iter_mut().enumerate() {
-                    if p.is_null() {
-                        *p = serde_json::Value::from(0.0);
-                        nans.push((i, k));
-                    }
-                }
-            }
-        }
-    }
-    let mut m: Mission = serde_json::from_value(v)?;
-    for (i, k) in nans {
-        m.items[i].params[k] = f64::NAN;
-    }
-    Ok(m)
 }
 
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
@@ -313,9 +286,12 @@ pub fn run_download(args: DownloadArgs) -> anyhow::Result<()> {
     let text = if is_plan {
         riskroute::export::plan_file::to_plan_json(&mission)
     } else {
-        serde_json::to_string_pretty(&mission)?
+        riskroute::export::mission_json::to_json(&mission)?
     };
-    std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
+    // An output file that cannot be written is a bad --out (exit 2), as for `plan`.
+    std::fs::write(&args.out, text)
+        .with_context(|| format!("writing {}", args.out.display()))
+        .map_err(|e| super::classify(e, super::ExitClass::BadInput))?;
     println!(
         "downloaded mission ({} items), fence ({} items), rally ({} items) from system {} \
          component {} ({}) to {}",

@@ -6,6 +6,8 @@
 //! files atomically (`app::io::OutputSet`). No file I/O here.
 
 pub mod geojson_path;
+pub mod mission_json;
+pub mod path_json;
 pub mod plan_file;
 pub mod wpl;
 

@@ -23,6 +23,7 @@
 pub mod aco;
 pub mod eda;
 pub mod fra;
+pub mod kind;
 pub mod kmeans;
 mod queue;
 mod search;
@@ -30,6 +31,7 @@ mod search;
 mod tests;
 
 use crate::grid::{GridSpec, Voxel};
+pub use kind::{PlannerKind, PlannerParams, PlannerRun};
 use queue::BucketQueue;
 use search::{
     All, Bits, Edge, ExposureEdge, F64State, Geometry, LexState, LowerBound, Outcome, VertexEdge,

@@ -3,6 +3,9 @@
 pub mod build;
 pub mod map;
 pub mod model;
+pub mod restrict;
+pub mod sidecar;
 
 pub use map::{RiskMap, Weights};
 pub use model::{Constants, UavProfile};
+pub use restrict::{RestrictError, RiskCategory};

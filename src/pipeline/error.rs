@@ -1,0 +1,185 @@
+//! Why the pipeline refused a request, with the class of failure the command line turns into its
+//! exit code.
+
+use super::cost_grid::CostGridError;
+use crate::geo::LatLonAlt;
+use crate::grid::Voxel;
+use crate::mission::build::MissionError;
+use crate::mission::check::Violations;
+use crate::planner::{Endpoint, PlanError};
+use crate::render::RenderError;
+use crate::risk::{RestrictError, RiskCategory};
+use std::fmt;
+use thiserror::Error;
+
+/// The class of a failure (the command line's exit codes 2, 3, 4 and 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorKind {
+    /// Bad input: a value, a file, a request that cannot be planned as given.
+    BadInput,
+    /// No plan: the start or goal is blocked, or the goal is unreachable.
+    NoPlan,
+    /// Safety refusal: the mission would break the ceiling, a fence or an obstacle.
+    Safety,
+    /// A bug (a picture or a file that could not be rendered).
+    Internal,
+}
+
+/// Where an endpoint of a failed plan is on Earth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndpointLocation {
+    /// Start or goal.
+    pub which: Endpoint,
+    /// The voxel.
+    pub voxel: Voxel,
+    /// Its centroid.
+    pub position: LatLonAlt,
+}
+
+impl fmt::Display for EndpointLocation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let p = self.position;
+        write!(
+            f,
+            "{} {} at lat {:.6}, lon {:.6}, {:.0} m AMSL",
+            self.which, self.voxel, p.lat_deg, p.lon_deg, p.alt_m
+        )
+    }
+}
+
+/// A pipeline failure. Its message is one line; the variants that wrap a lower error as a
+/// `#[source]` print only their context, the others carry the lower error inside their message
+/// (a source would be printed twice by `{:#}` chains). [`PipelineError::reason`] gives the whole
+/// chain on one line.
+#[derive(Debug, Error)]
+pub enum PipelineError {
+    /// An endpoint outside the grid.
+    #[error("{which} ({}, {}, {}) is outside the grid (0..{nx}, 0..{ny}, 0..{nz})", at[0], at[1], at[2])]
+    OutsideGrid {
+        /// Start or goal.
+        which: Endpoint,
+        /// The indices given.
+        at: [i64; 3],
+        /// Cells east.
+        nx: usize,
+        /// Cells north.
+        ny: usize,
+        /// Layers.
+        nz: usize,
+    },
+    /// λ is negative or not finite.
+    #[error("distance weight {0}: must be a finite number ≥ 0")]
+    DistanceWeight(f64),
+    /// The acceptance radius is not a positive number of metres.
+    #[error("acceptance radius {0}: must be a positive number of metres")]
+    AcceptanceRadius(f64),
+    /// The risk categories cannot be restricted as asked.
+    #[error("risk categories {}: {error}", list(categories))]
+    Risks {
+        /// The categories asked for.
+        categories: Vec<RiskCategory>,
+        /// Why not.
+        error: RestrictError,
+    },
+    /// A raw cost grid has no risk categories to choose from.
+    #[error("a raw cost grid has no risk categories to restrict the cost to")]
+    RisksOnRawGrid,
+    /// The planner found no path (or refused the query).
+    #[error("{error}{}", located(.location))]
+    Plan {
+        /// The planner's error.
+        error: PlanError,
+        /// The blocked endpoint on Earth, when the map has a place on Earth.
+        location: Option<EndpointLocation>,
+    },
+    /// The mission builder refused the path.
+    #[error("{}", mission_message(.0))]
+    Mission(MissionError),
+    /// The rendered mission failed the safety check.
+    #[error("mission refused: {}", one_line(.0))]
+    Refused(Violations),
+    /// A picture could not be drawn.
+    #[error("rendering {what}")]
+    Render {
+        /// Which picture.
+        what: String,
+        /// Why.
+        #[source]
+        source: RenderError,
+    },
+    /// A JSON file could not be written.
+    #[error("writing {what}")]
+    Json {
+        /// Which file.
+        what: &'static str,
+        /// Why.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// The map and the geography do not fit together.
+    #[error("the risk map's grid {map} does not match the scenario's grid {scenario}")]
+    GridMismatch {
+        /// The map's nx×ny×nz.
+        map: String,
+        /// The scenario's nx×ny×nz.
+        scenario: String,
+    },
+    /// A raw cost grid was refused.
+    #[error(transparent)]
+    CostGrid(#[from] CostGridError),
+}
+
+fn list(c: &[RiskCategory]) -> String {
+    c.iter().map(|c| c.name()).collect::<Vec<_>>().join(",")
+}
+
+fn located(l: &Option<EndpointLocation>) -> String {
+    l.map(|l| format!(" ({l})")).unwrap_or_default()
+}
+
+/// Violations are one per line in the library; "; " between them on one line.
+fn one_line(v: &Violations) -> String {
+    v.to_string().replace('\n', "; ")
+}
+
+fn mission_message(e: &MissionError) -> String {
+    match e {
+        MissionError::Refused(v) => format!("mission refused: {}", one_line(v)),
+        other => other.to_string().replace('\n', " "),
+    }
+}
+
+impl PipelineError {
+    /// The class of the failure.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            PipelineError::OutsideGrid { .. }
+            | PipelineError::DistanceWeight(_)
+            | PipelineError::AcceptanceRadius(_)
+            | PipelineError::Risks { .. }
+            | PipelineError::RisksOnRawGrid
+            | PipelineError::GridMismatch { .. }
+            | PipelineError::CostGrid(_) => ErrorKind::BadInput,
+            PipelineError::Plan { error, .. } => match error {
+                PlanError::StartBlocked { .. }
+                | PlanError::GoalBlocked { .. }
+                | PlanError::NoPath { .. } => ErrorKind::NoPlan,
+                _ => ErrorKind::BadInput,
+            },
+            PipelineError::Mission(_) | PipelineError::Refused(_) => ErrorKind::Safety,
+            PipelineError::Render { .. } | PipelineError::Json { .. } => ErrorKind::Internal,
+        }
+    }
+
+    /// The message with every source after it, on one line (for a batch's summary).
+    pub fn reason(&self) -> String {
+        let mut s = self.to_string();
+        let mut cause = std::error::Error::source(self);
+        while let Some(c) = cause {
+            s.push_str(": ");
+            s.push_str(&c.to_string());
+            cause = c.source();
+        }
+        s.replace('\n', " ")
+    }
+}

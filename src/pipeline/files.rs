@@ -1,0 +1,212 @@
+//! The output files as named byte buffers: the risk-map files, the pictures of a plan and the
+//! geometry they are drawn from. Writing them to disk is the caller's.
+
+use super::context::Geography;
+use super::PipelineError;
+use crate::grid::{GridSpec, Voxel};
+use crate::npy::{encode_f64, encode_u8};
+use crate::render::{render_layer, render_paths, render_profile, LayerView};
+use crate::risk::sidecar::RiskSidecar;
+use crate::risk::RiskMap;
+
+/// One output file: a name relative to the output folder (no subfolders) and its bytes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NamedFile {
+    /// File name.
+    pub name: String,
+    /// Contents.
+    pub bytes: Vec<u8>,
+}
+
+impl NamedFile {
+    /// A file.
+    pub fn new(name: impl Into<String>, bytes: impl Into<Vec<u8>>) -> NamedFile {
+        NamedFile {
+            name: name.into(),
+            bytes: bytes.into(),
+        }
+    }
+}
+
+fn render_error(
+    what: impl Into<String>,
+) -> impl FnOnce(crate::render::RenderError) -> PipelineError {
+    let what = what.into();
+    move |source| PipelineError::Render { what, source }
+}
+
+/// Column centroids (local metres) of voxels: a path as drawn on a top view.
+pub fn local_polyline(g: &GridSpec, pts: &[Voxel]) -> Vec<(f64, f64)> {
+    pts.iter().map(|&v| g.column_centroid(v.i, v.j)).collect()
+}
+
+/// The risk-map files: the `.npy` layers, `risk.json`, `city.geojson` and the pictures (one PNG
+/// per layer of the total cost, one per category for the lowest layer), with `path` (local
+/// metres) drawn on every picture when given.
+pub fn risk_map_files(
+    geo: &Geography,
+    map: &RiskMap,
+    path: Option<&[(f64, f64)]>,
+) -> Result<Vec<NamedFile>, PipelineError> {
+    let g = map.grid;
+    let shape = [g.nz as u64, g.ny as u64, g.nx as u64];
+    let obstacles: Vec<u8> = map.obstacle.iter().map(|&o| o as u8).collect();
+    let sidecar = RiskSidecar::new(&geo.sidecar_source(), map)
+        .to_json()
+        .map_err(|source| PipelineError::Json {
+            what: "risk.json",
+            source,
+        })?;
+    let mut out = vec![
+        NamedFile::new("risk.npy", encode_f64(&shape, &map.total)),
+        NamedFile::new("risk_fatality.npy", encode_f64(&shape, &map.fatality)),
+        NamedFile::new("risk_property.npy", encode_f64(&shape, &map.property)),
+        NamedFile::new("risk_noise.npy", encode_f64(&shape, &map.noise)),
+        NamedFile::new("obstacles.npy", encode_u8(&shape, &obstacles)),
+        NamedFile::new("risk.json", sidecar),
+        NamedFile::new(
+            "city.geojson",
+            crate::city::geojson_out::city_to_geojson(&geo.city, &geo.airspace.frame),
+        ),
+    ];
+    let name = &geo.scenario.name;
+    for k in 0..g.nz {
+        let title = format!("{name}: total risk");
+        let png = render_layer(
+            map,
+            &map.total,
+            k,
+            &title,
+            &geo.city,
+            path,
+            "C_total (normalised)",
+        )
+        .map_err(render_error(format!("layer {k}")))?;
+        out.push(NamedFile::new(format!("risk_layer{k}.png"), png));
+    }
+    for (file, values, what, label) in [
+        (
+            "risk_fatality_layer0.png",
+            &map.fatality,
+            "fatality",
+            "expected fatalities per flight hour",
+        ),
+        (
+            "risk_property_layer0.png",
+            &map.property,
+            "property damage",
+            "C_r_pd (unnormalised)",
+        ),
+        (
+            "risk_noise_layer0.png",
+            &map.noise,
+            "noise",
+            "C_r_n (unnormalised)",
+        ),
+    ] {
+        let title = format!("{name}: {what}");
+        let png = render_layer(map, values, 0, &title, &geo.city, path, label)
+            .map_err(render_error(file))?;
+        out.push(NamedFile::new(file, png));
+    }
+    Ok(out)
+}
+
+/// A voxel path seen from the side: distance along it, altitude and the buildings beneath.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SideProfile {
+    /// Horizontal distance from the start to each voxel, metres.
+    pub distances_m: Vec<f64>,
+    /// Each voxel's centroid altitude above ground, metres.
+    pub altitudes_agl_m: Vec<f64>,
+    /// (distance, tallest building height in the voxel's column or 0), metres.
+    pub ground_m: Vec<(f64, f64)>,
+}
+
+/// The side profile of `path` over per-column building heights `heights_m` (index `j * nx + i`).
+pub fn side_profile(g: &GridSpec, path: &[Voxel], heights_m: &[f64]) -> SideProfile {
+    let mut p = SideProfile {
+        distances_m: Vec::with_capacity(path.len()),
+        altitudes_agl_m: Vec::with_capacity(path.len()),
+        ground_m: Vec::with_capacity(path.len()),
+    };
+    let mut d = 0.0;
+    for (n, &v) in path.iter().enumerate() {
+        if n > 0 {
+            let a = path[n - 1];
+            d += g.l_xy_m
+                * (((v.i as f64 - a.i as f64).powi(2) + (v.j as f64 - a.j as f64).powi(2)).sqrt());
+        }
+        p.distances_m.push(d);
+        p.altitudes_agl_m.push(g.layer_altitude(v.k));
+        p.ground_m.push((d, heights_m[v.j * g.nx + v.i]));
+    }
+    p
+}
+
+/// The two pictures of a plan: the voxel path and the flown waypoints over the max projection
+/// of the total cost (`path_top.png`), and the side profile (`path_profile.png`).
+pub fn plan_pictures(
+    geo: &Geography,
+    map: &RiskMap,
+    path: &[Voxel],
+    waypoints: &[Voxel],
+) -> Result<Vec<NamedFile>, PipelineError> {
+    let g = map.grid;
+    let name = &geo.scenario.name;
+    let top = render_paths(
+        map,
+        &map.total,
+        LayerView::MaxProjection,
+        &format!("{name}: planned path over the risk map"),
+        &geo.city,
+        &[
+            ("voxel path", local_polyline(&g, path), 0),
+            ("flown waypoints", local_polyline(&g, waypoints), 1),
+        ],
+        "C_total, max over layers",
+    )
+    .map_err(render_error("the top view"))?;
+    let p = side_profile(&g, path, geo.building_heights_m());
+    let profile = render_profile(
+        &p.distances_m,
+        &p.altitudes_agl_m,
+        &p.ground_m,
+        geo.airspace.ceiling_m,
+        &format!("{name}: side profile"),
+    )
+    .map_err(render_error("the side profile"))?;
+    Ok(vec![
+        NamedFile::new("path_top.png", top),
+        NamedFile::new("path_profile.png", profile),
+    ])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn side_profile_measures_horizontal_distance() {
+        let g = GridSpec {
+            nx: 3,
+            ny: 3,
+            nz: 2,
+            l_xy_m: 10.0,
+            l_z_m: 4.0,
+        };
+        let heights = [0.0, 0.0, 0.0, 0.0, 7.0, 0.0, 0.0, 0.0, 3.0];
+        let path = [
+            Voxel::new(0, 0, 0),
+            Voxel::new(1, 1, 1),
+            Voxel::new(2, 2, 1),
+            Voxel::new(2, 2, 0),
+        ];
+        let p = side_profile(&g, &path, &heights);
+        let s = 200f64.sqrt();
+        assert_eq!(p.distances_m, [0.0, s, 2.0 * s, 2.0 * s]);
+        assert_eq!(p.altitudes_agl_m, [2.0, 6.0, 6.0, 2.0]);
+        assert_eq!(p.ground_m[1], (s, 7.0));
+        assert_eq!(p.ground_m[3], (2.0 * s, 3.0));
+    }
+}

@@ -1,0 +1,227 @@
+//! One flight on a prepared map: route → planner → metrics → checked mission → files.
+
+use super::context::{reweight, MapContext};
+use super::files::{local_polyline, plan_pictures, risk_map_files, NamedFile};
+use super::request::{tie_label, Choice, Place, PlanRequest};
+use super::{EndpointLocation, PipelineError};
+use crate::export::path_json::{indices, PathJson};
+use crate::grid::{GridSpec, Voxel};
+use crate::metrics::PathMetrics;
+use crate::mission::build::build_mission;
+use crate::mission::check::CheckContext;
+use crate::mission::Mission;
+use crate::planner::{self, Endpoint, PlanError, PlanResult, Query};
+use crate::risk::RiskMap;
+use crate::waypoints::{path_max_risk, WaypointReport};
+use std::borrow::Cow;
+use std::time::Instant;
+
+/// What one flight produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanOutput {
+    /// Base name of the mission files.
+    pub name: String,
+    /// Start voxel.
+    pub start: Voxel,
+    /// Goal voxel.
+    pub goal: Voxel,
+    /// The planner's result.
+    pub result: PlanResult,
+    /// Metrics of the voxel path.
+    pub metrics: PathMetrics,
+    /// Wall-clock time of the planner call, seconds.
+    pub plan_seconds: f64,
+    /// The checked mission (None for a raw cost grid).
+    pub mission: Option<Mission>,
+    /// The waypoint report (None for a raw cost grid).
+    pub waypoints: Option<WaypointReport>,
+    /// `.plan`, `.waypoints`, `.geojson`, `path_top.png`, `path_profile.png` (when asked for,
+    /// with a mission).
+    pub mission_files: Vec<NamedFile>,
+    /// The risk-map files with the flown path drawn (when asked for, with a geography).
+    pub risk_map_files: Vec<NamedFile>,
+    /// `path.json` (when the mission files were asked for).
+    pub path_json: Option<NamedFile>,
+}
+
+impl PlanOutput {
+    /// Every file, in the order `plan --out` writes and lists them: the mission files and
+    /// pictures, the risk map, `path.json`.
+    pub fn files(&self) -> impl Iterator<Item = &NamedFile> {
+        self.mission_files
+            .iter()
+            .chain(&self.risk_map_files)
+            .chain(&self.path_json)
+    }
+}
+
+fn resolve(
+    g: &GridSpec,
+    which: Endpoint,
+    place: Option<Place>,
+    default: Voxel,
+) -> Result<Voxel, PipelineError> {
+    match place {
+        None => Ok(default),
+        Some(Place::Voxel { i, j, k }) => {
+            if g.contains(i, j, k) {
+                Ok(Voxel::new(i as usize, j as usize, k as usize))
+            } else {
+                Err(PipelineError::OutsideGrid {
+                    which,
+                    at: [i, j, k],
+                    nx: g.nx,
+                    ny: g.ny,
+                    nz: g.nz,
+                })
+            }
+        }
+    }
+}
+
+/// The map a request plans on: the context's, or for a restriction to some risk categories a
+/// copy with the total rebuilt (the same bytes as building the map with those weights).
+fn map_for<'a>(ctx: &'a MapContext, req: &PlanRequest) -> Result<Cow<'a, RiskMap>, PipelineError> {
+    let Some(categories) = &req.risks else {
+        return Ok(Cow::Borrowed(ctx.map()));
+    };
+    let Some(geo) = ctx.geography() else {
+        return Err(PipelineError::RisksOnRawGrid);
+    };
+    let w = geo
+        .scenario
+        .risk
+        .weights
+        .restrict(categories)
+        .map_err(|error| PipelineError::Risks {
+            categories: categories.clone(),
+            error,
+        })?;
+    Ok(if w == ctx.map().weights {
+        Cow::Borrowed(ctx.map())
+    } else {
+        Cow::Owned(reweight(ctx.map(), w))
+    })
+}
+
+/// Plan one flight on `ctx`: resolve the route, run the planner, compute the metrics, build and
+/// check the mission (scenario input), and render the files `req.files` asks for. Pure: reads
+/// only `ctx` and `req`, writes nothing to disk, so flights can run in parallel on one context.
+pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineError> {
+    req.check()?;
+    let map = map_for(ctx, req)?;
+    let g = map.grid;
+    let route = ctx.route();
+    let start = resolve(&g, Endpoint::Start, req.from, route.start)?;
+    let goal = resolve(&g, Endpoint::Goal, req.to, route.goal)?;
+    let cruise = ctx.cruise_speed_mps();
+    let q = Query::new(start, goal, req.objective.objective(cruise, req.tie))
+        .with_distance_weight(req.distance_weight_per_m);
+    let t = Instant::now();
+    let result = planner::kind::run(req.planner, &g, &map.total, &q, req.seed)
+        .map_err(|error| plan_error(ctx, error))?;
+    let plan_seconds = t.elapsed().as_secs_f64();
+    let metrics = PathMetrics::compute(&map, &result.path, cruise);
+    let name = req.name.clone().unwrap_or_else(|| ctx.name().to_string());
+
+    let mut out = PlanOutput {
+        name,
+        start,
+        goal,
+        metrics,
+        plan_seconds,
+        mission: None,
+        waypoints: None,
+        mission_files: Vec::new(),
+        risk_map_files: Vec::new(),
+        path_json: None,
+        result,
+    };
+    if let Some(geo) = ctx.geography() {
+        let path = &out.result.path;
+        let opts = req.mission.options(cruise, path_max_risk(&map, path));
+        let (mission, report) = build_mission(&geo.airspace, &map, &geo.city.no_fly, path, &opts)
+            .map_err(PipelineError::Mission)?;
+        if req.files.mission {
+            let check = CheckContext {
+                airspace: &geo.airspace,
+                obstacles: Some(&map.obstacle),
+            };
+            let flown: Vec<_> = report
+                .waypoints
+                .iter()
+                .map(|&v| geo.airspace.voxel_position(v))
+                .collect();
+            let files = crate::export::render(&mission, Some(&check), Some(&flown))
+                .map_err(PipelineError::Refused)?;
+            let n = &out.name;
+            out.mission_files = vec![
+                NamedFile::new(format!("{n}.plan"), files.plan),
+                NamedFile::new(format!("{n}.waypoints"), files.waypoints),
+                NamedFile::new(format!("{n}.geojson"), files.geojson),
+            ];
+            out.mission_files
+                .extend(plan_pictures(geo, &map, path, &report.waypoints)?);
+        }
+        if req.files.risk_map {
+            let drawn = local_polyline(&g, &report.waypoints);
+            out.risk_map_files = risk_map_files(geo, &map, Some(&drawn))?;
+        }
+        out.mission = Some(mission);
+        out.waypoints = Some(report);
+    }
+    if req.files.mission {
+        let text = path_json(req, &out, &map)
+            .to_json()
+            .map_err(|source| PipelineError::Json {
+                what: "path.json",
+                source,
+            })?;
+        out.path_json = Some(NamedFile::new("path.json", text));
+    }
+    Ok(out)
+}
+
+fn path_json(req: &PlanRequest, out: &PlanOutput, map: &RiskMap) -> PathJson {
+    let r = &out.result;
+    PathJson {
+        riskroute_version: env!("CARGO_PKG_VERSION").to_string(),
+        name: out.name.clone(),
+        planner: req.planner.name().to_string(),
+        objective: Choice::name(req.objective).to_string(),
+        tie: tie_label(req.tie).to_string(),
+        distance_weight_per_m: req.distance_weight_per_m,
+        start: indices(out.start),
+        goal: indices(out.goal),
+        path: r.path.iter().map(|&v| indices(v)).collect(),
+        cost: r.cost,
+        optimal: r.optimal,
+        expanded: r.expanded,
+        plan_seconds: out.plan_seconds,
+        metrics: out.metrics.clone(),
+        waypoints: out
+            .waypoints
+            .as_ref()
+            .map(|w| w.waypoints.iter().map(|&v| indices(v)).collect()),
+        flown_risk_index: out.waypoints.as_ref().map(|w| w.flown_risk),
+        weights: map.weights,
+    }
+}
+
+/// A planner error, with the blocked endpoint's place on Earth when the map has one.
+fn plan_error(ctx: &MapContext, error: PlanError) -> PipelineError {
+    let blocked = match &error {
+        PlanError::StartBlocked { voxel, .. } => Some((Endpoint::Start, *voxel)),
+        PlanError::GoalBlocked { voxel, .. } => Some((Endpoint::Goal, *voxel)),
+        _ => None,
+    };
+    let location = match (blocked, ctx.geography()) {
+        (Some((which, voxel)), Some(geo)) => Some(EndpointLocation {
+            which,
+            voxel,
+            position: geo.airspace.voxel_position(voxel),
+        }),
+        _ => None,
+    };
+    PipelineError::Plan { error, location }
+}

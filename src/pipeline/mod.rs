@@ -1,0 +1,34 @@
+//! The plan pipeline as library calls: a scenario (or a saved map, or a raw cost grid) and a
+//! route in, a checked mission, its metrics and its output files out.
+//!
+//! ```text
+//! Geography::new(scenario, source, city) ──prepare──▶ MapContext   (once per map: the risk map)
+//! MapContext + PlanRequest ──plan──▶ PlanOutput                   (once per flight)
+//!     route ─▶ planner::kind ─▶ metrics ─▶ mission::build + check ─▶ files (named byte buffers)
+//! ```
+//!
+//! [`MapContext`] is immutable and `Sync`: a batch builds it once and plans many flights on it,
+//! on many threads. [`plan`] writes nothing to disk; the caller writes the buffers
+//! ([`PlanOutput::files`]; the risk-map files separately, [`MapContext::risk_map_files`], so a
+//! batch writes the map once). Every failure is a [`PipelineError`] whose [`PipelineError::kind`]
+//! says whether it was bad input, no plan or a safety refusal.
+//!
+//! A raw cost grid ([`load_cost_grid`], [`MapContext::from_cost_grid`]) goes through the same
+//! [`plan`]; with no place on Earth it gets no mission and writes `path.json` only.
+
+mod context;
+mod cost_grid;
+mod error;
+mod files;
+mod flight;
+mod request;
+
+pub use context::{prepare, Geography, MapContext, Route};
+pub use cost_grid::{load_cost_grid, CostGridError, SidecarText};
+pub use error::{EndpointLocation, ErrorKind, PipelineError};
+pub use files::{local_polyline, risk_map_files, side_profile, NamedFile, SideProfile};
+pub use flight::{plan, PlanOutput};
+pub use request::{
+    tie_label, Choice, FileSet, MissionRequest, ObjectiveKind, Place, PlanRequest, SimplifyKind,
+    DEFAULT_SEED,
+};

@@ -1,0 +1,345 @@
+//! What one flight asks of the pipeline ([`PlanRequest`]), with its defaults, and the named
+//! choices the command line offers ([`Choice`]).
+
+use super::PipelineError;
+use crate::mission::build::{End, MissionOptions};
+use crate::mission::AltFrame;
+use crate::planner::{Objective, PlannerKind, Tie};
+use crate::risk::RiskCategory;
+use crate::waypoints::Simplify;
+
+/// Seed of the stochastic planners when none is given.
+pub const DEFAULT_SEED: u64 = 1;
+
+/// A choice among named values (a planner, an objective, …): the names and one-line help the
+/// command line lists, from the one place that defines the value.
+pub trait Choice: Copy + Sized + 'static {
+    /// Every value, in the order they are listed.
+    const ALL: &'static [Self];
+    /// The name on the command line and in files.
+    fn name(self) -> &'static str;
+    /// One line of help.
+    fn help(self) -> &'static str;
+}
+
+impl Choice for PlannerKind {
+    const ALL: &'static [Self] = &PlannerKind::ALL;
+    fn name(self) -> &'static str {
+        PlannerKind::name(self)
+    }
+    fn help(self) -> &'static str {
+        PlannerKind::help(self)
+    }
+}
+
+/// What the path minimises (SPEC §4); the cruise speed of `Exposure` comes from the map's UAV.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ObjectiveKind {
+    /// Σ C_total over the voxels entered (default).
+    #[default]
+    Vertex,
+    /// Risk × time.
+    Exposure,
+    /// Shortest path, risk breaks ties.
+    Distance,
+}
+
+impl ObjectiveKind {
+    /// Capitalised name for the summary line ("Vertex objective").
+    pub fn label(self) -> &'static str {
+        match self {
+            ObjectiveKind::Vertex => "Vertex",
+            ObjectiveKind::Exposure => "Exposure",
+            ObjectiveKind::Distance => "Distance",
+        }
+    }
+
+    /// The planner's objective at `cruise_speed_mps` with tie rule `tie`.
+    pub fn objective(self, cruise_speed_mps: f64, tie: Tie) -> Objective {
+        match self {
+            ObjectiveKind::Vertex => Objective::Vertex,
+            ObjectiveKind::Exposure => Objective::Exposure { cruise_speed_mps },
+            ObjectiveKind::Distance => Objective::Distance { tie },
+        }
+    }
+}
+
+impl Choice for ObjectiveKind {
+    const ALL: &'static [Self] = &[
+        ObjectiveKind::Vertex,
+        ObjectiveKind::Exposure,
+        ObjectiveKind::Distance,
+    ];
+    fn name(self) -> &'static str {
+        match self {
+            ObjectiveKind::Vertex => "vertex",
+            ObjectiveKind::Exposure => "exposure",
+            ObjectiveKind::Distance => "distance",
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            ObjectiveKind::Vertex => "Σ C_total over the voxels entered (paper Eq. 20/24)",
+            ObjectiveKind::Exposure => "Σ ½(C(u)+C(v)) · edge length / cruise speed: risk × time",
+            ObjectiveKind::Distance => "Shortest obstacle-free path; risk only breaks ties (--tie)",
+        }
+    }
+}
+
+impl Choice for Tie {
+    const ALL: &'static [Self] = &[Tie::LeastRisk, Tie::MostRisk];
+    fn name(self) -> &'static str {
+        match self {
+            Tie::LeastRisk => "least-risk",
+            Tie::MostRisk => "most-risk",
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            Tie::LeastRisk => "Least risky of the shortest paths",
+            Tie::MostRisk => "Most risky of the shortest paths",
+        }
+    }
+}
+
+/// The name of a tie rule in `path.json` (`LeastRisk`, `MostRisk`).
+pub fn tie_label(t: Tie) -> &'static str {
+    match t {
+        Tie::LeastRisk => "LeastRisk",
+        Tie::MostRisk => "MostRisk",
+    }
+}
+
+/// Waypoint simplification, by name; the line-of-sight tolerance is
+/// [`MissionRequest::risk_tolerance`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SimplifyKind {
+    /// Every voxel centroid.
+    None,
+    /// Drop collinear centroids.
+    Collinear,
+    /// Straight segments through free, low-risk voxels.
+    LineOfSight,
+}
+
+impl SimplifyKind {
+    /// The kind of a [`Simplify`].
+    pub fn of(s: Simplify) -> SimplifyKind {
+        match s {
+            Simplify::None => SimplifyKind::None,
+            Simplify::Collinear => SimplifyKind::Collinear,
+            Simplify::LineOfSight { .. } => SimplifyKind::LineOfSight,
+        }
+    }
+}
+
+impl Choice for SimplifyKind {
+    const ALL: &'static [Self] = &[
+        SimplifyKind::None,
+        SimplifyKind::Collinear,
+        SimplifyKind::LineOfSight,
+    ];
+    fn name(self) -> &'static str {
+        match self {
+            SimplifyKind::None => "none",
+            SimplifyKind::Collinear => "collinear",
+            SimplifyKind::LineOfSight => "line-of-sight",
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            SimplifyKind::None => "Every voxel centroid is a waypoint",
+            SimplifyKind::Collinear => "Drop centroids where the direction does not change",
+            SimplifyKind::LineOfSight => {
+                "Straight segments through free, low-risk voxels only (exact 3D traversal)"
+            }
+        }
+    }
+}
+
+impl Choice for AltFrame {
+    const ALL: &'static [Self] = &[AltFrame::Relative, AltFrame::Terrain, AltFrame::Amsl];
+    fn name(self) -> &'static str {
+        AltFrame::name(self)
+    }
+    fn help(self) -> &'static str {
+        match self {
+            AltFrame::Relative => "Above home (MAV_FRAME_GLOBAL_RELATIVE_ALT)",
+            AltFrame::Terrain => "Above the terrain below (MAV_FRAME_GLOBAL_TERRAIN_ALT)",
+            AltFrame::Amsl => "Above mean sea level (MAV_FRAME_GLOBAL)",
+        }
+    }
+}
+
+impl Choice for End {
+    const ALL: &'static [Self] = &[End::Land, End::Rtl];
+    fn name(self) -> &'static str {
+        match self {
+            End::Land => "land",
+            End::Rtl => "rtl",
+        }
+    }
+    fn help(self) -> &'static str {
+        match self {
+            End::Land => "NAV_LAND at the destination",
+            End::Rtl => "NAV_RETURN_TO_LAUNCH",
+        }
+    }
+}
+
+/// A place a route starts or ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Place {
+    /// Voxel indices (east, north, up), checked against the grid.
+    Voxel {
+        /// East index.
+        i: i64,
+        /// North index.
+        j: i64,
+        /// Layer.
+        k: i64,
+    },
+}
+
+/// How the mission is built from the path (scenario input only). `Default` is
+/// [`MissionOptions::default`]'s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissionRequest {
+    /// Waypoint simplification.
+    pub simplify: SimplifyKind,
+    /// For line-of-sight: the highest C_total a shortcut may touch (None: the highest voxel
+    /// risk on the planned path).
+    pub risk_tolerance: Option<f64>,
+    /// Altitude frame.
+    pub frame: AltFrame,
+    /// NAV_WAYPOINT acceptance radius, metres (> 0).
+    pub acceptance_radius_m: f64,
+    /// How the mission ends.
+    pub end: End,
+    /// Add a DO_CHANGE_SPEED to the UAV's cruise speed after takeoff.
+    pub change_speed: bool,
+}
+
+impl Default for MissionRequest {
+    fn default() -> Self {
+        let m = MissionOptions::default();
+        MissionRequest {
+            simplify: SimplifyKind::of(m.simplify),
+            risk_tolerance: match m.simplify {
+                Simplify::LineOfSight { risk_tolerance } => Some(risk_tolerance),
+                _ => None,
+            },
+            frame: m.frame,
+            acceptance_radius_m: m.acceptance_radius_m,
+            end: m.end,
+            change_speed: m.change_speed.is_some(),
+        }
+    }
+}
+
+impl MissionRequest {
+    /// The mission builder's options for a UAV at `cruise_speed_mps`; `path_max_risk` is the
+    /// line-of-sight tolerance when none was asked for. Options this request does not name keep
+    /// [`MissionOptions::default`].
+    pub fn options(&self, cruise_speed_mps: f64, path_max_risk: f64) -> MissionOptions {
+        MissionOptions {
+            frame: self.frame,
+            acceptance_radius_m: self.acceptance_radius_m,
+            end: self.end,
+            change_speed: self.change_speed.then_some(cruise_speed_mps),
+            simplify: match self.simplify {
+                SimplifyKind::None => Simplify::None,
+                SimplifyKind::Collinear => Simplify::Collinear,
+                SimplifyKind::LineOfSight => Simplify::LineOfSight {
+                    risk_tolerance: self.risk_tolerance.unwrap_or(path_max_risk),
+                },
+            },
+            cruise_speed_mps,
+            ..MissionOptions::default()
+        }
+    }
+}
+
+/// Which files [`super::plan`] renders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FileSet {
+    /// The mission files (`.plan`, `.waypoints`, `.geojson`), the pictures and `path.json`.
+    pub mission: bool,
+    /// The risk-map files with the flown path drawn on the pictures (a batch writes the map once
+    /// instead, [`super::MapContext::risk_map_files`]).
+    pub risk_map: bool,
+}
+
+impl FileSet {
+    /// No files: plan, build and check the mission only.
+    pub const NONE: FileSet = FileSet {
+        mission: false,
+        risk_map: false,
+    };
+    /// Everything `plan --out` writes.
+    pub const ALL: FileSet = FileSet {
+        mission: true,
+        risk_map: true,
+    };
+}
+
+/// One flight. `Default` plans the map's default route with the default planner and mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanRequest {
+    /// Start (None: the map's default route start).
+    pub from: Option<Place>,
+    /// Goal (None: the map's default route goal).
+    pub to: Option<Place>,
+    /// Planner.
+    pub planner: PlannerKind,
+    /// Seed of the stochastic planners.
+    pub seed: u64,
+    /// What the path minimises.
+    pub objective: ObjectiveKind,
+    /// Tie rule of the distance objective.
+    pub tie: Tie,
+    /// λ: cost added per metre flown (≥ 0), for vertex and exposure.
+    pub distance_weight_per_m: f64,
+    /// Plan on these risk categories only, their weights renormalised (None: all).
+    pub risks: Option<Vec<RiskCategory>>,
+    /// How the mission is built.
+    pub mission: MissionRequest,
+    /// Base name of the mission files (None: the map's name).
+    pub name: Option<String>,
+    /// Which files to render.
+    pub files: FileSet,
+}
+
+impl Default for PlanRequest {
+    fn default() -> Self {
+        PlanRequest {
+            from: None,
+            to: None,
+            planner: PlannerKind::default(),
+            seed: DEFAULT_SEED,
+            objective: ObjectiveKind::default(),
+            tie: Tie::default(),
+            distance_weight_per_m: 0.0,
+            risks: None,
+            mission: MissionRequest::default(),
+            name: None,
+            files: FileSet::NONE,
+        }
+    }
+}
+
+impl PlanRequest {
+    /// Check the values that do not depend on the map (so a caller can refuse a request before
+    /// loading anything). [`super::plan`] checks them again.
+    pub fn check(&self) -> Result<(), PipelineError> {
+        let dw = self.distance_weight_per_m;
+        if !(dw.is_finite() && dw >= 0.0) {
+            return Err(PipelineError::DistanceWeight(dw));
+        }
+        let r = self.mission.acceptance_radius_m;
+        if !(r.is_finite() && r > 0.0) {
+            return Err(PipelineError::AcceptanceRadius(r));
+        }
+        Ok(())
+    }
+}
