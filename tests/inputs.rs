@@ -11,42 +11,8 @@ fn fixture(name: &str) -> String {
         .to_string()
 }
 
-const ZONES: &str = r#"{"type": "FeatureCollection", "features": [
- {"type": "Feature", "properties": {"riskroute:no_fly": true, "name": "airbase"},
-  "geometry": {"type": "Polygon", "coordinates": [[[103.82, 1.29], [103.83, 1.29], [103.83, 1.30], [103.82, 1.30], [103.82, 1.29]]]}},
- {"type": "Feature", "properties": {"population_density": 20000, "traffic_density": 5000, "sheltering": 0.7, "name": "core"},
-  "geometry": {"type": "Polygon", "coordinates": [[[103.80, 1.27], [103.83, 1.27], [103.83, 1.30], [103.80, 1.30], [103.80, 1.27]]]}},
- {"type": "Feature", "properties": {"amenity": "school"}, "geometry": {"type": "Point", "coordinates": [103.81, 1.28]}}
-]}"#;
-
 fn scenario(d: &Dir, extra_files: &str) -> std::path::PathBuf {
-    d.write("zones.geojson", ZONES);
-    let text = format!(
-        r#"name = "files-city"
-[grid]
-origin = {{ lat = 1.27, lon = 103.80, alt_m = 5.0 }}
-x_m = 6000.0
-y_m = 6000.0
-l_xy_m = 100.0
-l_z_m = 30.0
-ceiling_m = 120.0
-[route]
-from = {{ voxel = [0, 0, 0] }}
-to = {{ lat = 1.32, lon = 103.85, layer = 2 }}
-[city]
-source = "files"
-[city.defaults]
-population_density = 8000.0
-traffic_density = 7000.0
-sheltering = 0.5
-[city.files]
-osm_pbf = "{pbf}"
-geojson = ["zones.geojson"]
-{extra_files}
-"#,
-        pbf = fixture("small.osm.pbf")
-    );
-    d.write("city.toml", &text)
+    files_city_scenario(d, extra_files)
 }
 
 #[test]

@@ -189,7 +189,7 @@ fn recompute_from_sidecar(out: &std::path::Path) {
 #[test]
 fn risk_json_and_city_geojson_recompute_the_map() {
     let d = Dir::new("rm-recompute");
-    let sc = files_city_scenario(&d);
+    let sc = files_city_scenario(&d, "default_building_height_m = 12.5");
     let out = d.join("files");
     ok(&[
         "risk-map",

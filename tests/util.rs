@@ -90,19 +90,19 @@ pub fn fixture(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// A file-based city scenario in `d`: the OSM fixture `small.osm.pbf` plus a GeoJSON with a
-/// district, an amenity and a full-height no-fly zone, 6 km × 6 km at 100 m × 30 m cells.
-pub fn files_city_scenario(d: &Dir) -> PathBuf {
-    d.write(
-        "zones.geojson",
-        r#"{"type": "FeatureCollection", "features": [
+/// The GeoJSON of [`files_city_scenario`]: a full-height no-fly zone, a district and a school.
+pub const ZONES: &str = r#"{"type": "FeatureCollection", "features": [
  {"type": "Feature", "properties": {"riskroute:no_fly": true, "name": "airbase"},
   "geometry": {"type": "Polygon", "coordinates": [[[103.82, 1.29], [103.83, 1.29], [103.83, 1.30], [103.82, 1.30], [103.82, 1.29]]]}},
  {"type": "Feature", "properties": {"population_density": 20000, "traffic_density": 5000, "sheltering": 0.7, "name": "core"},
   "geometry": {"type": "Polygon", "coordinates": [[[103.80, 1.27], [103.83, 1.27], [103.83, 1.30], [103.80, 1.30], [103.80, 1.27]]]}},
  {"type": "Feature", "properties": {"amenity": "school"}, "geometry": {"type": "Point", "coordinates": [103.81, 1.28]}}
-]}"#,
-    );
+]}"#;
+
+/// A file-based city scenario in `d` (`city.toml`): the OSM fixture `small.osm.pbf` plus
+/// [`ZONES`], 6 km × 6 km at 100 m × 30 m cells; `extra_files` is added to `[city.files]`.
+pub fn files_city_scenario(d: &Dir, extra_files: &str) -> PathBuf {
+    d.write("zones.geojson", ZONES);
     let text = format!(
         r#"name = "files-city"
 [grid]
@@ -124,7 +124,7 @@ sheltering = 0.5
 [city.files]
 osm_pbf = "{pbf}"
 geojson = ["zones.geojson"]
-default_building_height_m = 12.5
+{extra_files}
 "#,
         pbf = fixture("small.osm.pbf").display()
     );

@@ -29,7 +29,7 @@ pub enum CostGridError {
         file: String,
         /// Why.
         #[source]
-        source: NpyError,
+        source: Box<NpyError>,
     },
     /// The sidecar is not valid.
     #[error("{file}")]
@@ -60,11 +60,10 @@ pub fn load_cost_grid<R: Read>(
     sidecar: Option<SidecarText<'_>>,
     budget_mib: u64,
 ) -> Result<RiskMap, CostGridError> {
-    let (shape, values) =
-        read_cost_grid(data, budget_mib).map_err(|source| CostGridError::Npy {
-            file: name.to_string(),
-            source,
-        })?;
+    let (shape, values) = read_cost_grid(data, budget_mib).map_err(|e| CostGridError::Npy {
+        file: name.to_string(),
+        source: Box::new(e),
+    })?;
     let side = |source| CostGridError::Sidecar {
         file: sidecar.map(|s| s.name).unwrap_or_default().to_string(),
         source,

@@ -90,7 +90,7 @@ pub enum PipelineError {
         /// The planner's error.
         error: PlanError,
         /// The blocked endpoint on Earth, when the map has a place on Earth.
-        location: Option<EndpointLocation>,
+        location: Option<Box<EndpointLocation>>,
     },
     /// The mission builder refused the path.
     #[error("{}", mission_message(.0))]
@@ -133,8 +133,8 @@ fn list(c: &[RiskCategory]) -> String {
     c.iter().map(|c| c.name()).collect::<Vec<_>>().join(",")
 }
 
-fn located(l: &Option<EndpointLocation>) -> String {
-    l.map(|l| format!(" ({l})")).unwrap_or_default()
+fn located(l: &Option<Box<EndpointLocation>>) -> String {
+    l.as_ref().map(|l| format!(" ({l})")).unwrap_or_default()
 }
 
 /// Violations are one per line in the library; "; " between them on one line.

@@ -216,11 +216,11 @@ fn plan_error(ctx: &MapContext, error: PlanError) -> PipelineError {
         _ => None,
     };
     let location = match (blocked, ctx.geography()) {
-        (Some((which, voxel)), Some(geo)) => Some(EndpointLocation {
+        (Some((which, voxel)), Some(geo)) => Some(Box::new(EndpointLocation {
             which,
             voxel,
             position: geo.airspace.voxel_position(voxel),
-        }),
+        })),
         _ => None,
     };
     PipelineError::Plan { error, location }

@@ -241,6 +241,8 @@ impl MissionRequest {
     /// The mission builder's options for a UAV at `cruise_speed_mps`; `path_max_risk` is the
     /// line-of-sight tolerance when none was asked for. Options this request does not name keep
     /// [`MissionOptions::default`].
+    // `..default()` is there for the options a later field adds: they keep their default.
+    #[allow(clippy::needless_update)]
     pub fn options(&self, cruise_speed_mps: f64, path_max_risk: f64) -> MissionOptions {
         MissionOptions {
             frame: self.frame,
