@@ -2,7 +2,6 @@
 
 use super::{io, ClassExt, ExitClass};
 use anyhow::Result;
-use riskroute::city::synthetic;
 use riskroute::geo::GeoFrame;
 use riskroute::scenario::{CitySource, Scenario, DEFAULT_SCENARIO, DEFAULT_SCENARIO_NAME};
 use std::path::{Path, PathBuf};
@@ -28,13 +27,12 @@ pub fn load(path: Option<&Path>, memory_budget_mib: Option<u64>) -> Result<Loade
     };
     let scenario =
         Scenario::parse_with_budget(&text, &name, memory_budget_mib).class(ExitClass::BadInput)?;
-    let frame = GeoFrame::new(scenario.origin);
-    let (start, goal) = scenario.route();
     let city = match &scenario.city {
-        CitySource::Synthetic(p) => {
-            synthetic::generate(&scenario.grid, p, &[(start.i, start.j), (goal.i, goal.j)])
+        CitySource::Synthetic(_) => {
+            return Ok(Loaded::synthetic(scenario, name).expect("a synthetic scenario"))
         }
         CitySource::Files(files) => {
+            let frame = GeoFrame::new(scenario.origin);
             super::city_files::load_city_files(files, &base, &frame, &scenario)
                 .class(ExitClass::BadInput)?
         }

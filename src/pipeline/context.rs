@@ -48,6 +48,21 @@ impl Geography {
         }
     }
 
+    /// The geography of a synthetic scenario: its seeded city, kept clear at the route's two
+    /// columns. None for file input (the caller reads the files and calls [`Geography::new`]).
+    pub fn synthetic(scenario: Scenario, source_name: String) -> Option<Geography> {
+        let CitySource::Synthetic(p) = &scenario.city else {
+            return None;
+        };
+        let (start, goal) = scenario.route();
+        let city = crate::city::synthetic::generate(
+            &scenario.grid,
+            p,
+            &[(start.i, start.j), (goal.i, goal.j)],
+        );
+        Some(Geography::new(scenario, source_name, city))
+    }
+
     /// Tallest building per column (index `j * nx + i`), metres; 0 where there is none.
     pub fn building_heights_m(&self) -> &[f64] {
         self.building_heights_m.get_or_init(|| {
@@ -218,7 +233,7 @@ pub(super) fn reweight(map: &RiskMap, weights: Weights) -> RiskMap {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn assert_sync<T: Sync + Send>() {}
@@ -228,11 +243,14 @@ mod tests {
         assert_sync::<MapContext>();
     }
 
+    /// The embedded paper scenario's geography.
+    pub(crate) fn paper() -> Geography {
+        Geography::synthetic(Scenario::default_paper(), "paper".into()).unwrap()
+    }
+
     #[test]
     fn a_map_off_the_scenario_grid_is_refused() {
-        let s = Scenario::default_paper();
-        let city = crate::city::synthetic::generate(&s.grid, &Default::default(), &[]);
-        let geo = Geography::new(s, "t".into(), city);
+        let geo = paper();
         let mut g = geo.scenario.grid;
         g.nx -= 1;
         let map = RiskMap::from_raw_costs(g, vec![1.0; g.len()]);
@@ -242,17 +260,7 @@ mod tests {
 
     #[test]
     fn reweighting_equals_building_with_the_weights() {
-        let s = Scenario::default_paper();
-        let (a, b) = s.route();
-        let city = crate::city::synthetic::generate(
-            &s.grid,
-            match &s.city {
-                CitySource::Synthetic(p) => p,
-                CitySource::Files(_) => unreachable!(),
-            },
-            &[(a.i, a.j), (b.i, b.j)],
-        );
-        let geo = Geography::new(s, "t".into(), city);
+        let geo = paper();
         let w = Weights {
             fatality: 0.0,
             property: 0.5,

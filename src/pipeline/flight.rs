@@ -225,3 +225,188 @@ fn plan_error(ctx: &MapContext, error: PlanError) -> PipelineError {
     };
     PipelineError::Plan { error, location }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pipeline::context::tests::paper;
+    use crate::pipeline::{prepare, ErrorKind, FileSet, ObjectiveKind};
+    use crate::planner::PlannerKind;
+
+    /// What two runs of one request share (everything but the planner's wall-clock time).
+    fn same(a: &PlanOutput, b: &PlanOutput) -> bool {
+        a.result == b.result
+            && a.metrics == b.metrics
+            && a.waypoints == b.waypoints
+            && a.mission
+                .as_ref()
+                .zip(b.mission.as_ref())
+                .is_none_or(|(x, y)| x.same_as(y))
+            && a.mission_files == b.mission_files
+            && a.risk_map_files == b.risk_map_files
+    }
+
+    #[test]
+    fn plan_renders_every_file_in_order() {
+        let ctx = prepare(paper());
+        let req = PlanRequest {
+            files: FileSet::ALL,
+            ..PlanRequest::default()
+        };
+        let out = plan(&ctx, &req).unwrap();
+        let names: Vec<&str> = out.files().map(|f| f.name.as_str()).collect();
+        assert_eq!(names.len(), 20, "{names:?}");
+        assert_eq!(
+            names[..5],
+            [
+                "paper-6km.plan",
+                "paper-6km.waypoints",
+                "paper-6km.geojson",
+                "path_top.png",
+                "path_profile.png"
+            ]
+        );
+        assert_eq!(names[5], "risk.npy");
+        assert_eq!(names.last(), Some(&"path.json"));
+        let pj = PathJson::from_json(
+            std::str::from_utf8(&out.path_json.as_ref().unwrap().bytes).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(pj.path.len(), out.result.path.len());
+        assert_eq!(pj.metrics, out.metrics);
+        assert_eq!(
+            pj.waypoints.unwrap().len(),
+            out.waypoints.unwrap().waypoints.len()
+        );
+        // Without files: the same mission, nothing rendered.
+        let bare = plan(&ctx, &PlanRequest::default()).unwrap();
+        assert!(bare.files().next().is_none());
+        assert!(bare.mission.unwrap().same_as(out.mission.as_ref().unwrap()));
+    }
+
+    /// One context, many flights on many threads: each flight's output is what it is alone.
+    #[test]
+    fn flights_on_one_context_in_parallel_equal_flights_alone() {
+        let ctx = prepare(paper());
+        let requests: Vec<PlanRequest> = [
+            (None, PlannerKind::Dijkstra, ObjectiveKind::Vertex),
+            (
+                Some([5, 50, 1]),
+                PlannerKind::Astar,
+                ObjectiveKind::Exposure,
+            ),
+            (
+                Some([30, 2, 0]),
+                PlannerKind::Dijkstra,
+                ObjectiveKind::Distance,
+            ),
+            (Some([58, 10, 3]), PlannerKind::EdaRa, ObjectiveKind::Vertex),
+        ]
+        .into_iter()
+        .map(|(to, planner, objective)| PlanRequest {
+            to: to.map(|[i, j, k]| Place::Voxel { i, j, k }),
+            planner,
+            objective,
+            files: FileSet {
+                mission: true,
+                risk_map: false,
+            },
+            ..PlanRequest::default()
+        })
+        .collect();
+        let alone: Vec<PlanOutput> = requests.iter().map(|r| plan(&ctx, r).unwrap()).collect();
+        let together: Vec<PlanOutput> = std::thread::scope(|s| {
+            let handles: Vec<_> = requests
+                .iter()
+                .map(|r| s.spawn(|| plan(&ctx, r).unwrap()))
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        for (n, (a, b)) in alone.iter().zip(&together).enumerate() {
+            assert!(same(a, b), "flight {n} differs when planned in parallel");
+        }
+        assert!(alone[0].result.path != alone[1].result.path);
+    }
+
+    #[test]
+    fn refusals_have_their_kind() {
+        let ctx = prepare(paper());
+        let kind = |req: PlanRequest| plan(&ctx, &req).unwrap_err().kind();
+        let outside = PlanRequest {
+            to: Some(Place::Voxel { i: 60, j: 0, k: 0 }),
+            ..PlanRequest::default()
+        };
+        let e = plan(&ctx, &outside).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "goal (60, 0, 0) is outside the grid (0..60, 0..60, 0..4)"
+        );
+        assert_eq!(e.kind(), ErrorKind::BadInput);
+        let bad_lambda = PlanRequest {
+            distance_weight_per_m: -1.0,
+            ..PlanRequest::default()
+        };
+        assert_eq!(kind(bad_lambda), ErrorKind::BadInput);
+        // A voxel inside a building of the synthetic city.
+        let blocked = (0..ctx.map().grid.len())
+            .find(|&i| ctx.map().obstacle[i])
+            .map(|i| ctx.map().grid.voxel(i))
+            .unwrap();
+        let req = PlanRequest {
+            from: Some(Place::Voxel {
+                i: blocked.i as i64,
+                j: blocked.j as i64,
+                k: blocked.k as i64,
+            }),
+            ..PlanRequest::default()
+        };
+        let e = plan(&ctx, &req).unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::NoPlan);
+        assert!(e.to_string().contains(" at lat "), "{e}");
+
+        // A raw grid: no categories to restrict, no place on Earth to name.
+        let raw = MapContext::from_cost_grid(
+            RiskMap::from_raw_costs(
+                GridSpec {
+                    nx: 3,
+                    ny: 2,
+                    nz: 1,
+                    l_xy_m: 1.0,
+                    l_z_m: 1.0,
+                },
+                vec![1.0, f64::INFINITY, 1.0, 1.0, 1.0, 1.0],
+            ),
+            "raw".into(),
+        );
+        let e = plan(
+            &raw,
+            &PlanRequest {
+                risks: Some(vec![crate::risk::RiskCategory::Noise]),
+                ..PlanRequest::default()
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(e, PipelineError::RisksOnRawGrid));
+        let e = plan(
+            &raw,
+            &PlanRequest {
+                from: Some(Place::Voxel { i: 1, j: 0, k: 0 }),
+                ..PlanRequest::default()
+            },
+        )
+        .unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::NoPlan);
+        assert!(!e.to_string().contains(" at lat "), "{e}");
+        let ok = plan(
+            &raw,
+            &PlanRequest {
+                files: FileSet::ALL,
+                ..PlanRequest::default()
+            },
+        )
+        .unwrap();
+        assert!(ok.mission.is_none());
+        let names: Vec<&str> = ok.files().map(|f| f.name.as_str()).collect();
+        assert_eq!(names, ["path.json"]);
+    }
+}
