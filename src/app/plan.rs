@@ -49,7 +49,8 @@ pub struct PlanArgs {
     pub scenario: Option<PathBuf>,
     /// Plan on a raw cost grid instead: a .npy of shape (nz, ny, nx), float64 or float32,
     /// +inf or NaN = obstacle; optional sidecar FILE.json with l_xy_m and l_z_m (metres,
-    /// default 1). Writes path.json only (no mission: a raw grid has no place on Earth).
+    /// default 1) and, if it states them, nx, ny, nz matching the array (a risk-map's risk.json
+    /// is one). Writes path.json only (no mission: a raw grid has no place on Earth).
     #[arg(long, value_name = "FILE.npy")]
     pub cost_grid: Option<PathBuf>,
     /// Planner.

@@ -5,6 +5,7 @@ use super::scenario_input;
 use super::{ClassExt, ExitClass};
 use anyhow::Result;
 use clap::Args;
+use riskroute::pipeline::layer_stats;
 use riskroute::risk::RiskMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -53,8 +54,6 @@ pub fn run(args: RiskMapArgs) -> Result<()> {
 
 /// Per layer: mean/max of each category and of the total (non-obstacle voxels), obstacle share.
 pub fn summary_table(map: &RiskMap) -> String {
-    let g = map.grid;
-    let nc = g.columns();
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -67,37 +66,21 @@ pub fn summary_table(map: &RiskMap) -> String {
         "total mean max",
         "obstacles"
     );
-    for k in 0..g.nz {
-        let r = k * nc..(k + 1) * nc;
-        let free: Vec<usize> = r.clone().filter(|&i| !map.obstacle[i]).collect();
-        let stat = |v: &[f64]| -> (f64, f64) {
-            if free.is_empty() {
-                return (0.0, 0.0);
-            }
-            let sum: f64 = free.iter().map(|&i| v[i]).sum();
-            (
-                sum / free.len() as f64,
-                free.iter().map(|&i| v[i]).fold(0.0, f64::max),
-            )
-        };
-        let (fm, fx) = stat(&map.fatality);
-        let (pm, px) = stat(&map.property);
-        let (nm, nx) = stat(&map.noise);
-        let (tm, tx) = stat(&map.total);
+    for l in layer_stats(map) {
         let _ = writeln!(
             s,
             "{:>5} {:>6.1} | {:>10.3e} {:>10.3e} | {:>10.3e} {:>10.3e} | {:>8.2} {:>8.2} | {:>6.3} {:>6.3} | {:>8.1}%",
-            k,
-            g.layer_altitude(k),
-            fm,
-            fx,
-            pm,
-            px,
-            nm,
-            nx,
-            tm,
-            tx,
-            100.0 * (nc - free.len()) as f64 / nc as f64
+            l.layer,
+            l.altitude_m,
+            l.fatality.mean,
+            l.fatality.max,
+            l.property.mean,
+            l.property.max,
+            l.noise.mean,
+            l.noise.max,
+            l.total.mean,
+            l.total.max,
+            l.obstacle_percent()
         );
     }
     s

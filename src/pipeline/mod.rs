@@ -22,6 +22,7 @@ mod error;
 mod files;
 mod flight;
 mod request;
+mod stats;
 
 pub use context::{prepare, Geography, MapContext, Route};
 pub use cost_grid::{load_cost_grid, CostGridError, SidecarText};
@@ -32,3 +33,4 @@ pub use request::{
     tie_label, Choice, FileSet, MissionRequest, ObjectiveKind, Place, PlanRequest, SimplifyKind,
     DEFAULT_SEED,
 };
+pub use stats::{layer_stats, LayerStats, MeanMax};
