@@ -248,12 +248,12 @@ pub fn run(args: PlanArgs) -> Result<()> {
     // Refuse bad flag values before anything is loaded.
     req.check().map_err(cli_error)?;
     let ctx = context(&args)?;
-    let outcome = pipeline::plan(&ctx, &req).map_err(cli_error)?;
+    let mut outcome = pipeline::plan(&ctx, &req).map_err(cli_error)?;
     let mut written = Vec::new();
     if let Some(dir) = &args.out {
         let mut out = OutputSet::new();
-        for f in outcome.files() {
-            out.add(f.name.clone(), f.bytes.clone());
+        for f in outcome.take_files() {
+            out.add(f.name, f.bytes);
         }
         // An output folder that cannot be written is a bad --out (exit 2), not a bug.
         out.commit(dir).class(ExitClass::BadInput)?;

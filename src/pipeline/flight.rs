@@ -53,6 +53,15 @@ impl PlanOutput {
             .chain(&self.risk_map_files)
             .chain(&self.path_json)
     }
+
+    /// Move every file out (in the order of [`PlanOutput::files`]), leaving the rest: a caller
+    /// that writes them need not hold two copies of a large map.
+    pub fn take_files(&mut self) -> Vec<NamedFile> {
+        let mut all = std::mem::take(&mut self.mission_files);
+        all.append(&mut self.risk_map_files);
+        all.extend(self.path_json.take());
+        all
+    }
 }
 
 fn resolve(
@@ -256,6 +265,10 @@ mod tests {
         let out = plan(&ctx, &req).unwrap();
         let names: Vec<&str> = out.files().map(|f| f.name.as_str()).collect();
         assert_eq!(names.len(), 20, "{names:?}");
+        let mut taken = out.clone();
+        let moved: Vec<String> = taken.take_files().into_iter().map(|f| f.name).collect();
+        assert_eq!(moved, names);
+        assert!(taken.files().next().is_none());
         assert_eq!(
             names[..5],
             [
