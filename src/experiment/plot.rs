@@ -1,10 +1,10 @@
 //! Simple line plots for the experiments (the paper's Figs. 13 and 14, and the scaling plot),
-//! drawn with plotters' bitmap backend and encoded to PNG in memory.
-//!
-//! The font is `render`'s embedded DejaVu Sans (`assets/DejaVuSans.ttf`), so no system font is
-//! ever needed.
+//! drawn with plotters' bitmap backend and encoded to PNG in memory by `render::canvas`, which
+//! also gives them the embedded font (`assets/DejaVuSans.ttf`) and the grid and key styling of
+//! the side profile.
 
-use crate::render::{ensure_font, pe, RenderError, FONT};
+use crate::render::canvas::{draw_png, draw_series_key, line_chart_mesh, FONT};
+use crate::render::RenderError;
 use plotters::prelude::*;
 
 /// Series colours, by index.
@@ -37,10 +37,9 @@ pub fn line_plot(
     x_scale: Scale,
     y_scale: Scale,
 ) -> Result<Vec<u8>, RenderError> {
-    ensure_font();
     let pts = || series.iter().flat_map(|(_, p)| p.iter());
     if pts().any(|(x, y)| !x.is_finite() || !y.is_finite()) {
-        return Err(RenderError::BadInput("plot has a non-finite value".into()));
+        return Err(RenderError::NonFinite("the plot"));
     }
     let bounds = |f: &dyn Fn(&(f64, f64)) -> f64, s: Scale| -> Result<(f64, f64), RenderError> {
         let (mut lo, mut hi) = pts()
@@ -58,7 +57,7 @@ pub fn line_plot(
             }
             Scale::Log => {
                 if lo <= 0.0 {
-                    return Err(RenderError::BadInput("log axis needs values > 0".into()));
+                    return Err(RenderError::LogAxisNotPositive);
                 }
                 Ok((lo / 1.3, hi * 1.3))
             }
@@ -67,11 +66,8 @@ pub fn line_plot(
     let (x0, x1) = bounds(&|p| p.0, x_scale)?;
     let (y0, y1) = bounds(&|p| p.1, y_scale)?;
     let (w, h) = (1000u32, 520u32);
-    let mut buf = vec![255u8; (w * h * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-        root.fill(&WHITE).map_err(pe)?;
-        let mut b = ChartBuilder::on(&root);
+    draw_png(w, h, |root| {
+        let mut b = ChartBuilder::on(root);
         b.caption(title, (FONT, 20))
             .margin(15)
             .x_label_area_size(50)
@@ -79,75 +75,34 @@ pub fn line_plot(
         macro_rules! draw {
             ($chart:expr) => {{
                 let mut chart = $chart;
-                chart
-                    .configure_mesh()
-                    .light_line_style(RGBColor(235, 235, 235))
-                    .bold_line_style(RGBColor(210, 210, 210))
-                    .x_desc(x_label)
-                    .y_desc(y_label)
-                    .label_style((FONT, 14))
-                    .axis_desc_style((FONT, 15))
-                    .draw()
-                    .map_err(pe)?;
+                line_chart_mesh(&mut chart.configure_mesh(), x_label, y_label).draw()?;
                 for (n, (label, p)) in series.iter().enumerate() {
                     let c = COLOURS[n % COLOURS.len()];
                     chart
-                        .draw_series(LineSeries::new(p.iter().copied(), c.stroke_width(2)))
-                        .map_err(pe)?
+                        .draw_series(LineSeries::new(p.iter().copied(), c.stroke_width(2)))?
                         .label(label.as_str())
                         .legend(move |(x, y)| {
                             PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
                         });
-                    chart
-                        .draw_series(p.iter().map(|&q| Circle::new(q, 3, c.filled())))
-                        .map_err(pe)?;
+                    chart.draw_series(p.iter().map(|&q| Circle::new(q, 3, c.filled())))?;
                 }
-                chart
-                    .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
-                    .background_style(WHITE.mix(0.9))
-                    .border_style(BLACK)
-                    .label_font((FONT, 14))
-                    .draw()
-                    .map_err(pe)?;
+                draw_series_key(&mut chart)?;
             }};
         }
         match (x_scale, y_scale) {
-            (Scale::Linear, Scale::Linear) => {
-                draw!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(pe)?)
-            }
+            (Scale::Linear, Scale::Linear) => draw!(b.build_cartesian_2d(x0..x1, y0..y1)?),
             (Scale::Log, Scale::Linear) => {
-                draw!(b
-                    .build_cartesian_2d((x0..x1).log_scale(), y0..y1)
-                    .map_err(pe)?)
+                draw!(b.build_cartesian_2d((x0..x1).log_scale(), y0..y1)?)
             }
             (Scale::Linear, Scale::Log) => {
-                draw!(b
-                    .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
-                    .map_err(pe)?)
+                draw!(b.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?)
             }
-            (Scale::Log, Scale::Log) => draw!(b
-                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-                .map_err(pe)?),
+            (Scale::Log, Scale::Log) => {
+                draw!(b.build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?)
+            }
         }
-        root.present().map_err(pe)?;
-    }
-    to_png(&buf, w, h)
-}
-
-fn to_png(buf: &[u8], w: u32, h: u32) -> Result<Vec<u8>, RenderError> {
-    let mut out = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut out, w, h);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut wr = enc
-            .write_header()
-            .map_err(|e| RenderError::Png(e.to_string()))?;
-        wr.write_image_data(buf)
-            .map_err(|e| RenderError::Png(e.to_string()))?;
-    }
-    Ok(out)
+        Ok(())
+    })
 }
 
 #[cfg(test)]
