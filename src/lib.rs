@@ -17,6 +17,7 @@ pub mod mission;
 pub mod npy;
 pub mod planner;
 pub mod render;
+pub mod report;
 pub mod risk;
 pub mod scenario;
 pub mod waypoints;
