@@ -25,6 +25,9 @@ pub enum Command {
     /// Plan the minimum-risk path; with --out, write the mission (.plan, .waypoints, GeoJSON),
     /// path.json, pictures and the risk map.
     Plan(app::plan::PlanArgs),
+    /// Rebuild a plan folder's offline HTML report (NAME.html): the route on the city's risk
+    /// map, the layers, each waypoint's numbers, the altitude profile and the safety check.
+    Report(app::report::ReportArgs),
     /// Read a QGroundControl .plan back and check it: structure, ceiling, fence.
     Check(app::check::CheckArgs),
     /// Upload a mission (and optionally fence/rally) over MAVLink and verify it by read-back.

@@ -22,6 +22,14 @@ impl OutputSet {
         self.files.push((name.into(), bytes.into()));
     }
 
+    /// The bytes of the file `name`, if added.
+    pub fn get(&self, name: &str) -> Option<&[u8]> {
+        self.files
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, b)| b.as_slice())
+    }
+
     /// Names in the order they were added.
     pub fn names(&self) -> impl Iterator<Item = &str> {
         self.files.iter().map(|(n, _)| n.as_str())

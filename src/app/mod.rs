@@ -6,6 +6,7 @@ pub mod city_files;
 pub mod experiment;
 pub mod io;
 pub mod plan;
+pub mod report;
 pub mod risk_map;
 pub mod scenario_input;
 pub mod upload;
@@ -121,6 +122,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::RiskMap(args) => risk_map::run(args),
         Command::Plan(args) => plan::run(args),
+        Command::Report(args) => report::run(args),
         Command::Check(args) => check::run(args),
         Command::Upload(args) => upload::run_upload(args),
         Command::Download(args) => upload::run_download(args),
