@@ -136,7 +136,8 @@ pub struct PlanArgs {
     /// Goal voxel i,j,k (overrides the scenario's route.to).
     #[arg(long, value_name = "I,J,K")]
     pub to: Option<String>,
-    /// Output folder for the mission files, path.json, pictures and risk map.
+    /// Output folder for the mission files, path.json, pictures, risk map and the offline HTML
+    /// report NAME.html.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Base name of the mission files (default: the scenario name).
@@ -593,6 +594,12 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             "path.json",
             serde_json::to_string_pretty(&path_json)? + "\n",
         );
+        // The offline HTML report, built from the files above (a raw cost grid has no
+        // geography and gets none).
+        if p.loaded.is_some() {
+            let r = riskroute::report::build(&out).context("building the HTML report")?;
+            out.add(r.file_name(), r.html);
+        }
         // An output folder that cannot be written is a bad --out (exit 2), not a bug.
         out.commit(dir).class(ExitClass::BadInput)?;
         files = out.names().map(String::from).collect();
