@@ -5,5 +5,6 @@ mod util;
 mod experiment;
 mod inputs;
 mod plan;
+mod report;
 mod risk_map;
 mod robustness;
