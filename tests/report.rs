@@ -162,6 +162,8 @@ fn default_plan_writes_a_report_that_matches_its_files() {
         .to_string();
     assert!(summary.contains(&format!("{km} km")), "{summary}");
     assert_eq!(data["flight"]["time_source"], "cruise");
+    // Without it: the takeoff climbs 15 m at the 10 m/s cruise speed.
+    assert_eq!(data["flight"]["items"][0]["time_s"], 1.5);
     // Nothing is fetched: no URL to another origin anywhere in the page.
     let html = std::fs::read_to_string(out.join("paper-6km.html")).unwrap();
     for bad in ["http://", "https://", "//cdn", "<link", "src=\""] {
@@ -180,6 +182,22 @@ fn default_plan_writes_a_report_that_matches_its_files() {
     let s = ok(&["report", path_str(&out)]);
     assert!(s.contains("safety check passed"), "{s}");
     assert_eq!(std::fs::read(out.join("paper-6km.html")).unwrap(), before);
+    // A flight-time estimate in path.json, when present, gives the items' times.
+    let mut path = read_json(&out.join("path.json"));
+    path["flight_time_estimate"] = serde_json::json!({
+        "model": "test model", "total_s": 1000.0,
+        "items": [{"seq": 1, "time_from_takeoff_s": 7.5}, {"seq": 3, "time_from_takeoff_s": 42.0}]
+    });
+    std::fs::write(out.join("path.json"), path.to_string()).unwrap();
+    ok(&["report", path_str(&out)]);
+    let (_, data) = page_data(&std::fs::read_to_string(out.join("paper-6km.html")).unwrap());
+    let items = &data["flight"]["items"];
+    assert_eq!(data["flight"]["time_source"], "estimate");
+    assert_eq!(data["flight"]["time_label"], "estimated (test model)");
+    assert_eq!(items[0]["time_s"], 7.5);
+    assert_eq!(items[1]["time_s"], Value::Null);
+    assert_eq!(items[2]["time_s"], 42.0);
+    assert!(data["summary"].to_string().contains("flight time estimate"));
 }
 
 #[test]

@@ -79,8 +79,10 @@ pub struct Flight {
     pub items: Vec<Item>,
     /// `estimate` (path.json's flight_time_estimate) or `cruise`.
     pub time_source: &'static str,
-    /// Human text for the time source.
+    /// Short text for the time source (`at cruise speed 10 m/s`).
     pub time_label: String,
+    /// How the times were found, one sentence.
+    pub time_note: String,
     /// The mission's cruise speed, m/s.
     pub cruise_speed_mps: f64,
     /// Profile vertices (distance m, height above ground m), the climb and descent included.
@@ -256,20 +258,19 @@ pub fn flight(f: &PlanFolder) -> Flight {
     buildings.retain(|b| b[2] > 0.0);
     let cruise = m.cruise_speed_mps;
     let estimate = f.path.flight_time_estimate.as_ref();
-    let (time_source, time_label) = match estimate {
-        Some(e) => (
-            "estimate",
-            format!(
-                "flight-time estimate{} from path.json",
-                e.model
-                    .as_deref()
-                    .map(|s| format!(" ({s})"))
-                    .unwrap_or_default()
-            ),
-        ),
+    let (time_source, time_label, time_note) = match estimate {
+        Some(e) => {
+            let model = e.model.as_deref().map(|s| format!(" ({s})")).unwrap_or_default();
+            (
+                "estimate",
+                format!("estimated{model}"),
+                format!("times from the flight-time estimate{model} in path.json"),
+            )
+        }
         None => (
             "cruise",
-            format!("at cruise speed {cruise} m/s (3-D length flown / speed; no acceleration, turn or climb-rate model)"),
+            format!("at cruise speed {cruise} m/s"),
+            format!("times are the 3-D length flown (climb and descent included) over the cruise speed {cruise} m/s, with no acceleration, turn or climb-rate model"),
         ),
     };
     for (n, it) in items.iter_mut().enumerate() {
@@ -286,6 +287,7 @@ pub fn flight(f: &PlanFolder) -> Flight {
         items,
         time_source,
         time_label,
+        time_note,
         cruise_speed_mps: cruise,
         profile,
         buildings,

@@ -125,7 +125,7 @@
 
   // ---- map ----
   const mapDiv = document.getElementById("map");
-  const svg = el("svg", { class: "map", viewBox: `0 0 ${X} ${Y}`, preserveAspectRatio: "xMidYMid meet" }, mapDiv);
+  const svg = el("svg", { class: "map", preserveAspectRatio: "xMidYMid meet" }, mapDiv);
   const rasterImg = el("image", { x: 0, y: 0, width: X, height: Y, preserveAspectRatio: "none", style: "image-rendering: pixelated" }, svg);
   const groups = {};
   ["districts", "roads", "buildings", "nofly", "amenities", "fence", "voxelpath", "route", "marks"].forEach((k) => (groups[k] = el("g", { id: "g-" + k }, svg)));
@@ -175,7 +175,10 @@
   marks.forEach((m) => { if (m.classList.contains("takeoff")) groups.marks.insertBefore(m, groups.marks.firstChild); });
 
   // ---- view box: zoom and pan ----
-  let vb = { x: 0, y: 0, w: X, h: Y };
+  // The whole grid with a margin, so markers on its edge are drawn whole.
+  const PAD = 0.03 * Math.max(X, Y);
+  const HOME = { x: -PAD, y: -PAD, w: X + 2 * PAD, h: Y + 2 * PAD };
+  let vb = Object.assign({}, HOME);
   function metresPerPixel() {
     const r = svg.getBoundingClientRect();
     return Math.max(vb.w / Math.max(r.width, 1), vb.h / Math.max(r.height, 1));
@@ -206,7 +209,7 @@
   let drag = null;
   svg.addEventListener("mousedown", (e) => { drag = { x: e.clientX, y: e.clientY, vb: Object.assign({}, vb) }; });
   window.addEventListener("mouseup", () => (drag = null));
-  svg.addEventListener("dblclick", () => { vb = { x: 0, y: 0, w: X, h: Y }; applyView(); });
+  svg.addEventListener("dblclick", () => { vb = Object.assign({}, HOME); applyView(); });
 
   // Scale bar and north arrow (screen space, in an overlay).
   const over = el("svg", { class: "overlay", width: 200, height: 60, style: "left:10px;bottom:10px" }, mapDiv);
@@ -474,7 +477,7 @@
     tr.addEventListener("mouseleave", () => unfocus());
   });
   const note = h("tr", {}, tbl);
-  h("td", { colspan: 10, class: "l" }, note, `Times: ${D.flight.time_label}. Items are numbered from 1 as in QGroundControl (ArduPilot's home is item 0).`);
+  h("td", { colspan: 10, class: "l" }, note, `Times: ${D.flight.time_note}. Items are numbered from 1 as in QGroundControl (ArduPilot's home is item 0).`);
 
   applyToggles();
   applyView();
