@@ -20,6 +20,7 @@ pub mod npy;
 pub mod pipeline;
 pub mod planner;
 pub mod render;
+pub mod report;
 pub mod risk;
 pub mod scenario;
 pub mod waypoints;

@@ -78,7 +78,8 @@ pub struct PlanArgs {
     /// Goal voxel i,j,k (overrides the scenario's route.to).
     #[arg(long, value_name = "I,J,K")]
     pub to: Option<String>,
-    /// Output folder for the mission files, path.json, pictures and risk map.
+    /// Output folder for the mission files, path.json, pictures, risk map and the offline HTML
+    /// report NAME.html.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Base name of the mission files (default: the scenario name).

@@ -127,6 +127,9 @@ pub enum PipelineError {
     /// A raw cost grid was refused.
     #[error(transparent)]
     CostGrid(#[from] CostGridError),
+    /// The HTML report could not be built from the plan's own files (a bug).
+    #[error("building the HTML report")]
+    Report(#[source] crate::report::ReportError),
 }
 
 fn list(c: &[RiskCategory]) -> String {
@@ -167,7 +170,9 @@ impl PipelineError {
                 _ => ErrorKind::BadInput,
             },
             PipelineError::Mission(_) | PipelineError::Refused(_) => ErrorKind::Safety,
-            PipelineError::Render { .. } | PipelineError::Json { .. } => ErrorKind::Internal,
+            PipelineError::Render { .. }
+            | PipelineError::Json { .. }
+            | PipelineError::Report(_) => ErrorKind::Internal,
         }
     }
 

@@ -11,6 +11,7 @@ use crate::mission::build::build_mission;
 use crate::mission::check::CheckContext;
 use crate::mission::Mission;
 use crate::planner::{self, Endpoint, PlanError, PlanResult, Query};
+use crate::report::PlanSource;
 use crate::risk::RiskMap;
 use crate::waypoints::{path_max_risk, WaypointReport};
 use std::borrow::Cow;
@@ -42,6 +43,9 @@ pub struct PlanOutput {
     pub risk_map_files: Vec<NamedFile>,
     /// `path.json` (when the mission files were asked for).
     pub path_json: Option<NamedFile>,
+    /// The offline HTML report `NAME.html`, built from all the files above (when the mission
+    /// and the risk-map files were both asked for, with a geography).
+    pub report_file: Option<NamedFile>,
 }
 
 impl PlanOutput {
@@ -52,6 +56,7 @@ impl PlanOutput {
             .iter()
             .chain(&self.risk_map_files)
             .chain(&self.path_json)
+            .chain(&self.report_file)
     }
 
     /// Move every file out (in the order of [`PlanOutput::files`]), leaving the rest: a caller
@@ -60,7 +65,21 @@ impl PlanOutput {
         let mut all = std::mem::take(&mut self.mission_files);
         all.append(&mut self.risk_map_files);
         all.extend(self.path_json.take());
+        all.extend(self.report_file.take());
         all
+    }
+}
+
+/// The files of one flight, as a [`PlanSource`] for the report (borrowed, nothing copied).
+struct Produced<'a>(&'a PlanOutput);
+
+impl PlanSource for Produced<'_> {
+    fn read(&self, name: &str) -> std::io::Result<Option<Cow<'_, [u8]>>> {
+        Ok(self
+            .0
+            .files()
+            .find(|f| f.name == name)
+            .map(|f| Cow::Borrowed(f.bytes.as_slice())))
     }
 }
 
@@ -144,6 +163,7 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
         mission_files: Vec::new(),
         risk_map_files: Vec::new(),
         path_json: None,
+        report_file: None,
         result,
     };
     if let Some(geo) = ctx.geography() {
@@ -187,6 +207,10 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
                 source,
             })?;
         out.path_json = Some(NamedFile::new("path.json", text));
+        if req.files.risk_map && out.mission.is_some() {
+            let r = crate::report::build(&Produced(&out)).map_err(PipelineError::Report)?;
+            out.report_file = Some(NamedFile::new(r.file_name(), r.html));
+        }
     }
     Ok(out)
 }
