@@ -288,7 +288,7 @@ mod tests {
         };
         let out = plan(&ctx, &req).unwrap();
         let names: Vec<&str> = out.files().map(|f| f.name.as_str()).collect();
-        assert_eq!(names.len(), 20, "{names:?}");
+        assert_eq!(names.len(), 21, "{names:?}");
         let mut taken = out.clone();
         let moved: Vec<String> = taken.take_files().into_iter().map(|f| f.name).collect();
         assert_eq!(moved, names);
@@ -304,7 +304,8 @@ mod tests {
             ]
         );
         assert_eq!(names[5], "risk.npy");
-        assert_eq!(names.last(), Some(&"path.json"));
+        assert_eq!(names[19], "path.json");
+        assert_eq!(names.last(), Some(&"paper-6km.html"));
         let pj = PathJson::from_json(
             std::str::from_utf8(&out.path_json.as_ref().unwrap().bytes).unwrap(),
         )
