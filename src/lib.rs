@@ -9,6 +9,7 @@ pub mod airspace;
 pub mod city;
 pub mod experiment;
 pub mod export;
+pub mod flight;
 pub mod geo;
 pub mod grid;
 pub mod link;

@@ -103,6 +103,11 @@ struct RawUav {
     impact_area_m2: Option<f64>,
     drag_coefficient: Option<f64>,
     cruise_speed_mps: Option<f64>,
+    endurance_s: Option<f64>,
+    reserve: Option<f64>,
+    flight_time_autopilot: Option<crate::flight::Autopilot>,
+    /// `[uav.nav.ardupilot]` / `[uav.nav.px4]`: overrides key by key over the profile's.
+    nav: Option<toml::Table>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -384,6 +389,7 @@ impl Scenario {
                 *slot = v;
             }
         }
+        apply_flight_overrides(&mut uav, u).map_err(invalid)?;
 
         let r = &raw.risk;
         r.weights
@@ -545,6 +551,48 @@ impl Scenario {
     }
 }
 
+/// The flight-time keys of `[uav]`: endurance, reserve, autopilot and the `[uav.nav.*]`
+/// parameter tables (merged key by key over the profile's), each validated against its range.
+fn apply_flight_overrides(uav: &mut UavProfile, u: &RawUav) -> Result<(), String> {
+    if let Some(v) = u.endurance_s {
+        // Up to ten hours: beyond any battery multirotor.
+        finite_in("uav.endurance_s", v, 0.0, 36_000.0, true)?;
+        uav.endurance_s = v;
+    }
+    if let Some(v) = u.reserve {
+        if !(v.is_finite() && (0.0..1.0).contains(&v)) {
+            return Err(format!(
+                "uav.reserve = {v}: must be in [0, 1) (a fraction of the endurance: 0.2 keeps 20 %)"
+            ));
+        }
+        uav.reserve = v;
+    }
+    if let Some(a) = u.flight_time_autopilot {
+        uav.flight_time_autopilot = a;
+    }
+    if let Some(over) = &u.nav {
+        let mut base = toml::Table::try_from(uav.nav).map_err(|e| format!("uav.nav: {e}"))?;
+        for (key, value) in over {
+            match (base.get_mut(key), value) {
+                (Some(toml::Value::Table(b)), toml::Value::Table(o)) => {
+                    for (k, v) in o {
+                        b.insert(k.clone(), v.clone());
+                    }
+                }
+                _ => {
+                    return Err(format!(
+                        "uav.nav.{key}: unknown table (use [uav.nav.ardupilot] or [uav.nav.px4])"
+                    ))
+                }
+            }
+        }
+        uav.nav = toml::Value::Table(base)
+            .try_into()
+            .map_err(|e: toml::de::Error| format!("uav.nav: {}", e.message().replace('\n', " ")))?;
+    }
+    uav.nav.validate().map_err(|e| format!("uav.{e}"))
+}
+
 fn one_line_toml_error(e: &toml::de::Error) -> String {
     let msg = e.message().replace('\n', " ");
     match e.span() {
@@ -645,6 +693,65 @@ mod tests {
         let e = with("x_m = 6000.0", "x_m = 6050.0").unwrap_err();
         let chain = format!("{:#}", anyhow::Error::new(e));
         assert_eq!(chain.matches("not a whole multiple").count(), 1, "{chain}");
+    }
+
+    #[test]
+    fn flight_time_keys_override_the_profile() {
+        let s = with(
+            "profile = \"phantom4\"",
+            "profile = \"phantom4\"\nendurance_s = 1500.0\nreserve = 0.3\nflight_time_autopilot = \"px4\"\n[uav.nav.ardupilot]\nwpnav_speed_cms = 800.0\n[uav.nav.px4]\nmpc_xy_cruise_mps = 8.0",
+        )
+        .unwrap();
+        let u = &s.risk.uav;
+        assert_eq!((u.endurance_s, u.reserve), (1500.0, 0.3));
+        assert_eq!(u.flight_time_autopilot, crate::flight::Autopilot::Px4);
+        assert_eq!(u.nav.ardupilot.wpnav_speed_cms, 800.0);
+        // Keys not given keep the profile's (the autopilot defaults).
+        assert_eq!(u.nav.ardupilot.wpnav_speed_up_cms, 250.0);
+        assert_eq!(u.nav.px4.mpc_xy_cruise_mps, 8.0);
+        // The Phantom 4 profile: DJI's 28 minutes, 20 % reserve, ArduPilot.
+        let p = UavProfile::phantom4();
+        assert_eq!((p.endurance_s, p.reserve), (1680.0, 0.2));
+        assert_eq!(uav_profiles()["phantom4"], p);
+    }
+
+    #[test]
+    fn flight_time_keys_are_validated() {
+        let cases = [
+            (
+                "endurance_s = 0.0",
+                "uav.endurance_s = 0: must be in (0, 36000]",
+            ),
+            ("reserve = 1.0", "uav.reserve = 1: must be in [0, 1)"),
+            ("reserve = -0.1", "uav.reserve = -0.1"),
+            ("flight_time_autopilot = \"inav\"", "unknown variant `inav`"),
+            (
+                "[uav.nav.ardupilot]\nwpnav_speed_cms = 5000.0",
+                "uav.nav.ardupilot.wpnav_speed_cms = 5000: must be in [20, 2000]",
+            ),
+            (
+                "[uav.nav.ardupilot]\nwpnav_sped_cms = 500.0",
+                "uav.nav: unknown field `wpnav_sped_cms`",
+            ),
+            (
+                "[uav.nav.betaflight]\nx = 1",
+                "uav.nav.betaflight: unknown table",
+            ),
+            (
+                "[uav.nav.px4]\nmpc_land_alt2_m = 20.0",
+                "uav.nav.px4.mpc_land_alt2_m = 20: must not be above mpc_land_alt1_m = 10",
+            ),
+        ];
+        for (extra, want) in cases {
+            let e = with(
+                "profile = \"phantom4\"",
+                &format!("profile = \"phantom4\"\n{extra}"),
+            )
+            .unwrap_err()
+            .to_string();
+            assert!(e.contains(want), "{extra}: {e}");
+            assert!(!e.contains('\n'), "{e}");
+        }
     }
 
     #[test]

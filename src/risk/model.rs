@@ -1,5 +1,6 @@
 //! The per-voxel formulas of the risk model (SPEC §3, paper Eqs. 1–17), as plain functions.
 
+use crate::flight::{Autopilot, NavParams};
 use serde::{Deserialize, Serialize};
 
 /// A UAV profile (SPEC §3 table). Profiles are data: see `missions/uav_profiles.toml`.
@@ -18,6 +19,25 @@ pub struct UavProfile {
     pub drag_coefficient: f64,
     /// Cruise speed, m/s (flight time and exposure).
     pub cruise_speed_mps: f64,
+    /// Flight time on a full battery, s (the maker's figure): the endurance check's budget.
+    pub endurance_s: f64,
+    /// Fraction of the endurance kept in reserve (0.2 = 20 %): a mission may use at most
+    /// `endurance_s × (1 − reserve)`.
+    #[serde(default = "default_reserve")]
+    pub reserve: f64,
+    /// Autopilot whose navigation the flight-time estimate models.
+    #[serde(default)]
+    pub flight_time_autopilot: Autopilot,
+    /// The autopilots' navigation parameters for the estimate (default: theirs).
+    #[serde(default)]
+    pub nav: NavParams,
+}
+
+/// Default endurance reserve: 20 % (issue 11).
+pub const DEFAULT_RESERVE: f64 = 0.2;
+
+fn default_reserve() -> f64 {
+    DEFAULT_RESERVE
 }
 
 impl UavProfile {
@@ -30,6 +50,11 @@ impl UavProfile {
             impact_area_m2: 0.0188,
             drag_coefficient: 0.3,
             cruise_speed_mps: 10.0,
+            // DJI's Phantom 4 specifications: "Max Flight Time: Approx. 28 minutes".
+            endurance_s: 28.0 * 60.0,
+            reserve: DEFAULT_RESERVE,
+            flight_time_autopilot: Autopilot::ArduPilot,
+            nav: NavParams::default(),
         }
     }
 }
