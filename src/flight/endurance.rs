@@ -42,12 +42,13 @@ impl EnduranceMargin {
 /// The mission would fly longer than the usable endurance.
 #[derive(Debug, Clone, Copy, PartialEq, Error)]
 #[error(
-    "estimated flight time {} exceeds the usable endurance {} ({} endurance less the {:.0} % reserve) by {}: the path must be about {:.0} m shorter (at the {} m/s cruise speed)",
+    "estimated flight time {} exceeds the usable endurance of {:.0} s ({:.1} min: {:.0} s less the {:.0} % reserve) by {:.0} s: the path must be about {:.0} m shorter at the {} m/s cruise speed",
     clock(margin.estimate_s),
-    clock(margin.usable_s),
-    clock(margin.endurance_s),
+    margin.usable_s,
+    margin.usable_s / 60.0,
+    margin.endurance_s,
     100.0 * margin.reserve,
-    clock(-margin.margin_s),
+    -margin.margin_s,
     shorter_m,
     cruise_speed_mps
 )]
@@ -100,15 +101,12 @@ mod tests {
         let e = check(2820.0, 1680.0, 0.2, 10.0).unwrap_err();
         assert!((e.shorter_m - 14_760.0).abs() < 1e-6);
         let msg = e.to_string();
-        for want in [
-            "2820 s (47.0 min)",
-            "1344 s (22.4 min)",
-            "1680 s (28.0 min) endurance less the 20 % reserve",
-            "by 1476 s (24.6 min)",
-            "about 14760 m shorter (at the 10 m/s cruise speed)",
-        ] {
-            assert!(msg.contains(want), "{want:?} not in {msg}");
-        }
+        assert_eq!(
+            e.to_string(),
+            "estimated flight time 2820 s (47.0 min) exceeds the usable endurance of 1344 s \
+             (22.4 min: 1680 s less the 20 % reserve) by 1476 s: the path must be about 14760 m \
+             shorter at the 10 m/s cruise speed"
+        );
         // Exactly at the limit is allowed.
         assert!(check(1344.0, 1680.0, 0.2, 10.0).is_ok());
     }
