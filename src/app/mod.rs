@@ -18,7 +18,8 @@ pub const EXIT_CODES_HELP: &str = "Exit codes:
   1   internal error (a bug: please report it)
   2   bad input: scenario, file, flag or value (the message names it)
   3   no plan: start/goal blocked or unreachable
-  4   safety refusal: the mission would break the ceiling, a fence or an obstacle
+  4   safety refusal: the mission would break the ceiling, a fence or an obstacle,
+      or fly beyond the UAV's endurance less its reserve (--allow-beyond-endurance)
   10  upload/download: no HEARTBEAT from the vehicle within --heartbeat-timeout-ms
   11  upload/download: timeout, the vehicle stopped answering after --retries re-sends
   12  upload/download: the vehicle refused (NACK); its MAV_MISSION_RESULT name is printed

@@ -7,6 +7,8 @@ use super::scenario_input::{self, Loaded};
 use super::{classify, ClassExt, ExitClass};
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
+use riskroute::flight::endurance::{self, EnduranceMargin};
+use riskroute::flight::FlightEstimate;
 use riskroute::grid::{GridSpec, Voxel};
 use riskroute::metrics::PathMetrics;
 use riskroute::mission::build::{build_mission, End, MissionError, MissionOptions};
@@ -15,6 +17,7 @@ use riskroute::mission::{AltFrame, Mission};
 use riskroute::planner::{self, Objective, PlanError, PlanResult, Query, Tie};
 use riskroute::render::{render_paths, render_profile, LayerView};
 use riskroute::risk::build::{build_risk_map, columns_overlapping};
+use riskroute::risk::model::UavProfile;
 use riskroute::risk::{RiskMap, Weights};
 use riskroute::waypoints::{path_max_risk, Simplify, WaypointReport};
 use serde_json::json;
@@ -171,6 +174,10 @@ pub struct PlanArgs {
     /// memory_budget_mib, else half the machine's memory).
     #[arg(long, value_name = "MIB")]
     pub memory_budget_mib: Option<u64>,
+    /// Write (and upload) the mission even when its estimated flight time exceeds the UAV's
+    /// endurance less its reserve (refused with exit 4 otherwise).
+    #[arg(long)]
+    pub allow_beyond_endurance: bool,
 }
 
 fn parse_voxel(flag: &str, s: &str) -> Result<[i64; 3]> {
@@ -422,6 +429,10 @@ pub struct PlanOutcome {
     pub mission: Option<Mission>,
     /// Waypoint report (scenario input only).
     pub waypoints: Option<WaypointReport>,
+    /// Flight-time estimate of the mission (scenario input only).
+    pub flight: Option<FlightEstimate>,
+    /// The estimate against the UAV's endurance (scenario input only).
+    pub endurance: Option<EnduranceMargin>,
     /// Files written.
     pub files: Vec<String>,
 }
@@ -496,6 +507,8 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
 
     let mut mission = None;
     let mut report = None;
+    let mut flight = None;
+    let mut endurance = None;
     let mut out = OutputSet::new();
     let name = args.name.clone().unwrap_or_else(|| p.name.clone());
     if let Some(loaded) = &p.loaded {
@@ -538,6 +551,9 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             other => anyhow::Error::new(other),
         })
         .class(ExitClass::Safety)?;
+        let (est, margin) = flight_time(&m, &loaded.scenario.risk.uav, args)?;
+        flight = Some(est);
+        endurance = Some(margin);
         if args.out.is_some() {
             let ctx = CheckContext {
                 airspace: &loaded.airspace,
@@ -587,6 +603,16 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             "metrics": metrics,
             "waypoints": report.as_ref().map(|r| r.waypoints.iter().map(|v| [v.i, v.j, v.k]).collect::<Vec<_>>()),
             "flown_risk_index": report.as_ref().map(|r| r.flown_risk),
+            "flight_time": flight.as_ref().map(|f| json!({
+                "autopilot": f.autopilot,
+                "estimated_s": f.airborne_s,
+                "cruise_only_s": metrics.flight_time_s,
+                "takeoff_s": f.takeoff_s,
+                "landing_s": f.landing_s,
+                "distance_m": f.distance_m,
+                "items": f.items,
+            })),
+            "endurance": endurance,
             "weights": p.map.weights,
         });
         out.add(
@@ -603,8 +629,38 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
         plan_seconds,
         mission,
         waypoints: report,
+        flight,
+        endurance,
         files,
     })
+}
+
+/// The mission's flight-time estimate and the endurance check: beyond the usable endurance is a
+/// safety refusal (exit 4, before anything is written) unless --allow-beyond-endurance.
+fn flight_time(
+    m: &Mission,
+    uav: &UavProfile,
+    args: &PlanArgs,
+) -> Result<(FlightEstimate, EnduranceMargin)> {
+    let est = riskroute::flight::estimate(m, uav.flight_time_autopilot, &uav.nav)?;
+    match endurance::check(
+        est.airborne_s,
+        uav.endurance_s,
+        uav.reserve,
+        m.cruise_speed_mps,
+    ) {
+        Ok(margin) => Ok((est, margin)),
+        Err(e) if args.allow_beyond_endurance => Ok((est, e.margin)),
+        Err(e) => Err(classify(
+            anyhow::anyhow!(
+                "mission refused: {} ({} model, {}); --allow-beyond-endurance writes it anyway",
+                e,
+                est.autopilot.name(),
+                uav.name
+            ),
+            ExitClass::Safety,
+        )),
+    }
 }
 
 fn local_polyline(g: &GridSpec, pts: &[Voxel]) -> Vec<(f64, f64)> {
@@ -680,15 +736,42 @@ pub fn summary(args: &PlanArgs, o: &PlanOutcome) -> String {
     );
     row(&mut s, "objective cost", format!("{:.6}", o.result.cost));
     row(&mut s, "distance", format!("{:.3} km", m.distance_km));
-    row(
-        &mut s,
-        "flight time",
-        format!(
-            "{:.0} s ({:.1} min)",
-            m.flight_time_s,
-            m.flight_time_s / 60.0
+    match &o.flight {
+        Some(f) => row(
+            &mut s,
+            &format!("flight time ({})", f.autopilot.name()),
+            format!(
+                "{} airborne; {:.0} s at cruise speed alone",
+                endurance::clock(f.airborne_s),
+                m.flight_time_s
+            ),
         ),
-    );
+        None => row(
+            &mut s,
+            "flight time at cruise speed",
+            endurance::clock(m.flight_time_s),
+        ),
+    }
+    if let Some(e) = &o.endurance {
+        let verdict = if e.within() {
+            format!("{:.0} s to spare", e.margin_s)
+        } else {
+            format!(
+                "{:.0} s BEYOND it (written with --allow-beyond-endurance)",
+                -e.margin_s
+            )
+        };
+        row(
+            &mut s,
+            "endurance margin",
+            format!(
+                "{verdict}; usable {:.0} s = {:.0} s less {:.0} % reserve",
+                e.usable_s,
+                e.endurance_s,
+                100.0 * e.reserve
+            ),
+        );
+    }
     row(
         &mut s,
         "expected fatalities",
