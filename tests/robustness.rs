@@ -604,3 +604,19 @@ fn absurd_link_timeouts_and_retries_are_refused_before_connecting() {
         has_all(&err, &[want]);
     }
 }
+
+#[test]
+fn beyond_endurance_at_plan_time() {
+    let d = Dir::new("rb-endurance");
+    let s = crate::flight::corridor_scenario(&d);
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 4);
+    has_all(
+        &err,
+        &[
+            "mission refused: estimated flight time",
+            "exceeds the usable endurance of 1344 s",
+            "m shorter at the 10 m/s cruise speed",
+            "--allow-beyond-endurance",
+        ],
+    );
+}

@@ -3,6 +3,7 @@
 mod util;
 
 mod experiment;
+mod flight;
 mod inputs;
 mod plan;
 mod risk_map;
