@@ -231,9 +231,12 @@ fn fly_chain(start: Vector3<f64>, chain: &[ChainLeg], corner: &Corner) -> Vec<f6
     let mut elapsed = vec![0.0f64; m];
     let mut reached = Vec::with_capacity(m);
     let mut cur = 0;
-    // Steps are counted, not accumulated, so that a long chain does not drift.
+    // Steps are counted, not accumulated, so that a long chain does not drift. Blending only
+    // shortens a chain, so the legs flown one after the other bound the number of steps.
     let mut steps: u64 = 0;
-    while cur < m {
+    let bound: f64 = legs.curve.iter().map(|c| c.end_s()).sum::<f64>() / dt;
+    let max_steps = bound.min(1e12) as u64 + 2 * m as u64 + 10;
+    while cur < m && steps < max_steps {
         steps += 1;
         let clock = steps as f64 * dt;
         let c = &legs.curve[cur];
@@ -261,6 +264,10 @@ fn fly_chain(start: Vector3<f64>, chain: &[ChainLeg], corner: &Corner) -> Vec<f6
             reached.push(clock);
             cur += 1;
         }
+    }
+    debug_assert_eq!(cur, m, "chain did not finish within its bound");
+    while reached.len() < m {
+        reached.push(steps as f64 * dt);
     }
     reached
 }
@@ -452,8 +459,11 @@ pub fn fly(steps: &[Step], nav: &ArduCopterNav) -> FlightEstimate {
     est
 }
 
+/// `ModeAuto::do_change_speed`; `AC_WPNav::set_speed_xy` ignores speeds under
+/// WPNAV_WP_SPEED_MIN (20 cm/s).
 fn apply_speed(speed: &mut Speeds, kind: SpeedKind, v: f64) {
     match kind {
+        SpeedKind::Horizontal if v < 0.2 => {}
         SpeedKind::Horizontal => speed.xy = v,
         SpeedKind::Climb => speed.up = v,
         SpeedKind::Descent => speed.down = v,
@@ -477,27 +487,36 @@ mod tests {
         ArduCopterNav::default()
     }
 
+    /// WPNAV_RADIUS `radius_m`, the default corner acceleration (2 × 2.5 m/s²).
+    fn corner(radius_m: f64) -> Corner {
+        Corner {
+            radius_m,
+            accel_mss: nav().corner_accel_mss(),
+        }
+    }
+
+    /// Leg limits at the default speeds.
+    fn default_limits() -> TrackLimits {
+        nav().limits(&Speeds {
+            xy: 10.0,
+            up: 2.5,
+            down: 1.5,
+        })
+    }
+
     #[test]
     fn straight_through_waypoints_cost_nothing() {
         // Five collinear 200 m legs at 45 m: the corners blend completely (the decelerating and
         // the accelerating profile sum to the cruise speed), so the chain takes as long as one
         // 1000 m leg, to within a few loop steps.
-        let corner = Corner {
-            radius_m: 2.0,
-            accel_mss: 5.0,
-        };
-        let lim = nav().limits(&Speeds {
-            xy: 10.0,
-            up: 2.5,
-            down: 1.5,
-        });
+        let (radius_2m, lim) = (corner(2.0), default_limits());
         let chain: Vec<ChainLeg> = (1..=5)
             .map(|k| ChainLeg {
                 dest: Vector3::new(200.0 * k as f64, 0.0, 45.0),
                 limits: lim,
             })
             .collect();
-        let r = fly_chain(Vector3::new(0.0, 0.0, 45.0), &chain, &corner);
+        let r = fly_chain(Vector3::new(0.0, 0.0, 45.0), &chain, &radius_2m);
         let one = SCurve::track(1000.0, 0.0, &lim).end_s();
         assert_relative_eq!(*r.last().unwrap(), one, epsilon = 0.05);
         // Each intermediate waypoint is reached when the target passes it, 20 s apart.
@@ -511,15 +530,7 @@ mod tests {
         // 90° turn: the combined target may only cut 2 m (WPNAV_RADIUS) from the corner, so the
         // next leg starts late in this one's deceleration: part of a stop-and-go is paid (the
         // recorded flight slows to about 3 m/s at its right-angle corners).
-        let corner = Corner {
-            radius_m: 2.0,
-            accel_mss: 5.0,
-        };
-        let lim = nav().limits(&Speeds {
-            xy: 10.0,
-            up: 2.5,
-            down: 1.5,
-        });
+        let (radius_2m, lim) = (corner(2.0), default_limits());
         let chain = [
             ChainLeg {
                 dest: Vector3::new(300.0, 0.0, 45.0),
@@ -530,20 +541,13 @@ mod tests {
                 limits: lim,
             },
         ];
-        let r = fly_chain(Vector3::new(0.0, 0.0, 45.0), &chain, &corner);
+        let r = fly_chain(Vector3::new(0.0, 0.0, 45.0), &chain, &radius_2m);
         let stop_and_go = 2.0 * SCurve::track(300.0, 0.0, &lim).end_s();
         let blended = SCurve::track(600.0, 0.0, &lim).end_s();
         assert!(r[1] < stop_and_go - 2.0, "{r:?} vs {stop_and_go}");
         assert!(r[1] > blended + 1.0, "{r:?} vs {blended}");
         // A wider radius lets it cut the corner more: faster.
-        let wide = fly_chain(
-            Vector3::new(0.0, 0.0, 45.0),
-            &chain,
-            &Corner {
-                radius_m: 10.0,
-                accel_mss: 5.0,
-            },
-        );
+        let wide = fly_chain(Vector3::new(0.0, 0.0, 45.0), &chain, &corner(10.0));
         assert!(wide[1] < r[1] - 0.5, "{wide:?} vs {r:?}");
     }
 
@@ -607,16 +611,7 @@ mod tests {
             10.0 + 500.0 + 5.0 + 500.0 + 15.0,
             epsilon = 1e-6
         );
-        let back = SCurve::track(
-            500.0,
-            0.0,
-            &nav().limits(&Speeds {
-                xy: 10.0,
-                up: 2.5,
-                down: 1.5,
-            }),
-        )
-        .end_s();
+        let back = SCurve::track(500.0, 0.0, &default_limits()).end_s();
         assert!(e.airborne_s > e.items[1].reached_s + back + 5.0 + e.landing_s);
     }
 }

@@ -100,7 +100,6 @@ mod tests {
         // 47 min at 10 m/s (the issue's 20 km corner-to-corner case).
         let e = check(2820.0, 1680.0, 0.2, 10.0).unwrap_err();
         assert!((e.shorter_m - 14_760.0).abs() < 1e-6);
-        let msg = e.to_string();
         assert_eq!(
             e.to_string(),
             "estimated flight time 2820 s (47.0 min) exceeds the usable endurance of 1344 s \

@@ -277,7 +277,8 @@ impl SCurve {
             vel_max,
             accel_z_max: lim.accel_z_mss,
         };
-        if len <= 0.0 || vel_max <= 0.0 || accel_max <= 0.0 {
+        let usable = |v: f64| v.is_finite() && v > 0.0;
+        if !(usable(len) && usable(vel_max) && usable(accel_max)) {
             return c;
         }
         let sh = shape(
