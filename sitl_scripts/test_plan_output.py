@@ -33,7 +33,10 @@ class PlanThenCheck(unittest.TestCase):
         self.plan_and_check()
 
     def test_line_of_sight_rtl_amsl_speed(self):
-        self.plan_and_check("--simplify", "line-of-sight", "--end", "rtl", "--frame", "amsl", "--change-speed")
+        # Out to the far corner and back is about 30 min: beyond the Phantom 4's usable 22.4 min
+        # (28 min less 20 % reserve), refused unless allowed.
+        self.plan_and_check("--simplify", "line-of-sight", "--end", "rtl", "--frame", "amsl", "--change-speed",
+                            "--allow-beyond-endurance")
 
     def test_no_simplification_astar(self):
         self.plan_and_check("--simplify", "none", "--planner", "astar")
