@@ -34,7 +34,7 @@
 
 use super::jerk::leg_time;
 use super::scurve::{SCurve, TrackLimits};
-use super::{in_range, Autopilot, FlightEstimate, ItemTime, SpeedKind, Step};
+use super::{in_ranges, Autopilot, FlightEstimate, ItemTime, SpeedKind, Step};
 use crate::mission::cmd;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -111,7 +111,7 @@ impl Default for ArduCopterNav {
 impl ArduCopterNav {
     /// Check every value against the @Range of its parameter documentation.
     pub fn validate(&self) -> Result<(), String> {
-        for (key, v, lo, hi) in [
+        in_ranges(&[
             ("wpnav_speed_cms", self.wpnav_speed_cms, 20.0, 2000.0),
             ("wpnav_speed_up_cms", self.wpnav_speed_up_cms, 10.0, 1000.0),
             ("wpnav_speed_dn_cms", self.wpnav_speed_dn_cms, 10.0, 500.0),
@@ -129,10 +129,7 @@ impl ArduCopterNav {
             ("rtl_alt_cm", self.rtl_alt_cm, 30.0, 300000.0),
             ("rtl_speed_cms", self.rtl_speed_cms, 0.0, 2000.0),
             ("rtl_loit_time_ms", self.rtl_loit_time_ms, 0.0, 60000.0),
-        ] {
-            in_range(key, v, lo, hi)?;
-        }
-        Ok(())
+        ])
     }
 
     /// The S-curve limits for waypoint legs at the given speeds (m/s).

@@ -330,13 +330,15 @@ pub fn estimate(
     })
 }
 
-/// Check a parameter value against its documented range; the error names the key.
-fn in_range(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), String> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(format!("{key} = {v}: must be in [{lo}, {hi}]"))
+/// Check parameter values `(key, value, lo, hi)` against their documented ranges; the error
+/// names the first key out of range.
+fn in_ranges(table: &[(&str, f64, f64, f64)]) -> Result<(), String> {
+    for &(key, v, lo, hi) in table {
+        if !(v.is_finite() && v >= lo && v <= hi) {
+            return Err(format!("{key} = {v}: must be in [{lo}, {hi}]"));
+        }
     }
+    Ok(())
 }
 
 #[cfg(test)]

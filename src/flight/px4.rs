@@ -25,7 +25,7 @@
 
 use super::jerk::leg_time;
 use super::scurve::kinematic_limit;
-use super::{in_range, Autopilot, FlightEstimate, ItemTime, SpeedKind, Step};
+use super::{in_ranges, Autopilot, FlightEstimate, ItemTime, SpeedKind, Step};
 use crate::mission::cmd;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -106,7 +106,7 @@ impl Default for Px4Nav {
 impl Px4Nav {
     /// Check every value against the @min/@max of its parameter definition.
     pub fn validate(&self) -> Result<(), String> {
-        for (key, v, lo, hi) in [
+        in_ranges(&[
             ("mpc_xy_cruise_mps", self.mpc_xy_cruise_mps, 3.0, 20.0),
             ("mpc_xy_vel_max_mps", self.mpc_xy_vel_max_mps, 0.1, 20.0),
             ("mpc_z_v_auto_up_mps", self.mpc_z_v_auto_up_mps, 0.5, 8.0),
@@ -127,9 +127,7 @@ impl Px4Nav {
             ("rtl_return_alt_m", self.rtl_return_alt_m, 0.0, 150.0),
             ("rtl_descend_alt_m", self.rtl_descend_alt_m, 2.0, 100.0),
             ("rtl_land_delay_s", self.rtl_land_delay_s, 0.0, 300.0),
-        ] {
-            in_range(key, v, lo, hi)?;
-        }
+        ])?;
         if self.mpc_land_alt2_m > self.mpc_land_alt1_m {
             return Err(format!(
                 "mpc_land_alt2_m = {}: must not be above mpc_land_alt1_m = {}",
