@@ -643,3 +643,19 @@ fn staging_folders_of_killed_runs_are_removed() {
     ok(&["plan", "--out", path_str(&d.join("out"))]);
     assert!(!tmp.exists());
 }
+
+#[test]
+fn beyond_endurance_at_plan_time() {
+    let d = Dir::new("rb-endurance");
+    let s = crate::flight::corridor_scenario(&d);
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 4);
+    has_all(
+        &err,
+        &[
+            "mission refused: estimated flight time",
+            "exceeds the usable endurance of 1344 s",
+            "m shorter at the 10 m/s cruise speed",
+            "--allow-beyond-endurance",
+        ],
+    );
+}

@@ -43,7 +43,8 @@ pub const EXIT_CODES: &[ExitCodeRow] = &[
     row(3, "no plan: start/goal blocked or unreachable"),
     row(
         4,
-        "safety refusal: the mission would break the ceiling, a fence or an obstacle",
+        "safety refusal: the mission would break the ceiling, a fence or an obstacle, \
+         or fly beyond the UAV's endurance less its reserve (--allow-beyond-endurance)",
     ),
     row(
         10,

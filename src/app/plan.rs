@@ -8,6 +8,7 @@ use super::{classify, ClassExt, ExitClass};
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
+use riskroute::flight::endurance;
 use riskroute::link::driver::LinkConfig;
 use riskroute::link::transfer::RetryPolicy;
 use riskroute::mission::build::End;
@@ -114,6 +115,10 @@ pub struct PlanArgs {
     /// memory_budget_mib, else half the machine's memory).
     #[arg(long, value_name = "MIB")]
     pub memory_budget_mib: Option<u64>,
+    /// Write (and upload) the mission even when its estimated flight time exceeds the UAV's
+    /// endurance less its reserve (refused with exit 4 otherwise).
+    #[arg(long)]
+    pub allow_beyond_endurance: bool,
 }
 
 fn parse_voxel(flag: &str, s: Option<&str>) -> Result<Option<Place>> {
@@ -165,6 +170,7 @@ pub fn request(args: &PlanArgs) -> Result<PlanRequest> {
         } else {
             FileSet::NONE
         },
+        allow_beyond_endurance: args.allow_beyond_endurance,
     })
 }
 
@@ -310,15 +316,42 @@ pub fn summary(req: &PlanRequest, o: &PlanOutput, out: Option<&Path>, files: &[S
     );
     row(&mut s, "objective cost", format!("{:.6}", o.result.cost));
     row(&mut s, "distance", format!("{:.3} km", m.distance_km));
-    row(
-        &mut s,
-        "flight time",
-        format!(
-            "{:.0} s ({:.1} min)",
-            m.flight_time_s,
-            m.flight_time_s / 60.0
+    match &o.flight {
+        Some(f) => row(
+            &mut s,
+            &format!("flight time ({})", f.autopilot.name()),
+            format!(
+                "{} airborne; {:.0} s at cruise speed alone",
+                endurance::clock(f.airborne_s),
+                m.flight_time_s
+            ),
         ),
-    );
+        None => row(
+            &mut s,
+            "flight time at cruise speed",
+            endurance::clock(m.flight_time_s),
+        ),
+    }
+    if let Some(e) = &o.endurance {
+        let verdict = if e.within() {
+            format!("{:.0} s to spare", e.margin_s)
+        } else {
+            format!(
+                "{:.0} s BEYOND it (written with --allow-beyond-endurance)",
+                -e.margin_s
+            )
+        };
+        row(
+            &mut s,
+            "endurance margin",
+            format!(
+                "{verdict}; usable {:.0} s = {:.0} s less {:.0} % reserve",
+                e.usable_s,
+                e.endurance_s,
+                100.0 * e.reserve
+            ),
+        );
+    }
     row(
         &mut s,
         "expected fatalities",

@@ -4,6 +4,8 @@
 //! Written with its keys in alphabetical order at every level (through `serde_json::Value`), the
 //! order the file always had, so its bytes do not depend on the order of the fields here.
 
+use crate::flight::endurance::EnduranceMargin;
+use crate::flight::{Autopilot, FlightEstimate, ItemTime};
 use crate::grid::Voxel;
 use crate::metrics::PathMetrics;
 use crate::risk::Weights;
@@ -53,8 +55,49 @@ pub struct PathJson {
     pub waypoints: Option<Vec<VoxelIndices>>,
     /// Risk index of the flown path through the waypoints (null without a mission).
     pub flown_risk_index: Option<f64>,
+    /// The mission's flight-time estimate (null for a raw cost grid: no mission).
+    #[serde(default)]
+    pub flight_time: Option<FlightTimeJson>,
+    /// The estimate against the UAV's endurance (null without a mission).
+    #[serde(default)]
+    pub endurance: Option<EnduranceMargin>,
     /// The category weights of the cost.
     pub weights: Weights,
+}
+
+/// `path.json`'s `flight_time`: the autopilot model's estimate (`crate::flight`) beside the plain
+/// distance / cruise speed number.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FlightTimeJson {
+    /// Autopilot modelled.
+    pub autopilot: Autopilot,
+    /// Estimated airborne time, lift-off to touchdown, s.
+    pub estimated_s: f64,
+    /// The voxel path's length over the cruise speed, s (no takeoff, landing or turns).
+    pub cruise_only_s: f64,
+    /// Lift-off to the takeoff altitude, s.
+    pub takeoff_s: f64,
+    /// Start of the final descent to touchdown, s.
+    pub landing_s: f64,
+    /// Length of the flown legs (takeoff and landing included), m.
+    pub distance_m: f64,
+    /// Per positional mission item: when it is reached, s after lift-off.
+    pub items: Vec<ItemTime>,
+}
+
+impl FlightTimeJson {
+    /// From an estimate and the cruise-only time of the same path.
+    pub fn new(f: &FlightEstimate, cruise_only_s: f64) -> FlightTimeJson {
+        FlightTimeJson {
+            autopilot: f.autopilot,
+            estimated_s: f.airborne_s,
+            cruise_only_s,
+            takeoff_s: f.takeoff_s,
+            landing_s: f.landing_s,
+            distance_m: f.distance_m,
+            items: f.items.clone(),
+        }
+    }
 }
 
 impl PathJson {
@@ -100,6 +143,8 @@ mod tests {
             },
             waypoints: None,
             flown_risk_index: None,
+            flight_time: None,
+            endurance: None,
             weights: Weights::default(),
         };
         let text = p.to_json().unwrap();

@@ -127,6 +127,20 @@ pub enum PipelineError {
     /// A raw cost grid was refused.
     #[error(transparent)]
     CostGrid(#[from] CostGridError),
+    /// The mission's flight time cannot be estimated (a mission riskroute built always can: a
+    /// bug).
+    #[error(transparent)]
+    FlightTime(crate::flight::FlightTimeError),
+    /// The mission would fly beyond the UAV's endurance less its reserve.
+    #[error("mission refused: {error} ({autopilot} model, {uav}); --allow-beyond-endurance writes it anyway")]
+    Endurance {
+        /// The comparison and the distance to save.
+        error: crate::flight::endurance::BeyondEndurance,
+        /// Autopilot modelled.
+        autopilot: &'static str,
+        /// UAV profile name.
+        uav: String,
+    },
     /// The HTML report could not be built from the plan's own files (a bug).
     #[error("building the HTML report")]
     Report(#[source] crate::report::ReportError),
@@ -169,9 +183,12 @@ impl PipelineError {
                 | PlanError::NoPath { .. } => ErrorKind::NoPlan,
                 _ => ErrorKind::BadInput,
             },
-            PipelineError::Mission(_) | PipelineError::Refused(_) => ErrorKind::Safety,
+            PipelineError::Mission(_)
+            | PipelineError::Refused(_)
+            | PipelineError::Endurance { .. } => ErrorKind::Safety,
             PipelineError::Render { .. }
             | PipelineError::Json { .. }
+            | PipelineError::FlightTime(_)
             | PipelineError::Report(_) => ErrorKind::Internal,
         }
     }

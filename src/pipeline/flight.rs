@@ -4,7 +4,9 @@ use super::context::{reweight, MapContext};
 use super::files::{local_polyline, plan_pictures, risk_map_files, NamedFile};
 use super::request::{tie_label, Choice, Place, PlanRequest};
 use super::{EndpointLocation, PipelineError};
-use crate::export::path_json::{indices, PathJson};
+use crate::export::path_json::{indices, FlightTimeJson, PathJson};
+use crate::flight::endurance::{self, EnduranceMargin};
+use crate::flight::FlightEstimate;
 use crate::grid::{GridSpec, Voxel};
 use crate::metrics::PathMetrics;
 use crate::mission::build::build_mission;
@@ -12,6 +14,7 @@ use crate::mission::check::CheckContext;
 use crate::mission::Mission;
 use crate::planner::{self, Endpoint, PlanError, PlanResult, Query};
 use crate::report::PlanSource;
+use crate::risk::model::UavProfile;
 use crate::risk::RiskMap;
 use crate::waypoints::{path_max_risk, WaypointReport};
 use std::borrow::Cow;
@@ -36,6 +39,10 @@ pub struct PlanOutput {
     pub mission: Option<Mission>,
     /// The waypoint report (None for a raw cost grid).
     pub waypoints: Option<WaypointReport>,
+    /// The mission's flight-time estimate (None for a raw cost grid).
+    pub flight: Option<FlightEstimate>,
+    /// The estimate against the UAV's endurance (None for a raw cost grid).
+    pub endurance: Option<EnduranceMargin>,
     /// `.plan`, `.waypoints`, `.geojson`, `path_top.png`, `path_profile.png` (when asked for,
     /// with a mission).
     pub mission_files: Vec<NamedFile>,
@@ -160,6 +167,8 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
         plan_seconds,
         mission: None,
         waypoints: None,
+        flight: None,
+        endurance: None,
         mission_files: Vec::new(),
         risk_map_files: Vec::new(),
         path_json: None,
@@ -171,6 +180,9 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
         let opts = req.mission.options(cruise, path_max_risk(&map, path));
         let (mission, report) = build_mission(&geo.airspace, &map, &geo.city.no_fly, path, &opts)
             .map_err(PipelineError::Mission)?;
+        let (estimate, margin) = flight_time(&mission, &geo.scenario.risk.uav, req)?;
+        out.flight = Some(estimate);
+        out.endurance = Some(margin);
         if req.files.mission {
             let check = CheckContext {
                 airspace: &geo.airspace,
@@ -237,7 +249,37 @@ fn path_json(req: &PlanRequest, out: &PlanOutput, map: &RiskMap) -> PathJson {
             .as_ref()
             .map(|w| w.waypoints.iter().map(|&v| indices(v)).collect()),
         flown_risk_index: out.waypoints.as_ref().map(|w| w.flown_risk),
+        flight_time: out
+            .flight
+            .as_ref()
+            .map(|f| FlightTimeJson::new(f, out.metrics.flight_time_s)),
+        endurance: out.endurance,
         weights: map.weights,
+    }
+}
+
+/// The mission's flight-time estimate and the endurance check: beyond the usable endurance is a
+/// safety refusal (before any file is rendered) unless the request allows it.
+fn flight_time(
+    m: &Mission,
+    uav: &UavProfile,
+    req: &PlanRequest,
+) -> Result<(FlightEstimate, EnduranceMargin), PipelineError> {
+    let est = crate::flight::estimate(m, uav.flight_time_autopilot, &uav.nav)
+        .map_err(PipelineError::FlightTime)?;
+    match endurance::check(
+        est.airborne_s,
+        uav.endurance_s,
+        uav.reserve,
+        m.cruise_speed_mps,
+    ) {
+        Ok(margin) => Ok((est, margin)),
+        Err(e) if req.allow_beyond_endurance => Ok((est, e.margin)),
+        Err(error) => Err(PipelineError::Endurance {
+            error,
+            autopilot: est.autopilot.name(),
+            uav: uav.name.clone(),
+        }),
     }
 }
 

@@ -310,6 +310,9 @@ pub struct PlanRequest {
     pub name: Option<String>,
     /// Which files to render.
     pub files: FileSet,
+    /// Keep a mission whose estimated flight time exceeds the UAV's endurance less its reserve
+    /// (refused otherwise, [`super::PipelineError::Endurance`]).
+    pub allow_beyond_endurance: bool,
 }
 
 impl Default for PlanRequest {
@@ -326,6 +329,7 @@ impl Default for PlanRequest {
             mission: MissionRequest::default(),
             name: None,
             files: FileSet::NONE,
+            allow_beyond_endurance: false,
         }
     }
 }

@@ -9,6 +9,7 @@
 
 use super::ReportError;
 use crate::city::geojson_in::{load_geojson_with, CityParts, GeoJsonOptions};
+use crate::export::path_json::FlightTimeJson;
 use crate::export::plan_file::read_plan;
 use crate::geo::{GeoFrame, LatLonAlt};
 use crate::grid::{GridSpec, Voxel};
@@ -29,30 +30,6 @@ impl PlanSource for BTreeMap<String, Vec<u8>> {
     fn read(&self, name: &str) -> std::io::Result<Option<Cow<'_, [u8]>>> {
         Ok(self.get(name).map(|b| Cow::Borrowed(b.as_slice())))
     }
-}
-
-/// A per-item flight-time estimate in `path.json` (optional; written by a flight-time model):
-/// `"flight_time_estimate": {"model": "...", "total_s": 1082.0, "items": [{"seq": 1,
-/// "time_from_takeoff_s": 12.5}, …]}`, `seq` being the 1-based mission item number.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-pub struct FlightTimeEstimate {
-    /// Name of the model.
-    #[serde(default)]
-    pub model: Option<String>,
-    /// Whole flight, seconds.
-    #[serde(default)]
-    pub total_s: Option<f64>,
-    /// Per mission item.
-    pub items: Vec<ItemTime>,
-}
-
-/// One item's time in a [`FlightTimeEstimate`].
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-pub struct ItemTime {
-    /// 1-based mission item number.
-    pub seq: usize,
-    /// Seconds from the start of the takeoff until the item is reached.
-    pub time_from_takeoff_s: f64,
 }
 
 /// The parts of `path.json` the report shows.
@@ -83,9 +60,9 @@ pub struct PathJson {
     pub waypoints: Option<Vec<[usize; 3]>>,
     /// Risk index of the flown legs.
     pub flown_risk_index: Option<f64>,
-    /// Optional per-item flight-time estimate.
+    /// The autopilot model's flight-time estimate (`crate::flight`), when path.json has one.
     #[serde(default)]
-    pub flight_time_estimate: Option<FlightTimeEstimate>,
+    pub flight_time: Option<FlightTimeJson>,
 }
 
 /// `risk.json`'s origin.

@@ -129,9 +129,10 @@ fn summary(f: &PlanFolder, fl: &Flight) -> Vec<[String; 2]> {
             m.flight_time_s / 60.0
         ),
     );
-    if let Some(t) = p.flight_time_estimate.as_ref().and_then(|e| e.total_s) {
+    if let Some(e) = p.flight_time.as_ref() {
+        let t = e.estimated_s;
         row(
-            "flight time estimate",
+            &format!("flight time estimate ({})", e.autopilot.name()),
             format!("{t:.0} s ({:.1} min)", t / 60.0),
         );
     }
