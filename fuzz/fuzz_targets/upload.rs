@@ -17,7 +17,7 @@
 //!   follow (target component 0 means any), else 255/190 → 1/1
 //! - u32: start time
 //! - then events until the input ends: an op byte, low nibble the event, high nibble how far
-//!   the clock moves first (see `advance` and `event`).
+//!   the clock moves first (see `advance_ms` and `event`).
 #![no_main]
 #![allow(deprecated)] // MISSION_REQUEST / MISSION_ITEM are part of the protocol
 
@@ -164,7 +164,7 @@ impl World {
 }
 
 fn ack(s: u8, c: u8, to: u8, ty: MissionType, r: MavMissionResult) -> Event {
-    Event::Msg(
+    Event::msg(
         s,
         c,
         MavMessage::MISSION_ACK(MISSION_ACK_DATA {
@@ -202,7 +202,7 @@ fn event(b: &mut Bytes, w: &World, kind: u8, download: bool) -> Option<Event> {
                     mission_type: ty,
                 })
             };
-            Event::Msg(s, c, msg)
+            Event::msg(s, c, msg)
         }
         3 => {
             let (s, c, to) = w.hdr(b);
@@ -214,7 +214,7 @@ fn event(b: &mut Bytes, w: &World, kind: u8, download: bool) -> Option<Event> {
             let (s, c, to) = w.hdr(b);
             let ty = w.ty(b).to_mav();
             let count = if b.u8() & 1 == 0 { w.n } else { b.u16() };
-            Event::Msg(
+            Event::msg(
                 s,
                 c,
                 MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
@@ -236,7 +236,7 @@ fn event(b: &mut Bytes, w: &World, kind: u8, download: bool) -> Option<Event> {
             } else {
                 proto::legacy_item_message(&it, to, 190)
             };
-            Event::Msg(s, c, msg)
+            Event::msg(s, c, msg)
         }
         7 => {
             let (s, c, _) = w.hdr(b);
@@ -251,7 +251,7 @@ fn event(b: &mut Bytes, w: &World, kind: u8, download: bool) -> Option<Event> {
                     mavlink_version: 3,
                 },
             ));
-            Event::Msg(s, c, msg)
+            Event::msg(s, c, msg)
         }
         8 => {
             // Any message the dialect can parse, every field from the input.
@@ -260,7 +260,7 @@ fn event(b: &mut Bytes, w: &World, kind: u8, download: bool) -> Option<Event> {
             let len = b.u8() as usize;
             let payload = b.take(len).to_vec();
             match MavMessage::parse(MavlinkVersion::V2, id, &payload) {
-                Ok(m) => Event::Msg(s, c, m),
+                Ok(m) => Event::msg(s, c, m),
                 Err(_) => Event::Tick,
             }
         }
@@ -269,7 +269,7 @@ fn event(b: &mut Bytes, w: &World, kind: u8, download: bool) -> Option<Event> {
             // What a helpful vehicle would send next.
             if download {
                 if !w.counted {
-                    Event::Msg(
+                    Event::msg(
                         t,
                         tc,
                         MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
@@ -282,7 +282,7 @@ fn event(b: &mut Bytes, w: &World, kind: u8, download: bool) -> Option<Event> {
                     )
                 } else {
                     let seq = w.asked.unwrap_or(0);
-                    Event::Msg(
+                    Event::msg(
                         t,
                         tc,
                         proto::item_message(&w.item(seq, w.ty, false), us, 190),
@@ -291,7 +291,7 @@ fn event(b: &mut Bytes, w: &World, kind: u8, download: bool) -> Option<Event> {
             } else if w.next >= w.n {
                 ack(t, tc, us, w.ty, MavMissionResult::MAV_MISSION_ACCEPTED)
             } else {
-                Event::Msg(
+                Event::msg(
                     t,
                     tc,
                     MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
@@ -307,22 +307,22 @@ fn event(b: &mut Bytes, w: &World, kind: u8, download: bool) -> Option<Event> {
     })
 }
 
-fn advance<M: Transfer, Mon: Monitor>(
+fn advance_ms<M: Transfer, Mon: Monitor>(
     b: &mut Bytes,
     m: &Checked<M, Mon>,
     sel: u8,
     p: &RetryPolicy,
 ) -> u64 {
-    let now = m.now();
+    let now_ms = m.now_ms();
     match sel {
-        1 => now.saturating_add(1),
-        2 => now.saturating_add(p.item_timeout_ms),
-        3 => now.saturating_add(p.timeout_ms),
-        4 => now.max(m.machine.deadline().unwrap_or(now)),
-        5 => now.saturating_add(b.u8() as u64),
-        6 => now.saturating_add(b.u16() as u64),
-        7 => now.saturating_add(b.u32() as u64),
-        _ => now,
+        1 => now_ms.saturating_add(1),
+        2 => now_ms.saturating_add(p.item_timeout_ms),
+        3 => now_ms.saturating_add(p.timeout_ms),
+        4 => now_ms.max(m.machine.deadline_ms().unwrap_or(now_ms)),
+        5 => now_ms.saturating_add(b.u8() as u64),
+        6 => now_ms.saturating_add(b.u16() as u64),
+        7 => now_ms.saturating_add(b.u32() as u64),
+        _ => now_ms,
     }
 }
 
@@ -332,20 +332,20 @@ fn run<M: Transfer, Mon: Monitor>(
     w: &mut World,
     p: &RetryPolicy,
     download: bool,
-    now: u64,
+    now_ms: u64,
     ctx: &str,
 ) {
     let check = |r: Result<Vec<Action>, String>| r.unwrap_or_else(|e| panic!("{ctx}: {e}"));
-    let out = check(m.start(now));
+    let out = check(m.start(now_ms));
     w.saw(&out);
     let mut steps = 0;
     while !b.is_empty() && steps < 20_000 {
         steps += 1;
         let op = b.u8();
-        let now = advance(b, &m, op >> 4, p);
+        let now_ms = advance_ms(b, &m, op >> 4, p);
         let out = match event(b, w, op & 15, download) {
-            Some(ev) => check(m.feed(ev, now)),
-            None => check(m.cancel(now)),
+            Some(ev) => check(m.feed(ev, now_ms)),
+            None => check(m.cancel(now_ms)),
         };
         w.saw(&out);
     }
@@ -398,7 +398,7 @@ fuzz_target!(|data: &[u8]| {
             target_component: 1,
         }
     };
-    let now = b.u32() as u64;
+    let now_ms = b.u32() as u64;
     let mut w = World {
         ids,
         ty,
@@ -418,9 +418,9 @@ fuzz_target!(|data: &[u8]| {
     );
     if download {
         let m = monitor::download(ids, policy, ty);
-        run(m, &mut b, &mut w, &policy, true, now, &ctx);
+        run(m, &mut b, &mut w, &policy, true, now_ms, &ctx);
     } else {
         let m = monitor::upload(ids, policy, ap, ty, sample_items(n as usize, ty));
-        run(m, &mut b, &mut w, &policy, false, now, &ctx);
+        run(m, &mut b, &mut w, &policy, false, now_ms, &ctx);
     }
 });

@@ -103,11 +103,11 @@ fn request(hdr: Hdr, ty: MissionType, seq: u16, legacy: bool) -> Event {
             mission_type: ty.to_mav(),
         })
     };
-    Event::Msg(hdr.from.0, hdr.from.1, msg)
+    Event::msg(hdr.from.0, hdr.from.1, msg)
 }
 
 fn ack(hdr: Hdr, ty: MissionType, result: u8) -> Event {
-    Event::Msg(
+    Event::msg(
         hdr.from.0,
         hdr.from.1,
         MavMessage::MISSION_ACK(MISSION_ACK_DATA {
@@ -145,7 +145,7 @@ fn unrelated(rng: &mut ChaCha8Rng, hdr: Hdr) -> Event {
             }
         },
     };
-    Event::Msg(hdr.from.0, hdr.from.1, msg)
+    Event::msg(hdr.from.0, hdr.from.1, msg)
 }
 
 /// A vehicle model that mostly asks for what it needs, so that success is reachable.
@@ -326,7 +326,7 @@ fn download_case(seed: u64) -> bool {
             ty
         };
         let ev = match rng.gen_range(0..12) {
-            0..=1 => Event::Msg(
+            0..=1 => Event::msg(
                 hdr.from.0,
                 hdr.from.1,
                 MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
@@ -356,7 +356,7 @@ fn download_case(seed: u64) -> bool {
                 if rng.gen_bool(adversity * 0.2) {
                     it.x += 1; // a bogus variant of the item
                 }
-                Event::Msg(
+                Event::msg(
                     hdr.from.0,
                     hdr.from.1,
                     proto::item_message(&it, hdr.to_sys, GCS.1),

@@ -136,7 +136,7 @@ impl MavConn {
     ) -> Result<Self, LinkError> {
         let mut conn = mavlink::connect_async::<MavMessage>(address)
             .await
-            .map_err(|e| LinkError::Io(format!("connect {address}: {e}")))?;
+            .map_err(|e| LinkError::io_from(format!("connect {address}"), e))?;
         conn.set_protocol_version(mavlink::MavlinkVersion::V2);
         if let Some(k) = key {
             conn.setup_signing(Some(mavlink::SigningConfig::new(k, 0, true, false)));
@@ -155,8 +155,8 @@ impl MavConn {
 impl MavTransport for MavConn {
     async fn send(&self, msg: &MavMessage) -> Result<(), LinkError> {
         match self.conn.send(&self.header, msg).await? {
-            0 => Err(LinkError::Io(
-                "send wrote 0 bytes (no peer address yet on udpin)".into(),
+            0 => Err(LinkError::io(
+                "send wrote 0 bytes (no peer address yet on udpin)",
             )),
             _ => Ok(()),
         }
@@ -232,7 +232,8 @@ impl MavTransport for Conn {
 }
 
 /// `t + ms`, or about 30 years from now if that does not fit an `Instant` (`Instant + Duration`
-/// panics on overflow, and every timeout flag takes any u64). Fuzz finding, docs/FUZZING.md.
+/// panics on overflow, and [`LinkConfig`] takes any u64; the CLI bounds its flags to one hour).
+/// Fuzz finding, docs/FUZZING.md.
 fn instant_after(t: Instant, ms: u64) -> Instant {
     t.checked_add(Duration::from_millis(ms))
         .unwrap_or_else(|| Instant::now() + Duration::from_secs(30 * 365 * 86_400))
@@ -353,7 +354,7 @@ impl<T: MavTransport> Link<T> {
         self.vehicle
     }
 
-    fn now(&self) -> u64 {
+    fn now_ms(&self) -> u64 {
         self.clock0.elapsed().as_millis() as u64
     }
 
@@ -363,7 +364,7 @@ impl<T: MavTransport> Link<T> {
         m: &mut dyn Transfer,
         progress: &mut dyn FnMut(u16, u16),
     ) -> Result<Outcome, LinkError> {
-        let mut actions = m.start(self.now());
+        let mut actions = m.start(self.now_ms());
         loop {
             for a in std::mem::take(&mut actions) {
                 match a {
@@ -373,18 +374,18 @@ impl<T: MavTransport> Link<T> {
                     Action::Failed(e) => return Err(e.into()),
                 }
             }
-            let due = m.deadline().unwrap_or(self.now() + 100);
+            let due = m.deadline_ms().unwrap_or(self.now_ms() + 100);
             let at = instant_after(self.clock0, due);
             match tokio::time::timeout_at(at, self.t.recv()).await {
                 Ok(Ok((s, c, msg))) => {
-                    actions = m.handle(Event::Msg(s, c, msg), self.now());
+                    actions = m.handle(Event::msg(s, c, msg), self.now_ms());
                     // A steady stream of unrelated messages must not starve the timers.
-                    if actions.is_empty() && m.deadline().is_some_and(|d| d <= self.now()) {
-                        actions = m.handle(Event::Tick, self.now());
+                    if actions.is_empty() && m.deadline_ms().is_some_and(|d| d <= self.now_ms()) {
+                        actions = m.handle(Event::Tick, self.now_ms());
                     }
                 }
                 Ok(Err(e)) => return Err(e),
-                Err(_) => actions = m.handle(Event::Tick, self.now()),
+                Err(_) => actions = m.handle(Event::Tick, self.now_ms()),
             }
         }
     }
@@ -416,7 +417,7 @@ impl<T: MavTransport> Link<T> {
         let mut m = Download::new(self.ids, self.policy, ty);
         match self.run(&mut m, progress).await? {
             Outcome::Downloaded(v) => Ok(v),
-            o => Err(LinkError::Io(format!("unexpected outcome {o:?}"))),
+            o => Err(LinkError::io(format!("unexpected outcome {o:?}"))),
         }
     }
 
@@ -466,7 +467,7 @@ mod tests {
         async fn send(&self, msg: &MavMessage) -> Result<(), LinkError> {
             self.to_vehicle
                 .send(msg.clone())
-                .map_err(|_| LinkError::Io("vehicle gone".into()))
+                .map_err(|_| LinkError::io("vehicle gone"))
         }
         async fn recv(&self) -> Result<(u8, u8, MavMessage), LinkError> {
             self.from_vehicle
@@ -474,7 +475,7 @@ mod tests {
                 .await
                 .recv()
                 .await
-                .ok_or_else(|| LinkError::Io("vehicle gone".into()))
+                .ok_or_else(|| LinkError::io("vehicle gone"))
         }
     }
 

@@ -13,7 +13,7 @@
 //!
 //! Anything else that fails in the CLI glue (e.g. writing the output file) exits with 1.
 
-use super::proto::MissionType;
+use super::types::MissionType;
 use thiserror::Error;
 
 /// Why a transfer state machine gave up. Pure data (no I/O errors): the state machines never do
@@ -83,12 +83,48 @@ pub enum LinkError {
     /// Protocol violation by the vehicle (or we cancelled).
     #[error("{0}")]
     Protocol(TransferError),
-    /// Socket or file I/O.
-    #[error("I/O: {0}")]
-    Io(String),
+    /// Socket or transport I/O; `cause` is the underlying error where there is one.
+    #[error("I/O: {context}")]
+    Io {
+        /// What was being done, e.g. "connect udpin:0.0.0.0:14550".
+        context: String,
+        /// The operating-system or `mavlink` crate error behind it.
+        #[source]
+        cause: Option<IoCause>,
+    },
+}
+
+/// The error under a [`LinkError::Io`].
+#[derive(Debug, Error)]
+pub enum IoCause {
+    /// A socket call failed.
+    #[error(transparent)]
+    Os(#[from] std::io::Error),
+    /// The `mavlink` crate could not send.
+    #[error(transparent)]
+    Send(#[from] mavlink::error::MessageWriteError),
+    /// The `mavlink` crate could not receive.
+    #[error(transparent)]
+    Receive(#[from] mavlink::error::MessageReadError),
 }
 
 impl LinkError {
+    /// An I/O failure without an underlying error (e.g. a send that wrote nothing).
+    pub fn io(context: impl Into<String>) -> Self {
+        LinkError::Io {
+            context: context.into(),
+            cause: None,
+        }
+    }
+
+    /// An I/O failure caused by `cause`.
+    pub fn io_from(context: impl Into<String>, cause: impl Into<IoCause>) -> Self {
+        LinkError::Io {
+            context: context.into(),
+            cause: Some(cause.into()),
+        }
+    }
+
     /// Process exit code: BadInput 2, NoHeartbeat 10, Timeout 11, Nack 12, VerifyMismatch 13,
     /// Protocol 14, Io 15 (see the module docs).
     pub fn exit_code(&self) -> u8 {
@@ -99,7 +135,7 @@ impl LinkError {
             LinkError::Nack(_) => 12,
             LinkError::VerifyMismatch(_) => 13,
             LinkError::Protocol(_) => 14,
-            LinkError::Io(_) => 15,
+            LinkError::Io { .. } => 15,
         }
     }
 }
@@ -114,20 +150,14 @@ impl From<TransferError> for LinkError {
     }
 }
 
-impl From<std::io::Error> for LinkError {
-    fn from(e: std::io::Error) -> Self {
-        LinkError::Io(e.to_string())
-    }
-}
-
 impl From<mavlink::error::MessageWriteError> for LinkError {
     fn from(e: mavlink::error::MessageWriteError) -> Self {
-        LinkError::Io(format!("send: {e}"))
+        LinkError::io_from("send", e)
     }
 }
 
 impl From<mavlink::error::MessageReadError> for LinkError {
     fn from(e: mavlink::error::MessageReadError) -> Self {
-        LinkError::Io(format!("receive: {e}"))
+        LinkError::io_from("receive", e)
     }
 }

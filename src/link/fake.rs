@@ -396,7 +396,7 @@ pub fn simulate(
                     put(&mut wire, &mut rng, now, false, r);
                 }
             } else {
-                pending.extend(m.handle(Event::Msg(vs, vc, msg), now));
+                pending.extend(m.handle(Event::msg(vs, vc, msg), now));
             }
         }
         for r in v.tick(now) {
@@ -407,6 +407,156 @@ pub fn simulate(
         }
         if pending.is_empty() {
             now += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::proto::tests::sample_mission;
+    use crate::link::transfer::test_util::{ids, items};
+    use crate::link::transfer::{Download, RetryPolicy, Upload};
+
+    fn sim_upload_download(
+        ap: Autopilot,
+        ty: MissionType,
+        its: Vec<ItemInt>,
+        net: NetConfig,
+        seed: u64,
+        policy: RetryPolicy,
+    ) -> (Vec<ItemInt>, u64) {
+        let mut v = FakeAutopilot::new(FakeConfig::new(ap));
+        let mut u = Upload::new(ids(), policy, ap, ty, its.clone());
+        let (r, t_up) = simulate(&mut u, &mut v, net, seed, 600_000);
+        assert_eq!(
+            r.unwrap_or_else(|e| panic!("{ap} {net:?} seed {seed}: {e}")),
+            Outcome::Uploaded {
+                count: its.len() as u16
+            }
+        );
+        let mut d = Download::new(ids(), policy, ty);
+        let (r, t_down) = simulate(&mut d, &mut v, net, seed + 1, 600_000);
+        let Outcome::Downloaded(back) =
+            r.unwrap_or_else(|e| panic!("{ap} {net:?} seed {seed}: {e}"))
+        else {
+            panic!()
+        };
+        proto::compare(&its, &back, ap).unwrap();
+        (back, t_up + t_down)
+    }
+
+    #[test]
+    fn fence_and_rally_upload_and_download() {
+        let m = sample_mission(4);
+        for ap in [Autopilot::ArduPilot, Autopilot::Px4] {
+            let f = proto::fence_items(&m, ap).unwrap();
+            let (back, _) = sim_upload_download(
+                ap,
+                MissionType::Fence,
+                f,
+                NetConfig::default(),
+                1,
+                RetryPolicy::default(),
+            );
+            assert!(back.iter().all(|i| i.mission_type == MissionType::Fence));
+            let r = proto::rally_items(&m, ap).unwrap();
+            sim_upload_download(
+                ap,
+                MissionType::Rally,
+                r,
+                NetConfig::default(),
+                2,
+                RetryPolicy::default(),
+            );
+        }
+    }
+
+    #[test]
+    fn duplicates_and_reordering_are_survived() {
+        let net = NetConfig {
+            duplicate: 50,
+            reorder: 50,
+            latency_ms: 3,
+            ..Default::default()
+        };
+        for ap in [Autopilot::ArduPilot, Autopilot::Px4] {
+            for seed in 0..5 {
+                sim_upload_download(
+                    ap,
+                    MissionType::Mission,
+                    items(40, ap),
+                    net,
+                    seed,
+                    RetryPolicy::default(),
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn fake_autopilot_nack_no_space_and_injected() {
+        let mut cfg = FakeConfig::new(Autopilot::ArduPilot);
+        cfg.max_items = 10;
+        let mut v = FakeAutopilot::new(cfg);
+        let its = items(20, Autopilot::ArduPilot);
+        let mut u = Upload::new(
+            ids(),
+            RetryPolicy::default(),
+            Autopilot::ArduPilot,
+            MissionType::Mission,
+            its.clone(),
+        );
+        let (r, _) = simulate(&mut u, &mut v, NetConfig::default(), 0, 60_000);
+        assert!(matches!(r, Err(TransferError::Nack { ref result, .. }) if result == "NO_SPACE"));
+
+        let mut cfg = FakeConfig::new(Autopilot::Px4);
+        cfg.nack = Some((MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME, 3));
+        let mut v = FakeAutopilot::new(cfg);
+        let mut u = Upload::new(
+            ids(),
+            RetryPolicy::default(),
+            Autopilot::Px4,
+            MissionType::Mission,
+            items(8, Autopilot::Px4),
+        );
+        let (r, _) = simulate(&mut u, &mut v, NetConfig::default(), 0, 60_000);
+        assert!(
+            matches!(r, Err(TransferError::Nack { ref result, seq: Some(3), .. }) if result == "UNSUPPORTED_FRAME"),
+            "{r:?}"
+        );
+    }
+
+    #[test]
+    fn lossy_fake_autopilot_upload_and_download_are_equal() {
+        // 30 % loss each way needs a larger retry budget than the protocol's 5: the chance of 6
+        // lost round trips in a row is ~2 % per item (see src/link/README.md).
+        for (loss, retries) in [(0, 5), (10, 5), (30, 20)] {
+            let net = NetConfig {
+                loss_up: loss,
+                loss_down: loss,
+                duplicate: 5,
+                reorder: 5,
+                latency_ms: 2,
+            };
+            let policy = RetryPolicy {
+                retries,
+                ..Default::default()
+            };
+            for ap in [Autopilot::ArduPilot, Autopilot::Px4] {
+                for seed in 0..3 {
+                    let its = items(50, ap);
+                    let (back, _) = sim_upload_download(
+                        ap,
+                        MissionType::Mission,
+                        its.clone(),
+                        net,
+                        seed,
+                        policy,
+                    );
+                    assert_eq!(back.len(), its.len(), "loss {loss} {ap} seed {seed}");
+                }
+            }
         }
     }
 }

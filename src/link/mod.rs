@@ -7,7 +7,8 @@
 //!   millisecond clock.
 //! - [`driver`]: tokio and sockets: connects, waits for the vehicle's HEARTBEAT, sends ours at
 //!   1 Hz, signs, and runs the state machines; [`udp`] is its datagram-at-a-time UDP transport.
-//! - [`error`]: [`LinkError`] and its exit codes.
+//! - [`error`]: [`LinkError`] and its exit codes; [`types`]: [`MissionType`] and [`Autopilot`],
+//!   shared by all of the above.
 //!
 //! See `src/link/README.md` for decisions and measured numbers.
 
@@ -21,9 +22,11 @@ pub mod fake;
 pub mod monitor;
 pub mod proto;
 pub mod transfer;
+pub mod types;
 pub mod udp;
 
 pub use driver::{load_signing_key, Conn, Link, LinkConfig, MavTransport, Vehicle};
-pub use error::{LinkError, TransferError};
-pub use proto::{Autopilot, ItemInt, MissionType};
-pub use transfer::{Action, Event, Ids, Outcome, RetryPolicy, Transfer};
+pub use error::{IoCause, LinkError, TransferError};
+pub use proto::ItemInt;
+pub use transfer::{Action, Event, Ids, Outcome, Received, RetryPolicy, Transfer};
+pub use types::{Autopilot, MissionType};

@@ -93,14 +93,6 @@ fn silent_after_end<T>(outcome: &Option<T>, out: &[Action]) -> Option<Result<(),
     })
 }
 
-fn is_from_target(ids: &Ids, sys: u8, comp: u8) -> bool {
-    sys == ids.target_system && (ids.target_component == 0 || comp == ids.target_component)
-}
-
-fn is_to_us(ids: &Ids, target_system: u8) -> bool {
-    target_system == 0 || target_system == ids.gcs_system
-}
-
 fn same_f32(a: f32, b: f32) -> bool {
     a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
 }
@@ -143,24 +135,28 @@ pub fn sample_items(n: usize, ty: MissionType) -> Vec<ItemInt> {
 
 /// The seq of a request from the target, addressed to us, for type `ty`.
 fn valid_request(ids: &Ids, ev: &Event, ty: MissionType) -> Option<u16> {
-    let Event::Msg(s, c, msg) = ev else {
+    let Event::Msg(r) = ev else {
         return None;
     };
-    let (seq, to, t) = match msg {
+    let (s, c) = (&r.system, &r.component);
+    let (seq, to, t) = match &r.message {
         MavMessage::MISSION_REQUEST_INT(d) => (d.seq, d.target_system, d.mission_type),
         MavMessage::MISSION_REQUEST(d) => (d.seq, d.target_system, d.mission_type),
         _ => return None,
     };
-    (is_from_target(ids, *s, *c) && is_to_us(ids, to) && MissionType::from_mav(t) == Some(ty))
+    (ids.is_from_target(*s, *c) && ids.addressed_to_us(to) && MissionType::from_mav(t) == Some(ty))
         .then_some(seq)
 }
 
 /// An ACCEPTED ack from the target, addressed to us, for type `ty`.
 fn valid_accepted(ids: &Ids, ev: &Event, ty: MissionType) -> bool {
     match ev {
-        Event::Msg(s, c, MavMessage::MISSION_ACK(d)) => {
-            is_from_target(ids, *s, *c)
-                && is_to_us(ids, d.target_system)
+        Event::Msg(r) => {
+            let MavMessage::MISSION_ACK(d) = &r.message else {
+                return false;
+            };
+            ids.is_from_target(r.system, r.component)
+                && ids.addressed_to_us(d.target_system)
                 && MissionType::from_mav(d.mission_type) == Some(ty)
                 && d.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED
         }
@@ -371,12 +367,14 @@ impl Monitor for DownloadMonitor {
         if let Some(verdict) = silent_after_end(&self.outcome, out) {
             return verdict;
         }
-        if let Input::Event(Event::Msg(s, c, msg)) = input {
-            let from_target = is_from_target(&self.ids, *s, *c);
+        if let Input::Event(Event::Msg(r)) = input {
+            let from_target = self.ids.is_from_target(r.system, r.component);
             let ours = |to: u8, t| {
-                from_target && is_to_us(&self.ids, to) && MissionType::from_mav(t) == Some(self.ty)
+                from_target
+                    && self.ids.addressed_to_us(to)
+                    && MissionType::from_mav(t) == Some(self.ty)
             };
-            match msg {
+            match &r.message {
                 // The first valid COUNT that the machine acts on decides (later ones are
                 // duplicates or noise, and ignored by the machine).
                 MavMessage::MISSION_COUNT(d)
@@ -474,7 +472,7 @@ pub struct Checked<M, Mon> {
     policy: RetryPolicy,
     ids: Ids,
     ty: MissionType,
-    now: u64,
+    now_ms: u64,
 }
 
 /// An [`Upload`] of `items` under the [`UploadMonitor`].
@@ -491,7 +489,7 @@ pub fn upload(
         policy,
         ids,
         ty,
-        now: 0,
+        now_ms: 0,
     }
 }
 
@@ -507,7 +505,7 @@ pub fn download(
         policy,
         ids,
         ty,
-        now: 0,
+        now_ms: 0,
     }
 }
 
@@ -518,59 +516,59 @@ impl<M: Transfer, Mon: Monitor> Checked<M, Mon> {
     }
 
     /// The time of the last call.
-    pub fn now(&self) -> u64 {
-        self.now
+    pub fn now_ms(&self) -> u64 {
+        self.now_ms
     }
 
     fn after(&mut self, input: Input<'_>, out: &[Action]) -> Result<(), Violation> {
         self.monitor.check(input, out)?;
         let horizon = self
-            .now
+            .now_ms
             .saturating_add(self.policy.timeout_ms.max(self.policy.item_timeout_ms));
-        match (self.monitor.finished(), self.machine.deadline()) {
+        match (self.monitor.finished(), self.machine.deadline_ms()) {
             (false, None) => Err(format!("running without a deadline after {input:?}")),
             (false, Some(d)) if d > horizon => Err(format!(
                 "deadline {d} more than the longest timeout after {}",
-                self.now
+                self.now_ms
             )),
             (true, Some(d)) => Err(format!("finished but still has a deadline {d}")),
             _ => Ok(()),
         }
     }
 
-    fn clock(&mut self, now: u64) -> Result<(), Violation> {
-        if now < self.now {
+    fn clock(&mut self, now_ms: u64) -> Result<(), Violation> {
+        if now_ms < self.now_ms {
             return Err(format!(
-                "harness bug: time went back from {} to {now}",
-                self.now
+                "harness bug: time went back from {} to {now_ms}",
+                self.now_ms
             ));
         }
-        self.now = now;
+        self.now_ms = now_ms;
         Ok(())
     }
 
-    /// [`Transfer::start`] at `now`.
-    pub fn start(&mut self, now: u64) -> Result<Vec<Action>, Violation> {
-        self.now = now;
-        let out = self.machine.start(now);
+    /// [`Transfer::start`] at `now_ms`.
+    pub fn start(&mut self, now_ms: u64) -> Result<Vec<Action>, Violation> {
+        self.now_ms = now_ms;
+        let out = self.machine.start(now_ms);
         self.after(Input::Start, &out)?;
         Ok(out)
     }
 
-    /// [`Transfer::handle`] at `now` (not before the previous call).
-    pub fn feed(&mut self, ev: Event, now: u64) -> Result<Vec<Action>, Violation> {
-        self.clock(now)?;
-        let out = self.machine.handle(ev.clone(), now);
+    /// [`Transfer::handle`] at `now_ms` (not before the previous call).
+    pub fn feed(&mut self, ev: Event, now_ms: u64) -> Result<Vec<Action>, Violation> {
+        self.clock(now_ms)?;
+        let out = self.machine.handle(ev.clone(), now_ms);
         self.after(Input::Event(&ev), &out)
-            .map_err(|e| format!("{e} (fed {ev:?} at {now})"))?;
+            .map_err(|e| format!("{e} (fed {ev:?} at {now_ms})"))?;
         Ok(out)
     }
 
-    /// [`Transfer::cancel`] at `now`; it must end a running machine with a failure.
-    pub fn cancel(&mut self, now: u64) -> Result<Vec<Action>, Violation> {
-        self.clock(now)?;
+    /// [`Transfer::cancel`] at `now_ms`; it must end a running machine with a failure.
+    pub fn cancel(&mut self, now_ms: u64) -> Result<Vec<Action>, Violation> {
+        self.clock(now_ms)?;
         let was_running = !self.monitor.finished();
-        let out = self.machine.cancel(now);
+        let out = self.machine.cancel(now_ms);
         self.after(Input::Cancel, &out)?;
         if was_running && !self.monitor.finished() {
             return Err("still running after cancel".into());
@@ -583,18 +581,18 @@ impl<M: Transfer, Mon: Monitor> Checked<M, Mon> {
     pub fn finish(&mut self) -> Result<u64, Violation> {
         let mut ticks = 0u64;
         while !self.monitor.finished() {
-            let Some(d) = self.machine.deadline() else {
+            let Some(d) = self.machine.deadline_ms() else {
                 return Err("running without a deadline".into());
             };
-            let now = self.now.max(d);
-            self.feed(Event::Tick, now)?;
+            let now_ms = self.now_ms.max(d);
+            self.feed(Event::Tick, now_ms)?;
             ticks += 1;
             if ticks > self.policy.retries as u64 + 2 && !self.monitor.finished() {
                 return Err(format!("no end after {ticks} deadline ticks"));
             }
         }
-        let done_at = self.now;
-        let later = self.now.saturating_add(10_000_000);
+        let done_at = self.now_ms;
+        let later = self.now_ms.saturating_add(10_000_000);
         for ev in self.probes() {
             let out = self.machine.handle(ev.clone(), later);
             if !out.is_empty() {
@@ -605,7 +603,7 @@ impl<M: Transfer, Mon: Monitor> Checked<M, Mon> {
         if !out.is_empty() {
             return Err(format!("finished, but cancel answered {out:?}"));
         }
-        if let Some(d) = self.machine.deadline() {
+        if let Some(d) = self.machine.deadline_ms() {
             return Err(format!("finished but still has a deadline {d}"));
         }
         Ok(done_at)
@@ -614,7 +612,7 @@ impl<M: Transfer, Mon: Monitor> Checked<M, Mon> {
     /// Valid-looking traffic from the target that a finished machine must ignore.
     fn probes(&self) -> Vec<Event> {
         let (ids, ty) = (self.ids, self.ty.to_mav());
-        let from = |m| Event::Msg(ids.target_system, ids.target_component.max(1), m);
+        let from = |m| Event::msg(ids.target_system, ids.target_component.max(1), m);
         let mut it = sample_items(1, self.ty)[0];
         it.seq = 0;
         vec![
@@ -658,7 +656,7 @@ mod tests {
     }
 
     fn req(seq: u16) -> Event {
-        Event::Msg(
+        Event::msg(
             1,
             1,
             MavMessage::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {

@@ -23,95 +23,12 @@
 use super::error::LinkError;
 use crate::mission::{cmd, AltFrame, Mission, MissionItem, MAV_FRAME_MISSION};
 use mavlink::dialects::common::{
-    MavCmd, MavFrame, MavMessage, MavMissionType, MISSION_ITEM_DATA, MISSION_ITEM_INT_DATA,
+    MavCmd, MavFrame, MavMessage, MISSION_ITEM_DATA, MISSION_ITEM_INT_DATA,
 };
 use num_traits::FromPrimitive;
 use serde::{Deserialize, Serialize};
-use std::fmt;
 
-/// MAV_MISSION_TYPE of a transfer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum MissionType {
-    /// MAV_MISSION_TYPE_MISSION (0).
-    Mission,
-    /// MAV_MISSION_TYPE_FENCE (1).
-    Fence,
-    /// MAV_MISSION_TYPE_RALLY (2).
-    Rally,
-    /// MAV_MISSION_TYPE_ALL (255), only for clearing.
-    All,
-}
-
-impl MissionType {
-    /// Wire value.
-    pub fn to_mav(self) -> MavMissionType {
-        match self {
-            MissionType::Mission => MavMissionType::MAV_MISSION_TYPE_MISSION,
-            MissionType::Fence => MavMissionType::MAV_MISSION_TYPE_FENCE,
-            MissionType::Rally => MavMissionType::MAV_MISSION_TYPE_RALLY,
-            MissionType::All => MavMissionType::MAV_MISSION_TYPE_ALL,
-        }
-    }
-
-    /// From the wire value (None for values we do not know).
-    pub fn from_mav(t: MavMissionType) -> Option<Self> {
-        match t {
-            MavMissionType::MAV_MISSION_TYPE_MISSION => Some(MissionType::Mission),
-            MavMissionType::MAV_MISSION_TYPE_FENCE => Some(MissionType::Fence),
-            MavMissionType::MAV_MISSION_TYPE_RALLY => Some(MissionType::Rally),
-            MavMissionType::MAV_MISSION_TYPE_ALL => Some(MissionType::All),
-        }
-    }
-}
-
-impl fmt::Display for MissionType {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            MissionType::Mission => "mission",
-            MissionType::Fence => "fence",
-            MissionType::Rally => "rally",
-            MissionType::All => "all",
-        })
-    }
-}
-
-/// Which autopilot conventions to follow, from HEARTBEAT.autopilot.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Autopilot {
-    /// MAV_AUTOPILOT_ARDUPILOTMEGA (3): home at seq 0, legacy MISSION_REQUEST, non-INT read-back.
-    ArduPilot,
-    /// MAV_AUTOPILOT_PX4 (12): no home item, no terrain frames.
-    Px4,
-    /// Anything else: MAVLink spec behaviour, no home item.
-    Generic,
-}
-
-impl Autopilot {
-    /// From HEARTBEAT.autopilot.
-    pub fn from_heartbeat(ap: mavlink::dialects::common::MavAutopilot) -> Self {
-        use mavlink::dialects::common::MavAutopilot as A;
-        match ap {
-            A::MAV_AUTOPILOT_ARDUPILOTMEGA => Autopilot::ArduPilot,
-            A::MAV_AUTOPILOT_PX4 => Autopilot::Px4,
-            _ => Autopilot::Generic,
-        }
-    }
-
-    fn has_home_item(self) -> bool {
-        self == Autopilot::ArduPilot
-    }
-}
-
-impl fmt::Display for Autopilot {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Autopilot::ArduPilot => "ArduPilot",
-            Autopilot::Px4 => "PX4",
-            Autopilot::Generic => "generic autopilot",
-        })
-    }
-}
+pub use super::types::{Autopilot, MissionType};
 
 /// The raw fields of one MISSION_ITEM_INT (what the protocol code sees).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

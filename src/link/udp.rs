@@ -147,9 +147,9 @@ pub struct UdpConn {
 
 fn resolve(addr: &str) -> Result<SocketAddr, LinkError> {
     addr.to_socket_addrs()
-        .map_err(|e| LinkError::Io(format!("address {addr}: {e}")))?
+        .map_err(|e| LinkError::io_from(format!("address {addr}"), e))?
         .next()
-        .ok_or_else(|| LinkError::Io(format!("address {addr}: no such host")))
+        .ok_or_else(|| LinkError::io(format!("address {addr}: no such host")))
 }
 
 impl UdpConn {
@@ -170,8 +170,8 @@ impl UdpConn {
     ) -> Result<Self, LinkError> {
         let (proto, rest) = address
             .split_once(':')
-            .ok_or_else(|| LinkError::Io(format!("connect {address}: no protocol")))?;
-        let io = |e: std::io::Error| LinkError::Io(format!("connect {address}: {e}"));
+            .ok_or_else(|| LinkError::io(format!("connect {address}: no protocol")))?;
+        let io = |e: std::io::Error| LinkError::io_from(format!("connect {address}"), e);
         let (socket, mode, peer) = match proto {
             "udpin" => {
                 let at = resolve(rest)?;
@@ -191,7 +191,7 @@ impl UdpConn {
                 (s, Mode::Out, Some(to))
             }
             _ => {
-                return Err(LinkError::Io(format!(
+                return Err(LinkError::io(format!(
                     "connect {address}: not a UDP address"
                 )))
             }
@@ -213,7 +213,9 @@ impl UdpConn {
 
     /// The local address (for tests: the port a `udpin:…:0` bound).
     pub fn local_addr(&self) -> Result<SocketAddr, LinkError> {
-        Ok(self.socket.local_addr()?)
+        self.socket
+            .local_addr()
+            .map_err(|e| LinkError::io_from("local address", e))
     }
 
     fn peer(&self) -> Option<SocketAddr> {
@@ -223,8 +225,8 @@ impl UdpConn {
     /// Sends one message in one datagram.
     pub async fn send(&self, msg: &MavMessage) -> Result<(), LinkError> {
         let Some(to) = self.peer() else {
-            return Err(LinkError::Io(
-                "send before any datagram arrived (udpin does not know the peer yet)".into(),
+            return Err(LinkError::io(
+                "send before any datagram arrived (udpin does not know the peer yet)",
             ));
         };
         let header = MavHeader {
@@ -233,10 +235,14 @@ impl UdpConn {
         };
         let mut buf = Vec::with_capacity(mavlink::consts::MAX_FRAME_SIZE);
         mavlink::write_v2_msg_signed(&mut buf, header, msg, self.signing.as_ref())
-            .map_err(|e| LinkError::Io(format!("encode {}: {e}", msg.message_name())))?;
-        let n = self.socket.send_to(&buf, to).await?;
+            .map_err(|e| LinkError::io_from(format!("encode {}", msg.message_name()), e))?;
+        let n = self
+            .socket
+            .send_to(&buf, to)
+            .await
+            .map_err(|e| LinkError::io_from(format!("send to {to}"), e))?;
         if n != buf.len() {
-            return Err(LinkError::Io(format!(
+            return Err(LinkError::io(format!(
                 "sent {n} of {} bytes to {to}",
                 buf.len()
             )));
@@ -259,7 +265,11 @@ impl UdpConn {
                 return Ok(x);
             }
             buf.resize(65_536, 0);
-            let (n, from) = self.socket.recv_from(&mut buf).await?;
+            let (n, from) = self
+                .socket
+                .recv_from(&mut buf)
+                .await
+                .map_err(|e| LinkError::io_from("receive", e))?;
             let frames = parse_datagram(&buf[..n], self.signing.as_ref());
             if frames.is_empty() {
                 continue;
