@@ -5,12 +5,23 @@ MAVLink 2 only. Emulates the vehicle side of the mission protocol (mission, fenc
 upload, download, clear) with ArduPilot or PX4 conventions:
 
   ArduPilot  requests items with the legacy MISSION_REQUEST (40); seq 0 is home and is replaced
-             by the vehicle's own home on read-back; read-back uses the non-INT frames
-             (6->3, 5->0, 11->10) and altitudes truncated to whole centimetres; a wrong seq gets
-             ACK INVALID_SEQUENCE and the upload goes on; 8 s without an item cancels
-             (ACK OPERATION_CANCELLED); more than --max-items gets NO_SPACE.
+             by the vehicle's own home on read-back; a wrong seq gets ACK INVALID_SEQUENCE and the
+             upload goes on, an item from another GCS DENIED; any item while it is not receiving
+             that mission type gets ACK ERROR (GCS_Common.cpp handle_mission_item), so a re-sent
+             last item after a lost ACCEPTED is answered ERROR; a download while receiving is
+             DENIED; 8 s without an item cancels (ACK OPERATION_CANCELLED); more than
+             --max-items gets NO_SPACE, and so does every COUNT in the first --boot-no-space-s
+             seconds (what ArduCopter SITL did right after boot).
   PX4        requests with MISSION_REQUEST_INT; no home item; a wrong seq is ignored; 5 s without
              an item drops the transfer; a duplicate last item after completion is re-ACKed.
+
+Both store every item through the autopilot's storage model (store_ardupilot / store_px4 below,
+the same rules as riskroute's src/link/storage/{ardupilot,px4}.rs, taken from AP_Mission.cpp,
+MissionItemProtocol_{Fence,Rally}.cpp and PX4's mavlink_mission.cpp): an item the autopilot
+refuses is NACKed with its MAV_MISSION_RESULT and ends the upload; the read-back returns what the
+autopilot returns (ArduPilot: non-INT frames, altitude in whole centimetres, NAV_WAYPOINT keeps
+only its hold time, NAV_LAND param4 as +-1, rally altitude in whole metres; PX4: yaw through
+radians and wrap_2pi, fence and rally frames GLOBAL_INT, NAV_TAKEOFF's pitch dropped).
 
 Fault injection (seeded with --seed): --drop-in/--drop-out percent, --duplicate percent (outgoing
 sent twice), --reorder percent (an outgoing message is held back and sent after the next one, or
@@ -32,8 +43,8 @@ only sent with every item in hand (early ACKs are extra, never a state change). 
 injected event are printed to stderr as JSON on exit ("fake_vehicle: {...}").
 
 Every accepted upload (and clear) is written to --store FILE.json as
-{"autopilot": ..., "mission": [items], "fence": [...], "rally": [...]} with the items exactly as
-received (x/y in degE7). The process exits by itself after --lifetime seconds. When bound it
+{"autopilot": ..., "mission": [items], "fence": [...], "rally": [...], "readback": {"mission":
+[...], ...}} with the items exactly as received (x/y in degE7) and what the read-back returns. The process exits by itself after --lifetime seconds. When bound it
 prints "READY <port>" on stdout (use --listen 127.0.0.1:0 for a free port).
 """
 import argparse
@@ -43,6 +54,7 @@ import math
 import os
 import random
 import signal
+import struct
 import sys
 import time
 
@@ -52,7 +64,6 @@ from pymavlink import mavutil  # noqa: E402
 mavlink = mavutil.mavlink
 
 TYPES = {0: "mission", 1: "fence", 2: "rally"}
-NON_INT = {5: 0, 6: 3, 11: 10}
 RESULTS = {
     "ACCEPTED": 0, "ERROR": 1, "UNSUPPORTED_FRAME": 2, "UNSUPPORTED": 3, "NO_SPACE": 4,
     "INVALID": 5, "INVALID_PARAM1": 6, "INVALID_PARAM2": 7, "INVALID_PARAM3": 8,
@@ -81,6 +92,162 @@ CHAOS_RATES = {
 }
 
 
+# ---- storage models (keep in step with src/link/storage/{ardupilot,px4}.rs) ----
+
+def f32(v):
+    """v rounded to a 32-bit float, like every float field of a MAVLink message."""
+    return struct.unpack("<f", struct.pack("<f", v))[0]
+
+
+class Refused(Exception):
+    """The autopilot refuses the item with MAV_MISSION_RESULT `result`."""
+
+    def __init__(self, result, why):
+        super().__init__(why)
+        self.result = result
+
+
+F32_EPSILON = 2.0 ** -23
+FENCE_POLY = (5001, 5002)
+FENCE_CIRCLE = (5003, 5004)
+
+
+def trunc_to(v, top):
+    """C's float -> uint16_t / uint8_t for the values a GCS sends (truncation, clamped)."""
+    return float(max(0, min(top, math.trunc(v))))
+
+
+def ap_sanity_check_params(it):
+    """AP_Mission::sanity_check_params: NaN only in param4 of WAYPOINT/LAND/TAKEOFF/VTOL_TAKEOFF
+    (and param3 of VTOL_LAND); infinity never."""
+    nan_ok = {16: (3,), 21: (3,), 22: (3,), 84: (3,), 85: (2, 3)}.get(it["command"], ())
+    for k, p in enumerate(it["params"]):
+        if math.isinf(p) or (math.isnan(p) and k not in nan_ok):
+            raise Refused(RESULTS["INVALID_PARAM1"] + k, "sanity_check_params param%d" % (k + 1))
+
+
+def ap_check_lat_lng(it):
+    if abs(it["x"]) > 900000000:
+        raise Refused(RESULTS["INVALID_PARAM5_X"], "check_lat")
+    if abs(it["y"]) > 1800000000:
+        raise Refused(RESULTS["INVALID_PARAM6_Y"], "check_lng")
+
+
+def store_ardupilot(it, mtype):
+    """What ArduCopter returns on read-back for item `it` of list `mtype` (AP_Mission.cpp
+    mavlink_int_to_mission_cmd / mission_cmd_to_mavlink_int; MissionItemProtocol_Fence.cpp;
+    MissionItemProtocol_Rally.cpp). Raises Refused."""
+    r = dict(it)
+    r["params"] = [0.0, 0.0, 0.0, 0.0]
+    r["current"] = 0
+    if mtype == 1:
+        if it["frame"] not in (0, 3, 5, 6, 10, 11):
+            raise Refused(RESULTS["UNSUPPORTED_FRAME"], "fence frame")
+        p1 = it["params"][0]
+        if not math.isfinite(p1):
+            raise Refused(RESULTS["INVALID_PARAM1"], "fence param1 not finite")
+        if it["command"] in FENCE_POLY:
+            if not 0.0 <= p1 <= 255.0:
+                raise Refused(RESULTS["INVALID_PARAM1"], "vertex count")
+            r["params"][0] = float(math.trunc(p1))
+        elif it["command"] in FENCE_CIRCLE:
+            r["params"][0] = p1
+        elif it["command"] != 5000:
+            raise Refused(RESULTS["UNSUPPORTED"], "fence command")
+        r.update(frame=0, autocontinue=0, z=0.0)
+        return r
+    if mtype == 2:
+        if it["command"] != 5100:
+            raise Refused(RESULTS["UNSUPPORTED"], "rally command")
+        if it["frame"] not in (3, 6):
+            raise Refused(RESULTS["UNSUPPORTED_FRAME"], "rally frame")
+        ap_check_lat_lng(it)
+        if not -32768.0 <= it["z"] <= 32767.0:
+            raise Refused(RESULTS["INVALID_PARAM7"], "rally altitude")
+        r.update(frame=3, autocontinue=0, z=float(math.trunc(it["z"])))
+        return r
+    r["autocontinue"] = 1
+    if it["seq"] == 0:  # read_cmd_from_storage(0): the vehicle's own home (filled in by caller)
+        r["frame"] = 0
+        return r
+    ap_sanity_check_params(it)
+    p, c = it["params"], it["command"]
+    if c in (16, 22):
+        r["params"][0] = trunc_to(p[0], 65535)
+    elif c == 21:
+        r["params"][0] = trunc_to(p[0], 65535)
+        r["params"][3] = -1.0 if p[3] <= -F32_EPSILON else 1.0
+    elif c == 20:
+        pass
+    elif c == 178:
+        r["params"][:3] = [trunc_to(p[0], 255), p[1], p[2]]
+    else:
+        return dict(it)  # not modelled: kept as sent
+    if c in (20, 178):  # not stored_in_location: zero-initialised frame / x / y / z
+        r.update(frame=0, x=0, y=0, z=0.0)
+        return r
+    ap_check_lat_lng(it)
+    z = it["z"]
+    if math.isnan(z) or abs(z) >= 83000.0:
+        raise Refused(RESULTS["INVALID_PARAM7"], "altitude")
+    frame = {0: 0, 2: 0, 5: 0, 3: 3, 6: 3, 10: 10, 11: 10}.get(it["frame"])
+    if frame is None:
+        raise Refused(RESULTS["UNSUPPORTED_FRAME"], "frame %d" % it["frame"])
+    alt_cm = int(f32(z * 100.0))  # int32_t alt = packet.z * 100.0f (truncated)
+    r["z"] = f32(float(alt_cm) * f32(0.01)) if frame == 10 else f32(alt_cm / 100.0)
+    r["frame"] = frame
+    return r
+
+
+def px4_yaw_deg(deg):
+    """math::degrees(wrap_2pi(math::radians(deg))) in float, as PX4 stores a yaw."""
+    if math.isnan(deg):
+        return deg
+    pi = f32(math.pi)
+    rad = f32(deg * f32(pi / 180.0))
+    two_pi = f32(2.0 * pi)
+    if not 0.0 <= rad < two_pi:
+        rad = f32(rad - f32(two_pi * math.floor(f32(rad * f32(1.0 / two_pi)))))
+    return f32(rad * f32(180.0 / pi))
+
+
+def store_px4(it, mtype):
+    """What PX4 returns on read-back (mavlink_mission.cpp parse_mavlink_mission_item /
+    format_mavlink_mission_item, int mode). Raises Refused."""
+    r = dict(it)
+    r["current"] = 0
+    c, p = it["command"], it["params"]
+    if mtype == 0 and it["frame"] == 2:
+        if c in (20, 178):
+            r["x"], r["y"] = int(f32(it["x"])), int(f32(it["y"]))
+            return r
+        return dict(it)  # not modelled
+    if it["frame"] not in (0, 3, 5, 6):
+        raise Refused(RESULTS["UNSUPPORTED_FRAME"], "frame %d" % it["frame"])
+    r["frame"] = 6 if it["frame"] in (3, 6) else 5
+    back = [0.0, 0.0, 0.0, 0.0]
+    if mtype == 0 and c == 16:
+        back = [p[0], p[1], 0.0, px4_yaw_deg(p[3])]
+    elif mtype == 0 and c == 21:
+        back = [0.0, trunc_to(p[1], 255), 0.0, px4_yaw_deg(p[3])]
+    elif mtype == 0 and c == 22:
+        back = [0.0, 0.0, 0.0, px4_yaw_deg(p[3])]
+    elif mtype == 1 and c in FENCE_POLY:
+        back[0] = float(max(0, min(65535, int(f32(p[0] + 0.5)))))
+        r["frame"] = 5
+    elif mtype == 1 and c in FENCE_CIRCLE:
+        back[0] = p[0]
+        r["frame"] = 5
+    elif (mtype == 1 and c == 5000) or (mtype == 2 and c == 5100):
+        r["frame"] = 5
+    elif mtype == 0:
+        return dict(it)  # not modelled
+    else:
+        raise Refused(RESULTS["UNSUPPORTED"], "command %d" % c)
+    r["params"] = back
+    return r
+
+
 def load_key(path):
     text = open(path).read().strip()
     if len(text) == 64 and all(c in "0123456789abcdefABCDEF" for c in text):
@@ -104,8 +271,11 @@ class Vehicle:
             self.conn.setup_signing(load_key(a.require_signing), sign_outgoing=True,
                                     allow_unsigned_callback=None, link_id=0)
         self.resend = (a.resend_ms if a.resend_ms is not None else (1000 if self.ap else 250)) / 1000.0
-        self.stored = {0: [], 1: [], 2: []}
-        self.rx = None  # dict(type, count, items, partner, last_req, last_progress)
+        self.stored = {0: [], 1: [], 2: []}  # exactly as received
+        self.back = {0: [], 1: [], 2: []}  # what the read-back returns (the storage model)
+        self.store_model = store_ardupilot if self.ap else store_px4
+        self.started = time.monotonic()
+        self.rx = None  # dict(type, count, items, back, partner, last_req, last_progress)
         self.last_done = None
         self.out = []  # (release_time, msg)
         self.held = None  # (held_since, msg) for reordering
@@ -271,9 +441,10 @@ class Vehicle:
     def save(self):
         if not self.a.store:
             return
-        doc = {"autopilot": self.a.autopilot}
+        doc = {"autopilot": self.a.autopilot, "readback": {}}
         for t, name in TYPES.items():
             doc[name] = self.stored[t]
+            doc["readback"][name] = self.back[t]
         tmp = self.a.store + ".tmp"
         with open(tmp, "w") as f:
             json.dump(doc, f, indent=1)
@@ -281,15 +452,12 @@ class Vehicle:
 
     def readback(self, mtype, it):
         r = dict(it)
-        if self.ap:
-            if mtype == 0 and r["seq"] == 0:
-                r["x"], r["y"], r["z"] = self.home
-            r["frame"] = NON_INT.get(r["frame"], r["frame"])
-            r["z"] = math.trunc(r["z"] * 100.0) / 100.0
-            r["autocontinue"] = 1
         if mtype == 0 and r["seq"] == self.a.corrupt_readback:
             r["y"] += 1
         return r
+
+    def receiving(self, mtype):
+        return self.rx is not None and self.rx["type"] == mtype
 
     # ---- protocol ----
     def on_count(self, src, m):
@@ -300,19 +468,21 @@ class Vehicle:
         if self.a.nack and self.a.nack_at < 0:
             self.ack(src, mtype, RESULTS[self.a.nack])
             return
-        if m.count > self.a.max_items:
+        booting = time.monotonic() - self.started < self.a.boot_no_space_s
+        if m.count > self.a.max_items or booting:
             self.rx = None
             self.ack(src, mtype, 4)
             return
         if m.count == 0:
             self.rx = None
             self.stored[mtype] = []
+            self.back[mtype] = []
             self.save()
             self.ack(src, mtype, 0)
             return
         now = time.monotonic()
         self.last_done = None
-        self.rx = dict(type=mtype, count=m.count, items=[], partner=src, last_req=now,
+        self.rx = dict(type=mtype, count=m.count, items=[], back=[], partner=src, last_req=now,
                        last_progress=now)
         self.request(src, mtype, 0)
 
@@ -328,23 +498,39 @@ class Vehicle:
                   autocontinue=m.autocontinue,
                   params=[m.param1, m.param2, m.param3, m.param4], x=x, y=y, z=m.z)
         rx = self.rx
-        if rx is None:
+        if not self.receiving(mtype):
+            if self.ap:
+                # GCS_MAVLINK::handle_mission_item: if (!prot->receiving) ... MAV_MISSION_ERROR
+                self.ack(src, mtype, RESULTS["ERROR"])
+                return
             ld = self.last_done
             if ld and ld[0] == mtype and m.seq + 1 == ld[1] and ld[2] == src:
                 self.ack(src, mtype, 0)
-            return
-        if rx["type"] != mtype or rx["partner"] != src:
             return
         expected = len(rx["items"])
         if m.seq != expected:
             if self.ap:
                 self.ack(src, mtype, 13)
             return
+        if rx["partner"] != src:
+            if self.ap:
+                self.ack(src, mtype, RESULTS["DENIED"])
+            return
         if self.a.nack and self.a.nack_at == m.seq:
             self.rx = None
             self.ack(src, mtype, RESULTS[self.a.nack])
             return
+        try:
+            back = self.store_model(it, mtype)
+        except Refused as e:
+            self.stats["refused"] = self.stats.get("refused", 0) + 1
+            self.rx = None
+            self.ack(src, mtype, e.result)
+            return
+        if self.ap and mtype == 0 and m.seq == 0:
+            back["x"], back["y"], back["z"] = self.home
         rx["items"].append(it)
+        rx["back"].append(back)
         now = time.monotonic()
         rx["last_progress"] = rx["last_req"] = now
         if len(rx["items"]) == rx["count"]:
@@ -352,6 +538,7 @@ class Vehicle:
             assert [i["seq"] for i in rx["items"]] == list(range(rx["count"]))
             self.stats["accepted_uploads"] += 1
             self.stored[mtype] = rx["items"]
+            self.back[mtype] = rx["back"]
             self.rx = None
             self.last_done = (mtype, m.seq + 1, src)
             self.save()
@@ -363,7 +550,10 @@ class Vehicle:
 
     def on_request(self, src, m, is_int):
         mtype = m.mission_type
-        items = self.stored.get(mtype, [])
+        if self.ap and self.receiving(mtype):
+            self.ack(src, mtype, RESULTS["DENIED"])  # MissionItemProtocol: no read while receiving
+            return
+        items = self.back.get(mtype, [])
         if m.seq >= len(items):
             self.ack(src, mtype, 13)
             return
@@ -413,7 +603,10 @@ class Vehicle:
         elif t == "MISSION_ITEM":
             self.on_item(src, m, False)
         elif t == "MISSION_REQUEST_LIST":
-            n = len(self.stored.get(m.mission_type, []))
+            if self.ap and self.receiving(m.mission_type):
+                self.ack(src, m.mission_type, RESULTS["DENIED"])
+                return
+            n = len(self.back.get(m.mission_type, []))
             self.send(mavlink.MAVLink_mission_count_message(src[0], src[1], n, m.mission_type))
         elif t == "MISSION_REQUEST_INT":
             self.on_request(src, m, True)
@@ -422,8 +615,10 @@ class Vehicle:
         elif t == "MISSION_CLEAR_ALL":
             if m.mission_type == 255:
                 self.stored = {0: [], 1: [], 2: []}
+                self.back = {0: [], 1: [], 2: []}
             else:
                 self.stored[m.mission_type] = []
+                self.back[m.mission_type] = []
             self.save()
             self.ack(src, m.mission_type, 0)
         elif t == "MISSION_ACK":
@@ -516,6 +711,8 @@ def main():
     p.add_argument("--nack-at", type=int, default=-1)
     p.add_argument("--require-signing", metavar="KEYFILE")
     p.add_argument("--max-items", type=int, default=700)
+    p.add_argument("--boot-no-space-s", type=float, default=0.0, metavar="S",
+                   help="answer every MISSION_COUNT with NO_SPACE for S seconds after start")
     p.add_argument("--corrupt-readback", type=int, default=-1, metavar="SEQ",
                    help="report mission item SEQ with its longitude off by 1e-7 deg")
     p.add_argument("--chaos", action="store_true", help="adversarial vehicle (see above)")

@@ -70,6 +70,29 @@ class UploadE2E(unittest.TestCase):
                          "--duplicate", "10", "--reorder", "10", "--resend-ms", "150"],
                         FAST + ["--retries", "25"], n=15)
 
+    def default_plan(self):
+        """`riskroute plan --out` on the default scenario (once per test class)."""
+        cls = type(self)
+        if getattr(cls, "_plan", None) is None:
+            out = os.path.join(tempfile.mkdtemp(prefix="rr-e2e-plan-"), "out")
+            rc, _, err, _ = rt.run_riskroute(BIN, ["plan", "--out", out], timeout=300)
+            self.assertEqual(rc, 0, err)
+            cls._plan = os.path.join(out, "paper-6km.plan")
+        return cls._plan
+
+    def test_default_plan_verified_upload_ardupilot_and_px4(self):
+        # Issue 11: a real ArduCopter 4.7 stores the default plan and reads it back its own way
+        # (NaN param4 -> 0, acceptance radius dropped, NAV_LAND param4 -> 1); fake_vehicle.py
+        # stores through the same model, and the verified upload must pass.
+        plan = self.default_plan()
+        for ap in ("ardupilot", "px4"):
+            with self.subTest(ap=ap), rt.FakeVehicle(["--autopilot", ap]) as v:
+                rc, out, err, _ = rt.run_riskroute(
+                    BIN, ["upload", "--connect", "udpout:127.0.0.1:%d" % v.port, "--plan", plan,
+                          "--fence"] + FAST)
+                self.assertEqual(rc, 0, "exit %d\n%s\n%s" % (rc, out, err))
+                self.assertIn("verified by read-back", out)
+
     def test_silent_vehicle_times_out_within_bound(self):
         # Bound: heartbeat (<= 1 s) + (retries + 1) * timeout_ms = 1 + 3 * 0.3 s.
         m = rt.sample_mission(5)

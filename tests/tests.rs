@@ -1,9 +1,11 @@
 //! Integration tests: they run the real `riskroute` binary (one test binary, ripgrep-style).
 
+mod fake_udp;
 mod util;
 
 mod experiment;
 mod inputs;
+mod link_upload;
 mod plan;
 mod risk_map;
 mod robustness;

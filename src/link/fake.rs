@@ -1,16 +1,32 @@
 //! Test utilities: an in-process, sans-IO fake autopilot and a seeded lossy network simulator.
 //!
 //! [`FakeAutopilot`] implements the vehicle side of the mission protocol with ArduPilot or PX4
-//! conventions (the same ones `sitl_scripts/fake_vehicle.py` emulates). [`simulate`] runs a
-//! GCS [`Transfer`] against it over a simulated link with loss, duplication and reordering on a
-//! simulated millisecond clock. Not part of the stable API.
+//! conventions (the same ones `sitl_scripts/fake_vehicle.py` emulates) and stores every item
+//! through the autopilot's storage model ([`storage::store`]): it refuses what the autopilot
+//! refuses and reads back what the autopilot reads back. [`simulate`] runs a GCS [`Transfer`]
+//! against it over a simulated link with loss, duplication and reordering on a simulated
+//! millisecond clock. Not part of the stable API.
+//!
+//! ArduPilot mode answers like `libraries/GCS_MAVLink/GCS_Common.cpp` and
+//! `MissionItemProtocol.cpp`: requests with the legacy MISSION_REQUEST, re-requests every
+//! ~1 s, cancels after 8 s without an item (ACK OPERATION_CANCELLED); an item with the wrong seq
+//! gets ACK INVALID_SEQUENCE (the upload goes on), an item from another GCS DENIED, and **any
+//! item while it is not receiving that mission type gets ACK ERROR**
+//! (`GCS_MAVLINK::handle_mission_item`: `if (!prot->receiving) send_mission_ack(...,
+//! MAV_MISSION_ERROR)`) — so a GCS whose final ACCEPTED was lost and re-sends the last item
+//! hears ERROR; a refused item ends the upload (`receiving = false`); a download while
+//! receiving is DENIED. PX4 mode: MISSION_REQUEST_INT, 250 ms re-requests, 5 s protocol
+//! timeout, a wrong seq is ignored, a duplicate last item after completion is re-ACKed ACCEPTED
+//! (`mavlink_mission.cpp`).
 
 // The legacy MISSION_REQUEST / MISSION_ITEM are deprecated in common.xml but the protocol
 // still requires answering them (ArduPilot sends MISSION_REQUEST).
 #![allow(deprecated)]
 
-use super::proto::{self, Autopilot, ItemInt, MissionType};
+use super::proto::{self, ItemInt};
+use super::storage;
 use super::transfer::{Action, Event, Outcome, Transfer};
+use super::types::{Autopilot, MissionType};
 use super::TransferError;
 use mavlink::dialects::common::{
     MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_REQUEST_DATA,
@@ -39,6 +55,13 @@ pub struct FakeConfig {
     pub silent: bool,
     /// ArduPilot's own home (replaces seq 0 of an uploaded mission).
     pub home: (i32, i32, f32),
+    /// Answer every MISSION_COUNT with NO_SPACE until this time (ms on the fake's clock): what
+    /// ArduCopter SITL did within ~1 s of boot (issue 11, see `src/link/README.md`).
+    pub boot_no_space_until_ms: u64,
+    /// Drop this many final ACCEPTED acks (the ack is lost on the way to the GCS).
+    pub lose_final_acks: u32,
+    /// Stop answering anything once an upload has been accepted (the read-back fails).
+    pub silent_after_accept: bool,
 }
 
 impl FakeConfig {
@@ -57,6 +80,9 @@ impl FakeConfig {
             nack: None,
             silent: false,
             home: (473_977_000, 85_456_000, 490.0),
+            boot_no_space_until_ms: 0,
+            lose_final_acks: 0,
+            silent_after_accept: false,
         }
     }
 }
@@ -66,9 +92,10 @@ struct Rx {
     ty: MissionType,
     count: u16,
     items: Vec<ItemInt>,
+    readback: Vec<ItemInt>,
     partner: (u8, u8),
-    last_req_at: u64,
-    last_progress_at: u64,
+    last_req_at_ms: u64,
+    last_progress_at_ms: u64,
 }
 
 /// Vehicle side of the mission protocol.
@@ -76,12 +103,17 @@ struct Rx {
 pub struct FakeAutopilot {
     /// Configuration.
     pub cfg: FakeConfig,
-    /// Stored lists, as received (before read-back conversions).
+    /// Stored lists, exactly as received.
     pub stored: HashMap<MissionType, Vec<ItemInt>>,
+    /// What the vehicle returns on read-back ([`storage::store`] of each item; ArduPilot's
+    /// seq 0 is its own home).
+    pub readback: HashMap<MissionType, Vec<ItemInt>>,
     rx: Option<Rx>,
     last_done: Option<(MissionType, u16, (u8, u8))>,
     /// Number of uploads accepted.
     pub accepted: usize,
+    /// Final ACCEPTED acks dropped so far.
+    pub lost_acks: u32,
 }
 
 fn wire_ty(t: mavlink::dialects::common::MavMissionType) -> MissionType {
@@ -94,10 +126,16 @@ impl FakeAutopilot {
         FakeAutopilot {
             cfg,
             stored: HashMap::new(),
+            readback: HashMap::new(),
             rx: None,
             last_done: None,
             accepted: 0,
+            lost_acks: 0,
         }
+    }
+
+    fn ardupilot(&self) -> bool {
+        self.cfg.autopilot == Autopilot::ArduPilot
     }
 
     fn ack(&self, to: (u8, u8), ty: MissionType, r: MavMissionResult) -> MavMessage {
@@ -111,7 +149,7 @@ impl FakeAutopilot {
     }
 
     fn request(&self, to: (u8, u8), ty: MissionType, seq: u16) -> MavMessage {
-        if self.cfg.autopilot == Autopilot::ArduPilot {
+        if self.ardupilot() {
             MavMessage::MISSION_REQUEST(MISSION_REQUEST_DATA {
                 seq,
                 target_system: to.0,
@@ -128,113 +166,172 @@ impl FakeAutopilot {
         }
     }
 
-    /// The item as the vehicle reports it on read-back.
-    fn readback(&self, it: &ItemInt) -> ItemInt {
-        let mut r = *it;
-        if self.cfg.autopilot == Autopilot::ArduPilot {
-            r.frame = proto::non_int_frame(r.frame);
-            r.z = ((r.z as f64 * 100.0).trunc() / 100.0) as f32;
-            r.autocontinue = 1;
-        }
-        r
+    /// Whether an upload of `ty` is in progress.
+    fn receiving(&self, ty: MissionType) -> bool {
+        self.rx.as_ref().is_some_and(|rx| rx.ty == ty)
     }
 
-    fn on_item(&mut self, from: (u8, u8), it: ItemInt, now: u64) -> Vec<MavMessage> {
-        let Some(rx) = self.rx.as_mut() else {
+    fn on_item(&mut self, from: (u8, u8), it: ItemInt, now_ms: u64) -> Vec<MavMessage> {
+        let ty = it.mission_type;
+        if !self.receiving(ty) {
+            if self.ardupilot() {
+                // GCS_MAVLINK::handle_mission_item: that type's protocol is not receiving.
+                return vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_ERROR)];
+            }
             // PX4: a duplicate last item after completion is answered with ACCEPTED again.
-            if let Some((ty, count, partner)) = self.last_done {
-                if ty == it.mission_type && it.seq + 1 == count && partner == from {
+            if let Some((t, count, partner)) = self.last_done {
+                if t == ty && it.seq + 1 == count && partner == from {
                     return vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_ACCEPTED)];
                 }
             }
             return vec![];
-        };
-        if rx.ty != it.mission_type || rx.partner != from {
-            return vec![];
         }
+        let Some(rx) = self.rx.as_ref() else {
+            return vec![];
+        };
         let expected = rx.items.len() as u16;
-        let rx_ty = rx.ty;
+        let partner = rx.partner;
         if it.seq != expected {
-            return if self.cfg.autopilot == Autopilot::ArduPilot {
-                vec![self.ack(from, rx_ty, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE)]
+            // MissionItemProtocol::handle_mission_item checks the seq first.
+            return if self.ardupilot() {
+                vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE)]
             } else {
                 vec![]
             };
         }
-        let ty = rx_ty;
-        if let Some((r, at)) = self.cfg.nack {
-            if at == it.seq {
-                self.rx = None;
-                return vec![self.ack(from, ty, r)];
-            }
+        if partner != from {
+            return if self.ardupilot() {
+                vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_DENIED)]
+            } else {
+                vec![]
+            };
+        }
+        let refused = match self.cfg.nack {
+            Some((r, at)) if at == it.seq => Some(r),
+            _ => storage::store(&it, self.cfg.autopilot)
+                .err()
+                .map(|r| r.result),
+        };
+        if let Some(r) = refused {
+            // A refused item ends the upload (ArduPilot: receiving = false).
+            self.rx = None;
+            return vec![self.ack(from, ty, r)];
+        }
+        let Some(mut back) = storage::store(&it, self.cfg.autopilot)
+            .ok()
+            .map(|s| s.readback)
+        else {
+            return vec![];
+        };
+        if self.ardupilot() && ty == MissionType::Mission && it.seq == 0 {
+            (back.x, back.y, back.z) = self.cfg.home;
         }
         let Some(rx) = self.rx.as_mut() else {
             return vec![];
         };
         rx.items.push(it);
-        rx.last_progress_at = now;
-        rx.last_req_at = now;
+        rx.readback.push(back);
+        rx.last_progress_at_ms = now_ms;
+        rx.last_req_at_ms = now_ms;
         if rx.items.len() as u16 == rx.count {
             let rx = self.rx.take().expect("rx");
-            let mut items = rx.items;
-            if self.cfg.autopilot == Autopilot::ArduPilot && ty == MissionType::Mission {
-                items[0].x = self.cfg.home.0;
-                items[0].y = self.cfg.home.1;
-                items[0].z = self.cfg.home.2;
-            }
-            self.stored.insert(ty, items);
+            self.stored.insert(ty, rx.items);
+            self.readback.insert(ty, rx.readback);
             self.accepted += 1;
             self.last_done = Some((ty, rx.count, from));
+            if self.lost_acks < self.cfg.lose_final_acks {
+                self.lost_acks += 1;
+                return vec![];
+            }
             return vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_ACCEPTED)];
         }
         let next = rx.items.len() as u16;
         vec![self.request(from, ty, next)]
     }
 
-    /// Handles one message from (sys, comp); returns the replies.
-    pub fn handle(&mut self, sys: u8, comp: u8, msg: &MavMessage, now: u64) -> Vec<MavMessage> {
-        if self.cfg.silent {
+    fn on_count(
+        &mut self,
+        from: (u8, u8),
+        ty: MissionType,
+        count: u16,
+        now_ms: u64,
+    ) -> Vec<MavMessage> {
+        if let Some(rx) = &self.rx {
+            if rx.partner != from {
+                let r = if self.ardupilot() {
+                    MavMissionResult::MAV_MISSION_DENIED
+                } else {
+                    MavMissionResult::MAV_MISSION_ERROR
+                };
+                return vec![self.ack(from, ty, r)];
+            }
+        }
+        if now_ms < self.cfg.boot_no_space_until_ms || count as usize > self.cfg.max_items {
+            self.rx = None;
+            return vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_NO_SPACE)];
+        }
+        if count == 0 {
+            self.rx = None;
+            self.stored.insert(ty, vec![]);
+            self.readback.insert(ty, vec![]);
+            return vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_ACCEPTED)];
+        }
+        self.last_done = None;
+        self.rx = Some(Rx {
+            ty,
+            count,
+            items: vec![],
+            readback: vec![],
+            partner: from,
+            last_req_at_ms: now_ms,
+            last_progress_at_ms: now_ms,
+        });
+        vec![self.request(from, ty, 0)]
+    }
+
+    fn on_request(
+        &self,
+        from: (u8, u8),
+        ty: MissionType,
+        seq: u16,
+        legacy: bool,
+    ) -> Vec<MavMessage> {
+        if self.ardupilot() && self.receiving(ty) {
+            // MissionItemProtocol::handle_mission_request_int: no read while receiving.
+            return vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_DENIED)];
+        }
+        match self.readback.get(&ty).and_then(|v| v.get(seq as usize)) {
+            Some(it) => {
+                let mut r = *it;
+                r.mission_type = ty;
+                vec![if legacy {
+                    proto::legacy_item_message(&r, from.0, from.1)
+                } else {
+                    proto::item_message(&r, from.0, from.1)
+                }]
+            }
+            None => vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE)],
+        }
+    }
+
+    /// Handles one message from (sys, comp) at `now_ms`; returns the replies.
+    pub fn handle(&mut self, sys: u8, comp: u8, msg: &MavMessage, now_ms: u64) -> Vec<MavMessage> {
+        if self.cfg.silent || (self.cfg.silent_after_accept && self.accepted > 0) {
             return vec![];
         }
         let from = (sys, comp);
         match msg {
             MavMessage::MISSION_COUNT(d) => {
-                let ty = wire_ty(d.mission_type);
-                if let Some(rx) = &self.rx {
-                    if rx.partner != from {
-                        let r = if self.cfg.autopilot == Autopilot::ArduPilot {
-                            MavMissionResult::MAV_MISSION_DENIED
-                        } else {
-                            MavMissionResult::MAV_MISSION_ERROR
-                        };
-                        return vec![self.ack(from, ty, r)];
-                    }
-                }
-                if d.count as usize > self.cfg.max_items {
-                    self.rx = None;
-                    return vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_NO_SPACE)];
-                }
-                if d.count == 0 {
-                    self.rx = None;
-                    self.stored.insert(ty, vec![]);
-                    return vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_ACCEPTED)];
-                }
-                self.last_done = None;
-                self.rx = Some(Rx {
-                    ty,
-                    count: d.count,
-                    items: vec![],
-                    partner: from,
-                    last_req_at: now,
-                    last_progress_at: now,
-                });
-                vec![self.request(from, ty, 0)]
+                self.on_count(from, wire_ty(d.mission_type), d.count, now_ms)
             }
-            MavMessage::MISSION_ITEM_INT(d) => self.on_item(from, proto::from_item_int(d), now),
-            MavMessage::MISSION_ITEM(d) => self.on_item(from, proto::from_item_float(d), now),
+            MavMessage::MISSION_ITEM_INT(d) => self.on_item(from, proto::from_item_int(d), now_ms),
+            MavMessage::MISSION_ITEM(d) => self.on_item(from, proto::from_item_float(d), now_ms),
             MavMessage::MISSION_REQUEST_LIST(d) => {
                 let ty = wire_ty(d.mission_type);
-                let n = self.stored.get(&ty).map_or(0, |v| v.len());
+                if self.ardupilot() && self.receiving(ty) {
+                    return vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_DENIED)];
+                }
+                let n = self.readback.get(&ty).map_or(0, |v| v.len());
                 vec![MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
                     count: n as u16,
                     target_system: sys,
@@ -244,33 +341,19 @@ impl FakeAutopilot {
                 })]
             }
             MavMessage::MISSION_REQUEST_INT(d) => {
-                let ty = wire_ty(d.mission_type);
-                match self.stored.get(&ty).and_then(|v| v.get(d.seq as usize)) {
-                    Some(it) => vec![proto::item_message(&self.readback(it), sys, comp)],
-                    None => {
-                        vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE)]
-                    }
-                }
+                self.on_request(from, wire_ty(d.mission_type), d.seq, false)
             }
             MavMessage::MISSION_REQUEST(d) => {
-                let ty = wire_ty(d.mission_type);
-                match self.stored.get(&ty).and_then(|v| v.get(d.seq as usize)) {
-                    Some(it) => {
-                        let mut r = self.readback(it);
-                        r.mission_type = ty;
-                        vec![proto::legacy_item_message(&r, sys, comp)]
-                    }
-                    None => {
-                        vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_INVALID_SEQUENCE)]
-                    }
-                }
+                self.on_request(from, wire_ty(d.mission_type), d.seq, true)
             }
             MavMessage::MISSION_CLEAR_ALL(d) => {
                 let ty = wire_ty(d.mission_type);
                 if ty == MissionType::All {
                     self.stored.clear();
+                    self.readback.clear();
                 } else {
                     self.stored.remove(&ty);
+                    self.readback.remove(&ty);
                 }
                 vec![self.ack(from, ty, MavMissionResult::MAV_MISSION_ACCEPTED)]
             }
@@ -284,18 +367,19 @@ impl FakeAutopilot {
         }
     }
 
-    /// Timers: re-request while receiving; ArduPilot cancels after 8 s without an item.
-    pub fn tick(&mut self, now: u64) -> Vec<MavMessage> {
+    /// Timers at `now_ms`: re-request while receiving; ArduPilot cancels after 8 s without an
+    /// item, PX4 drops the transfer after 5 s.
+    pub fn tick(&mut self, now_ms: u64) -> Vec<MavMessage> {
         let Some(rx) = self.rx.as_mut() else {
             return vec![];
         };
         let (ty, partner, next) = (rx.ty, rx.partner, rx.items.len() as u16);
-        let timeout = if self.cfg.autopilot == Autopilot::ArduPilot {
+        let timeout_ms = if self.cfg.autopilot == Autopilot::ArduPilot {
             8000
         } else {
             5000
         };
-        if now.saturating_sub(rx.last_progress_at) >= timeout {
+        if now_ms.saturating_sub(rx.last_progress_at_ms) >= timeout_ms {
             self.rx = None;
             if self.cfg.autopilot == Autopilot::ArduPilot {
                 return vec![self.ack(
@@ -306,8 +390,8 @@ impl FakeAutopilot {
             }
             return vec![];
         }
-        if now.saturating_sub(rx.last_req_at) >= self.cfg.resend_ms {
-            rx.last_req_at = now;
+        if now_ms.saturating_sub(rx.last_req_at_ms) >= self.cfg.resend_ms {
+            rx.last_req_at_ms = now_ms;
             return vec![self.request(partner, ty, next)];
         }
         vec![]
@@ -344,7 +428,7 @@ pub fn simulate(
     let (vs, vc) = (v.cfg.system, v.cfg.component);
     let put = |wire: &mut VecDeque<(u64, bool, MavMessage)>,
                rng: &mut ChaCha8Rng,
-               now: u64,
+               now_ms: u64,
                up: bool,
                msg: MavMessage| {
         let loss = if up { net.loss_up } else { net.loss_down };
@@ -362,27 +446,27 @@ pub fn simulate(
             } else {
                 0
             };
-            wire.push_back((now + net.latency_ms + extra, up, msg.clone()));
+            wire.push_back((now_ms + net.latency_ms + extra, up, msg.clone()));
         }
     };
-    let mut now = 0u64;
-    let mut pending = m.start(now);
+    let mut now_ms = 0u64;
+    let mut pending = m.start(now_ms);
     loop {
         for a in pending.drain(..) {
             match a {
-                Action::Send(msg) => put(&mut wire, &mut rng, now, true, msg),
+                Action::Send(msg) => put(&mut wire, &mut rng, now_ms, true, msg),
                 Action::Progress { .. } => {}
-                Action::Done(o) => return (Ok(o), now),
-                Action::Failed(e) => return (Err(e), now),
+                Action::Done(o) => return (Ok(o), now_ms),
+                Action::Failed(e) => return (Err(e), now_ms),
             }
         }
-        if now > limit_ms {
+        if now_ms > limit_ms {
             panic!("simulation exceeded {limit_ms} ms");
         }
-        // Deliver everything due now, in arrival order.
+        // Deliver everything due now_ms, in arrival order.
         let mut due: Vec<(u64, bool, MavMessage)> = Vec::new();
         wire.retain(|(t, up, msg)| {
-            if *t <= now {
+            if *t <= now_ms {
                 due.push((*t, *up, msg.clone()));
                 false
             } else {
@@ -392,21 +476,21 @@ pub fn simulate(
         due.sort_by_key(|(t, _, _)| *t);
         for (_, up, msg) in due {
             if up {
-                for r in v.handle(255, 190, &msg, now) {
-                    put(&mut wire, &mut rng, now, false, r);
+                for r in v.handle(255, 190, &msg, now_ms) {
+                    put(&mut wire, &mut rng, now_ms, false, r);
                 }
             } else {
-                pending.extend(m.handle(Event::msg(vs, vc, msg), now));
+                pending.extend(m.handle(Event::msg(vs, vc, msg), now_ms));
             }
         }
-        for r in v.tick(now) {
-            put(&mut wire, &mut rng, now, false, r);
+        for r in v.tick(now_ms) {
+            put(&mut wire, &mut rng, now_ms, false, r);
         }
         if pending.is_empty() {
-            pending = m.handle(Event::Tick, now);
+            pending = m.handle(Event::Tick, now_ms);
         }
         if pending.is_empty() {
-            now += 1;
+            now_ms += 1;
         }
     }
 }

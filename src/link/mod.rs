@@ -21,6 +21,7 @@ pub mod fake;
 #[doc(hidden)]
 pub mod monitor;
 pub mod proto;
+pub mod storage;
 pub mod transfer;
 pub mod types;
 pub mod udp;
