@@ -418,10 +418,9 @@ fn simulated_lossy_uploads_store_exactly_what_was_sent() {
                 .zip(got)
                 .skip((ap == Autopilot::ArduPilot) as usize)
             {
-                assert_eq!(a.x, b.x, "seed {seed}");
                 assert!(
-                    proto::compare(&[*a], &[*b], Autopilot::Px4).is_ok(),
-                    "seed {seed}"
+                    monitor::same_item(a, b),
+                    "seed {seed}: sent {a:?}, stored {b:?}"
                 );
             }
         }

@@ -16,6 +16,7 @@
 
 use super::error::LinkError;
 use super::proto::{self, Autopilot, ItemInt, MissionType};
+use super::storage;
 use super::transfer::{
     Action, Clear, Download, Event, Ids, Outcome, RetryPolicy, Transfer, Upload,
 };
@@ -445,7 +446,8 @@ impl<T: MavTransport> Link<T> {
             return Ok(false);
         }
         let back = self.download(ty, &mut |_, _| {}).await?;
-        proto::compare(items, &back, self.vehicle.autopilot).map_err(LinkError::VerifyMismatch)?;
+        storage::compare(items, &back, self.vehicle.autopilot)
+            .map_err(LinkError::VerifyMismatch)?;
         Ok(true)
     }
 }

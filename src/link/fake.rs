@@ -526,7 +526,7 @@ mod tests {
         else {
             panic!()
         };
-        proto::compare(&its, &back, ap).unwrap();
+        storage::compare(&its, &back, ap).unwrap();
         (back, t_up + t_down)
     }
 

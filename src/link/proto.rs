@@ -7,8 +7,9 @@
 //! Conventions (decided here, see `src/link/README.md`):
 //! - Positional items go on the wire with the `_INT` frames (6 relative, 5 AMSL, 11 terrain);
 //!   items without a position keep MAV_FRAME_MISSION (2).
-//! - ArduPilot: the planned home is item 0 (MAV_CMD_NAV_WAYPOINT, frame 5, AMSL altitude). It is
-//!   skipped when comparing the read-back, because ArduPilot overwrites it with its own home.
+//! - ArduPilot: the planned home is item 0 (MAV_CMD_NAV_WAYPOINT, frame 5, AMSL altitude).
+//!   ArduPilot returns its own home there on read-back (see [`super::storage`], which also
+//!   holds the read-back comparison).
 //! - `current`: exactly one mission item, seq 0, has `current = 1` (for ArduPilot that is the
 //!   home item, as QGroundControl does); values 2/3 are refused because ArduPilot treats them as
 //!   guided / altitude-change requests. Fence and rally items all have `current = 0`.
@@ -421,62 +422,6 @@ pub fn legacy_item_message(it: &ItemInt, target_system: u8, target_component: u8
     })
 }
 
-fn same_f32(a: f32, b: f32) -> bool {
-    a == b || (a.is_nan() && b.is_nan())
-}
-
-/// Compares what was sent with what was read back, item by item. ArduPilot's home (seq 0 of a
-/// mission) is skipped. Frames compare up to their INT/non-INT twins (items sent with
-/// MAV_FRAME_MISSION may come back with any frame), lat/lon exactly in degE7, params as f32
-/// (NaN equals NaN), altitude within 1 cm (ArduPilot truncates to whole centimetres).
-/// Returns a description of the first difference.
-pub fn compare(sent: &[ItemInt], got: &[ItemInt], ap: Autopilot) -> Result<(), String> {
-    if sent.len() != got.len() {
-        return Err(format!(
-            "vehicle holds {} items, {} were sent",
-            got.len(),
-            sent.len()
-        ));
-    }
-    for (s, g) in sent.iter().zip(got) {
-        if ap.has_home_item() && s.mission_type == MissionType::Mission && s.seq == 0 {
-            continue;
-        }
-        let diff = |field: &str, a: String, b: String| {
-            Err(format!(
-                "{} item {}: {field} sent {a}, read back {b}",
-                s.mission_type, s.seq
-            ))
-        };
-        if s.command != g.command {
-            return diff("command", s.command.to_string(), g.command.to_string());
-        }
-        if s.frame != MAV_FRAME_MISSION && non_int_frame(s.frame) != non_int_frame(g.frame) {
-            return diff("frame", s.frame.to_string(), g.frame.to_string());
-        }
-        if s.x != g.x || s.y != g.y {
-            return diff(
-                "lat/lon (degE7)",
-                format!("{},{}", s.x, s.y),
-                format!("{},{}", g.x, g.y),
-            );
-        }
-        for k in 0..4 {
-            if !same_f32(s.params[k], g.params[k]) {
-                return diff(
-                    &format!("param{}", k + 1),
-                    s.params[k].to_string(),
-                    g.params[k].to_string(),
-                );
-            }
-        }
-        if !((s.z - g.z).abs() <= 0.0101 || (s.z.is_nan() && g.z.is_nan())) {
-            return diff("altitude", format!("{} m", s.z), format!("{} m", g.z));
-        }
-    }
-    Ok(())
-}
-
 /// Best-effort inverse of [`mission_items`]/[`fence_items`]/[`rally_items`]: builds a
 /// [`Mission`] from downloaded items (for `riskroute download`). ArduPilot's seq 0 becomes the
 /// home; the ceiling is the highest altitude found (0 if none); cruise speed comes from the first
@@ -733,30 +678,6 @@ pub(crate) mod tests {
         let mut small = m.clone();
         small.fence[1].vertices.pop();
         assert!(fence_items(&small, Autopilot::Px4).is_err());
-    }
-
-    #[test]
-    fn compare_accepts_ardupilot_readback_quirks() {
-        let m = sample_mission(6);
-        let sent = mission_items(&m, Autopilot::ArduPilot).unwrap();
-        let mut got = sent.clone();
-        got[0].x += 100; // home replaced by the vehicle's own
-        for g in &mut got {
-            g.frame = non_int_frame(g.frame);
-            g.z = ((g.z as f64 * 100.0).trunc() / 100.0) as f32;
-        }
-        compare(&sent, &got, Autopilot::ArduPilot).unwrap();
-        got[3].y += 1;
-        let e = compare(&sent, &got, Autopilot::ArduPilot).unwrap_err();
-        assert!(e.contains("item 3"), "{e}");
-        // PX4 compares seq 0 too.
-        let sent = mission_items(&m, Autopilot::Px4).unwrap();
-        let mut got = sent.clone();
-        got[0].z += 0.05;
-        assert!(compare(&sent, &got, Autopilot::Px4)
-            .unwrap_err()
-            .contains("altitude"));
-        assert!(compare(&sent, &got[1..], Autopilot::Px4).is_err());
     }
 
     #[test]

@@ -217,7 +217,7 @@ mod tests {
         match done(&a) {
             Some(Outcome::Downloaded(v)) => {
                 assert_eq!(v.len(), 3);
-                proto::compare(&its[..2], &v[..2], Autopilot::Px4).unwrap();
+                crate::link::storage::compare(&its[..2], &v[..2], Autopilot::Generic).unwrap();
                 // float32 degrees lose precision: within ~1e-6 deg
                 assert!((v[2].x - its[2].x).abs() < 20);
             }
