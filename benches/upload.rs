@@ -120,6 +120,7 @@ fn main() {
             timeout_ms: 150,
             item_timeout_ms: 20,
             retries: 30,
+            ..RetryPolicy::default()
         };
         let cases: Vec<(&str, &str, Vec<String>, RetryPolicy, u64)> = vec![
             ("no loss, PX4", "protocol defaults", vec![], default, 3),

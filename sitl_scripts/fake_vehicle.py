@@ -27,6 +27,8 @@ Fault injection (seeded with --seed): --drop-in/--drop-out percent, --duplicate 
 sent twice), --reorder percent (an outgoing message is held back and sent after the next one, or
 after 50 ms), --delay-ms (every outgoing message), --silent (heartbeats only, never answers the
 mission protocol), --no-heartbeat, --nack RESULT --nack-at SEQ (-1 = answer the COUNT),
+--lose-final-acks N (the final ACCEPTED of the first N uploads is not sent), --silent-after-accept
+(nothing answered once an upload was accepted), --boot-no-space-s S,
 --require-signing KEYFILE (64 hex chars or a passphrase hashed with SHA-256, like MAVProxy),
 --corrupt-readback SEQ (read-back of mission item SEQ differs, to test verification).
 
@@ -275,6 +277,7 @@ class Vehicle:
         self.back = {0: [], 1: [], 2: []}  # what the read-back returns (the storage model)
         self.store_model = store_ardupilot if self.ap else store_px4
         self.started = time.monotonic()
+        self.lost_acks = 0
         self.rx = None  # dict(type, count, items, back, partner, last_req, last_progress)
         self.last_done = None
         self.out = []  # (release_time, msg)
@@ -542,6 +545,9 @@ class Vehicle:
             self.rx = None
             self.last_done = (mtype, m.seq + 1, src)
             self.save()
+            if self.lost_acks < self.a.lose_final_acks:
+                self.lost_acks += 1  # the final ACCEPTED is lost on the way to the GCS
+                return
             self.ack(src, mtype, 0)
             return
         if self.roll("early_ack"):
@@ -592,7 +598,7 @@ class Vehicle:
                 self.send(mavlink.MAVLink_autopilot_version_message(
                     caps, 0x04050000, 0, 0, 0, b"\0" * 8, b"\0" * 8, b"\0" * 8, 0, 0, 1))
             return
-        if self.a.silent:
+        if self.a.silent or (self.a.silent_after_accept and self.stats["accepted_uploads"]):
             return
         if not t.startswith("MISSION_") or getattr(m, "target_system", self.a.sysid) not in (0, self.a.sysid):
             return
@@ -711,6 +717,10 @@ def main():
     p.add_argument("--nack-at", type=int, default=-1)
     p.add_argument("--require-signing", metavar="KEYFILE")
     p.add_argument("--max-items", type=int, default=700)
+    p.add_argument("--lose-final-acks", type=int, default=0, metavar="N",
+                   help="drop the final ACCEPTED of the first N uploads")
+    p.add_argument("--silent-after-accept", action="store_true",
+                   help="answer nothing once an upload was accepted (the read-back fails)")
     p.add_argument("--boot-no-space-s", type=float, default=0.0, metavar="S",
                    help="answer every MISSION_COUNT with NO_SPACE for S seconds after start")
     p.add_argument("--corrupt-readback", type=int, default=-1, metavar="SEQ",

@@ -16,7 +16,7 @@ processes bounded in time and always cleaned up).
 Every run is classified:
   verified-identical      exit 0, "verified by read-back", and the vehicle's --store holds exactly
                           the wire items computed independently here (upload_roundtrip.expected_items)
-  failed-with-cause       exit 10..15 with a one-line message on stderr
+  failed-with-cause       exit 10..17 with a one-line message on stderr
   VERIFIED-BUT-DIFFERENT  exit 0 and verified, but the store differs        (must be 0)
   failed-without-cause    any other exit code, or no message                (must be 0)
   hung                    riskroute still running after --run-timeout s     (must be 0)
@@ -127,7 +127,7 @@ def plan_run(seed, i, max_items):
 def normalise(msg):
     """Failure message with numbers replaced, for grouping."""
     msg = re.sub(r"-?\d+(\.\d+)?", "N", msg)
-    return msg[:110]
+    return msg[:160]
 
 
 def parse_vehicle_stats(stderr):
@@ -188,7 +188,7 @@ def one_run(binary, spec, run_timeout, workroot):
             res.update(outcome="VERIFIED-BUT-DIFFERENT", message="; ".join(diffs[:5]))
         else:
             res.update(outcome="verified-identical", message="")
-    elif 10 <= rc <= 15 and res["message"]:
+    elif 10 <= rc <= 17 and res["message"]:
         res["outcome"] = "failed-with-cause"
     else:
         res["outcome"] = "failed-without-cause"

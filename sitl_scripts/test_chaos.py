@@ -4,7 +4,7 @@
     RISKROUTE_BIN=target/debug/riskroute /tmp/venv-chaos/bin/python -m unittest sitl_scripts/test_chaos.py -v
 
 Asserts: no upload is reported verified while the vehicle stored something else, every failure
-exits 10..15 with a message, nothing hangs, the vehicle never crashes; and that the chaos really
+exits 10..17 with a message, nothing hangs, the vehicle never crashes; and that the chaos really
 happened (every kind of injected event occurred) and some uploads still got through.
 The full soak is `sitl_scripts/soak.py --runs 1000` (see docs/SOAK.md).
 """
@@ -42,7 +42,7 @@ class ChaosSoak(unittest.TestCase):
             with self.subTest(run=r["index"]):
                 self.assertIn(r["outcome"], ("verified-identical", "failed-with-cause"), r)
                 if r["outcome"] == "failed-with-cause":
-                    self.assertIn(r["rc"], range(10, 16), r)
+                    self.assertIn(r["rc"], range(10, 18), r)
                     self.assertTrue(r["message"].strip(), r)
 
     def test_some_uploads_survive_the_chaos(self):

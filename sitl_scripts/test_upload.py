@@ -9,6 +9,7 @@ Every test binds 127.0.0.1 on a free port, is bounded in time, and kills its veh
 """
 import json
 import os
+import random
 import socket
 import subprocess
 import sys
@@ -17,6 +18,7 @@ import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import soak  # noqa: E402
 import upload_roundtrip as rt  # noqa: E402
 
 BIN = rt.find_bin()
@@ -93,6 +95,91 @@ class UploadE2E(unittest.TestCase):
                 self.assertEqual(rc, 0, "exit %d\n%s\n%s" % (rc, out, err))
                 self.assertIn("verified by read-back", out)
 
+    def test_fake_vehicle_reads_back_what_the_rust_model_predicts(self):
+        # fake_vehicle.py implements the storage models in Python; `upload --strict-readback`
+        # requires every field of its read-back (kept or not) to be what the Rust model
+        # (src/link/storage) predicts, item by item. The default plan, then random missions
+        # with every command riskroute sends (DO_CHANGE_SPEED, RTL, LAND, AMSL frames, fence,
+        # rally with fractional altitudes).
+        plan = self.default_plan()
+        for ap in ("ardupilot", "px4"):
+            with self.subTest(ap=ap, mission="default plan"), rt.FakeVehicle(["--autopilot", ap]) as v:
+                rc, out, err, _ = rt.run_riskroute(
+                    BIN, ["upload", "--connect", "udpout:127.0.0.1:%d" % v.port, "--plan", plan,
+                          "--fence", "--strict-readback"] + FAST)
+                self.assertEqual(rc, 0, "exit %d\n%s\n%s" % (rc, out, err))
+            for i in range(6):
+                m = soak.random_mission(random.Random("strict:%s:%d" % (ap, i)), 12)
+                for r in m["rally"]:
+                    r["alt_m"] += 0.37
+                rally = bool(m["rally"])
+                with self.subTest(ap=ap, mission=i):
+                    rc, out, err, _, _, diffs = rt.roundtrip(
+                        BIN, m, ap, [], FAST + ["--strict-readback"], True, rally, workdir=self.tmp)
+                    self.assertEqual((rc, diffs), (0, []), "exit %d\n%s\n%s" % (rc, out, err))
+
+    def test_dropped_acceptance_radius_is_a_warning_naming_wpnav_radius(self):
+        plan = self.default_plan()
+        with rt.FakeVehicle(["--autopilot", "ardupilot"]) as v:
+            rc, out, err, _ = rt.run_riskroute(
+                BIN, ["upload", "--connect", "udpout:127.0.0.1:%d" % v.port, "--plan", plan] + FAST)
+        self.assertEqual(rc, 0, err)
+        self.assertIn("warning: ArduPilot: NAV_WAYPOINT param2", err)
+        self.assertIn("WPNAV_RADIUS", err)
+        with rt.FakeVehicle(["--autopilot", "px4"]) as v:
+            rc, out, err, _ = rt.run_riskroute(
+                BIN, ["upload", "--connect", "udpout:127.0.0.1:%d" % v.port, "--plan", plan] + FAST)
+        self.assertEqual(rc, 0, err)
+        self.assertNotIn("warning", err)
+
+    def test_default_plan_at_10_percent_loss_with_default_settings(self):
+        # Issue 11: 10 % loss each way, default timeouts and retries, ArduPilot re-requesting
+        # every second as it does; the Rust seeded test covers 24 runs, this one two.
+        plan = self.default_plan()
+        for seed in (1, 2):
+            with self.subTest(seed=seed), rt.FakeVehicle(
+                    ["--autopilot", "ardupilot", "--seed", str(seed), "--drop-in", "10",
+                     "--drop-out", "10"]) as v:
+                rc, out, err, _ = rt.run_riskroute(
+                    BIN, ["upload", "--connect", "udpout:127.0.0.1:%d" % v.port, "--plan", plan,
+                          "--heartbeat-timeout-ms", "3000"])
+                self.assertEqual(rc, 0, "exit %d\n%s\n%s" % (rc, out, err))
+                self.assertIn("verified by read-back", out)
+
+    def test_lost_final_ack_is_settled_by_the_read_back(self):
+        # ArduPilot answers our re-sent last item with MAV_MISSION_ERROR (GCS_Common.cpp):
+        # verified by read-back it is a success; without verification exit 17.
+        m = rt.sample_mission(10)
+        rc, out, err, _, _, diffs = rt.roundtrip(
+            BIN, m, "ardupilot", ["--lose-final-acks", "1"], FAST, workdir=self.tmp)
+        self.assertEqual((rc, diffs), (0, []), err)
+        self.assertIn("MAV_MISSION_ERROR instead of ACCEPTED", out)
+        self.assertIn("read-back verified", out)
+        rc, out, err, _, _, _ = rt.roundtrip(
+            BIN, m, "ardupilot", ["--lose-final-acks", "1"], FAST + ["--no-verify"],
+            workdir=self.tmp)
+        self.assertEqual(rc, 17, err)
+        self.assertIn("probably stored, not verified", err)
+
+    def test_read_back_failure_after_accepted(self):
+        rc, out, err, _, _, _ = rt.roundtrip(
+            BIN, rt.sample_mission(10), "px4", ["--silent-after-accept"], FAST, workdir=self.tmp)
+        self.assertEqual(rc, 16, err)
+        self.assertIn("mission read-back failed", err)
+        self.assertIn("on the vehicle, ACCEPTED, but unverified", err)
+
+    def test_no_space_right_after_boot_is_retried(self):
+        # ArduCopter SITL answered NO_SPACE within ~1 s of boot, accepted 2 s later.
+        m = rt.sample_mission(39)
+        rc, out, err, _, _, diffs = rt.roundtrip(
+            BIN, m, "ardupilot", ["--boot-no-space-s", "1.0"], FAST, workdir=self.tmp)
+        self.assertEqual((rc, diffs), (0, []), err)
+        rc, out, err, _, _, _ = rt.roundtrip(
+            BIN, m, "ardupilot", ["--boot-no-space-s", "30"], FAST + ["--no-space-retry-ms", "0"],
+            workdir=self.tmp)
+        self.assertEqual(rc, 12, err)
+        self.assertIn("MAV_MISSION_NO_SPACE", err)
+
     def test_silent_vehicle_times_out_within_bound(self):
         # Bound: heartbeat (<= 1 s) + (retries + 1) * timeout_ms = 1 + 3 * 0.3 s.
         m = rt.sample_mission(5)
@@ -155,11 +242,14 @@ class UploadE2E(unittest.TestCase):
             BIN, m, "ardupilot", ["--require-signing", key], FAST + ["--signing-key", key],
             fence=True, rally=True, workdir=self.tmp)
         self.assertEqual((rc, diffs), (0, []), err)
-        # Unsigned GCS: the vehicle drops everything we send.
+        # Unsigned GCS: the vehicle drops everything we send; its heartbeats arrive signed, so
+        # the timeout says that it probably requires --signing-key.
         rc, out, err, _, _, _ = rt.roundtrip(
             BIN, m, "ardupilot", ["--require-signing", key], FAST + ["--retries", "1"],
             workdir=self.tmp)
         self.assertEqual(rc, 11, err)
+        self.assertIn("the vehicle signs its messages", err)
+        self.assertIn("probably requires --signing-key", err)
         # Wrong key: we reject the vehicle's heartbeats.
         rc, out, err, _, _, _ = rt.roundtrip(
             BIN, m, "ardupilot", ["--require-signing", key],

@@ -382,6 +382,7 @@ fuzz_target!(|data: &[u8]| {
         timeout_ms: ms(&mut b),
         item_timeout_ms: ms(&mut b),
         retries: b.u8() as u32,
+        no_space_retry_ms: ms(&mut b),
     };
     let ids = if b.u8() & 1 == 1 {
         Ids {

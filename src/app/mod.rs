@@ -24,7 +24,10 @@ pub const EXIT_CODES_HELP: &str = "Exit codes:
   12  upload/download: the vehicle refused (NACK); its MAV_MISSION_RESULT name is printed
   13  upload: verification failed, read-back differs (first differing item printed)
   14  upload/download: protocol error by the vehicle (e.g. ACCEPTED before the last item)
-  15  upload/download: I/O error (socket, a send that sent nothing)";
+  15  upload/download: I/O error (socket, a send that sent nothing)
+  16  upload: uploaded and ACCEPTED, but the read-back failed (on the vehicle, unverified)
+  17  upload: the vehicle answered ERROR instead of ACCEPTED after the last item and no
+      read-back settled it: probably stored, not verified";
 
 /// Classes of failure, each with its exit code.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

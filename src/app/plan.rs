@@ -431,25 +431,7 @@ pub fn run(args: PlanArgs) -> Result<()> {
     let outcome = execute(&args)?;
     print!("{}", summary(&args, &outcome));
     if let (Some(addr), Some(mission)) = (&args.upload, &outcome.mission) {
-        let up = super::upload::UploadArgs {
-            link: super::upload::LinkArgs {
-                connect: addr.clone(),
-                target_system: None,
-                target_component: None,
-                signing_key: None,
-                timeout_ms: 1500,
-                item_timeout_ms: 250,
-                retries: 5,
-                heartbeat_timeout_ms: 5000,
-            },
-            plan: None,
-            mission_json: None,
-            fence: true,
-            rally: false,
-            clear: false,
-            no_verify: false,
-        };
-        super::upload::send(mission, &up)?;
+        super::upload::send(mission, &super::upload::UploadArgs::plan_upload(addr))?;
     }
     Ok(())
 }

@@ -7,6 +7,7 @@ use clap::{ArgGroup, Args};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use riskroute::link::driver::{Link, LinkConfig};
 use riskroute::link::proto::{self, ItemInt, MissionType};
+use riskroute::link::storage;
 use riskroute::link::transfer::RetryPolicy;
 use riskroute::link::{load_signing_key, LinkError};
 use riskroute::mission::Mission;
@@ -24,7 +25,10 @@ Exit codes:
   12  the vehicle refused (NACK); its MAV_MISSION_RESULT name is printed
   13  verification failed: read-back differs (first differing item printed)
   14  protocol error by the vehicle (e.g. ACCEPTED before the last item)
-  15  I/O error (socket, send that sent nothing)";
+  15  I/O error (socket, send that sent nothing)
+  16  uploaded and ACCEPTED, but the read-back failed: on the vehicle, unverified
+  17  every item sent, the vehicle answered ERROR instead of ACCEPTED (its ACCEPTED lost)
+      and no read-back settled it: probably stored, not verified";
 
 /// Connection flags shared by upload and download.
 #[derive(Args, Debug, Clone)]
@@ -45,17 +49,21 @@ pub struct LinkArgs {
     #[arg(long, value_name = "FILE")]
     pub signing_key: Option<PathBuf>,
     /// Timeout for MISSION_COUNT / REQUEST_LIST / CLEAR_ALL, ms.
-    #[arg(long, default_value_t = 1500, value_name = "MS")]
+    #[arg(long, default_value_t = RetryPolicy::default().timeout_ms, value_name = "MS")]
     pub timeout_ms: u64,
     /// Timeout per mission item, ms.
-    #[arg(long, default_value_t = 250, value_name = "MS")]
+    #[arg(long, default_value_t = RetryPolicy::default().item_timeout_ms, value_name = "MS")]
     pub item_timeout_ms: u64,
     /// Re-sends of one message before giving up (raise on very lossy links).
-    #[arg(long, default_value_t = 5, value_name = "N")]
+    #[arg(long, default_value_t = RetryPolicy::default().retries, value_name = "N")]
     pub retries: u32,
     /// How long to wait for the vehicle's HEARTBEAT, ms.
-    #[arg(long, default_value_t = 5000, value_name = "MS")]
+    #[arg(long, default_value_t = LinkConfig::new("").heartbeat_timeout_ms, value_name = "MS")]
     pub heartbeat_timeout_ms: u64,
+    /// How long a MAV_MISSION_NO_SPACE answer to MISSION_COUNT is retried, ms (ArduCopter
+    /// answers NO_SPACE for a moment after boot); 0 = refuse at once.
+    #[arg(long, default_value_t = RetryPolicy::default().no_space_retry_ms, value_name = "MS")]
+    pub no_space_retry_ms: u64,
 }
 
 /// Longest accepted timeout, ms (one hour).
@@ -64,6 +72,22 @@ const MAX_WAIT_MS: u64 = 3_600_000;
 const MAX_RETRIES: u32 = 1000;
 
 impl LinkArgs {
+    /// The defaults for `connect` (what the flags default to), e.g. for `plan --upload`.
+    pub fn defaults(connect: &str) -> Self {
+        let p = RetryPolicy::default();
+        LinkArgs {
+            connect: connect.to_string(),
+            target_system: None,
+            target_component: None,
+            signing_key: None,
+            timeout_ms: p.timeout_ms,
+            item_timeout_ms: p.item_timeout_ms,
+            retries: p.retries,
+            heartbeat_timeout_ms: LinkConfig::new(connect).heartbeat_timeout_ms,
+            no_space_retry_ms: p.no_space_retry_ms,
+        }
+    }
+
     fn config(&self) -> Result<LinkConfig, LinkError> {
         let mut c = LinkConfig::new(&self.connect);
         c.target_system = self.target_system;
@@ -72,6 +96,7 @@ impl LinkArgs {
             timeout_ms: self.timeout_ms,
             item_timeout_ms: self.item_timeout_ms,
             retries: self.retries,
+            no_space_retry_ms: self.no_space_retry_ms,
         };
         // Every wait is bounded by these: refuse values that would make "bounded" meaningless
         // (a u64::MAX timeout, billions of re-sends) before anything is sent.
@@ -79,6 +104,7 @@ impl LinkArgs {
             ("--timeout-ms", self.timeout_ms, 1),
             ("--item-timeout-ms", self.item_timeout_ms, 1),
             ("--heartbeat-timeout-ms", self.heartbeat_timeout_ms, 0),
+            ("--no-space-retry-ms", self.no_space_retry_ms, 0),
         ] {
             if !(min..=MAX_WAIT_MS).contains(&v) {
                 return Err(LinkError::BadInput(format!(
@@ -126,6 +152,27 @@ pub struct UploadArgs {
     /// Skip the read-back verification.
     #[arg(long)]
     pub no_verify: bool,
+    /// Test aid: after the verified upload, read each list back again and require every field
+    /// to be exactly what riskroute's storage model says the autopilot returns (kept or not).
+    /// For checking a fake vehicle against the model; a real vehicle's defaults may differ.
+    #[arg(long, hide = true)]
+    pub strict_readback: bool,
+}
+
+impl UploadArgs {
+    /// What `plan --upload ADDR` does: the mission and its geofence, link defaults, verified.
+    pub fn plan_upload(connect: &str) -> Self {
+        UploadArgs {
+            link: LinkArgs::defaults(connect),
+            plan: None,
+            mission_json: None,
+            fence: true,
+            rally: false,
+            clear: false,
+            no_verify: false,
+            strict_readback: false,
+        }
+    }
 }
 
 /// `riskroute download`: read mission, fence and rally from the vehicle.
@@ -241,6 +288,12 @@ pub fn send(mission: &Mission, args: &UploadArgs) -> anyhow::Result<()> {
         if args.rally {
             lists.push((MissionType::Rally, proto::rally_items(&mission, ap)?));
         }
+        for (_, items) in &lists {
+            storage::check(items, ap)?;
+            for note in storage::notes(items, ap) {
+                eprintln!("warning: {ap}: {note}");
+            }
+        }
         let mut summary = Vec::new();
         let mut verified = !args.no_verify;
         for (ty, items) in &lists {
@@ -254,12 +307,18 @@ pub fn send(mission: &Mission, args: &UploadArgs) -> anyhow::Result<()> {
                 })
                 .await;
             pb.finish_and_clear();
-            verified &= r?;
+            let report = r?;
+            if args.strict_readback {
+                let back = link.download(*ty, &mut |_, _| {}).await?;
+                storage::compare_strict(items, &back, ap).map_err(LinkError::VerifyMismatch)?;
+            }
+            verified &= report.verified;
             let home = if *ty == MissionType::Mission && ap == proto::Autopilot::ArduPilot {
                 " incl. home"
             } else {
                 ""
             };
+            println!("{report}");
             summary.push(format!("{ty} ({} items{home})", items.len()));
         }
         println!(

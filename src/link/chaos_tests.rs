@@ -216,6 +216,7 @@ fn policy(rng: &mut ChaCha8Rng) -> RetryPolicy {
         timeout_ms: rng.gen_range(1..=2000),
         item_timeout_ms: rng.gen_range(1..=500),
         retries: rng.gen_range(0..=8),
+        no_space_retry_ms: rng.gen_range(0..=4000),
     }
 }
 

@@ -15,6 +15,7 @@
 //! is what tells the vehicle where we are.
 
 use super::error::LinkError;
+use super::outcome::{self, Ack, UploadReport};
 use super::proto::{self, Autopilot, ItemInt, MissionType};
 use super::storage;
 use super::transfer::{
@@ -119,6 +120,11 @@ pub trait MavTransport: Send + Sync + 'static {
     /// Receives the next message with its sender (system, component). May wait forever; the
     /// driver always bounds it with a timeout.
     fn recv(&self) -> impl Future<Output = Result<(u8, u8, MavMessage), LinkError>> + Send;
+    /// How many signed frames arrived while this end does not sign (0 where the transport
+    /// cannot tell).
+    fn signed_frames_seen(&self) -> u64 {
+        0
+    }
 }
 
 /// A `mavlink` crate async connection with our header (used for TCP and serial).
@@ -186,6 +192,10 @@ impl MavTransport for UdpConn {
     async fn recv(&self) -> Result<(u8, u8, MavMessage), LinkError> {
         UdpConn::recv(self).await
     }
+
+    fn signed_frames_seen(&self) -> u64 {
+        UdpConn::signed_frames_seen(self)
+    }
 }
 
 /// The transport for an address: [`UdpConn`] for `udp*:` addresses, [`MavConn`] otherwise.
@@ -230,6 +240,13 @@ impl MavTransport for Conn {
             Conn::Mav(c) => MavTransport::recv(c).await,
         }
     }
+
+    fn signed_frames_seen(&self) -> u64 {
+        match self {
+            Conn::Udp(c) => c.signed_frames_seen(),
+            Conn::Mav(_) => 0,
+        }
+    }
 }
 
 /// `t + ms`, or about 30 years from now if that does not fit an `Instant` (`Instant + Duration`
@@ -257,6 +274,8 @@ pub struct Link<T: MavTransport> {
     ids: Ids,
     vehicle: Vehicle,
     policy: RetryPolicy,
+    /// Whether we sign (for the "the vehicle probably requires --signing-key" hint).
+    signing: bool,
     clock0: Instant,
     heartbeat: tokio::task::JoinHandle<()>,
 }
@@ -345,6 +364,7 @@ impl<T: MavTransport> Link<T> {
             },
             vehicle,
             policy: cfg.policy,
+            signing: cfg.signing_key.is_some(),
             clock0,
             heartbeat,
         })
@@ -372,7 +392,7 @@ impl<T: MavTransport> Link<T> {
                     Action::Send(msg) => self.t.send(&msg).await?,
                     Action::Progress { done, total } => progress(done, total),
                     Action::Done(o) => return Ok(o),
-                    Action::Failed(e) => return Err(e.into()),
+                    Action::Failed(e) => return Err(self.explain(e.into())),
                 }
             }
             let due = m.deadline_ms().unwrap_or(self.now_ms() + 100);
@@ -391,14 +411,27 @@ impl<T: MavTransport> Link<T> {
         }
     }
 
-    /// Uploads `items` (already converted and validated) as mission type `ty`.
+    /// A timeout while the vehicle's own messages arrive signed and ours are not: say so.
+    fn explain(&self, e: LinkError) -> LinkError {
+        match e {
+            LinkError::Timeout { error, .. } if !self.signing => LinkError::Timeout {
+                error,
+                signed_frames: self.t.signed_frames_seen(),
+            },
+            e => e,
+        }
+    }
+
+    /// Uploads `items` (already converted and validated) as mission type `ty`; how the
+    /// vehicle ended it ([`Ack::Unconfirmed`]: every item sent, then ERROR instead of ACCEPTED).
     pub async fn upload(
         &self,
         ty: MissionType,
         items: &[ItemInt],
         progress: &mut dyn FnMut(u16, u16),
-    ) -> Result<(), LinkError> {
+    ) -> Result<Ack, LinkError> {
         proto::validate(items, ty, self.vehicle.autopilot)?;
+        storage::check(items, self.vehicle.autopilot)?;
         let mut m = Upload::new(
             self.ids,
             self.policy,
@@ -406,7 +439,8 @@ impl<T: MavTransport> Link<T> {
             ty,
             items.to_vec(),
         );
-        self.run(&mut m, progress).await.map(|_| ())
+        let o = self.run(&mut m, progress).await?;
+        Ack::from_outcome(&o).ok_or_else(|| LinkError::io(format!("unexpected outcome {o:?}")))
     }
 
     /// Reads the list of mission type `ty` from the vehicle.
@@ -432,23 +466,24 @@ impl<T: MavTransport> Link<T> {
         Ok(())
     }
 
-    /// Uploads, then (unless `verify` is false) downloads and compares item by item.
-    /// Returns whether the upload was verified.
+    /// Uploads, then (unless `verify` is false) reads the list back and compares it with what
+    /// the vehicle's autopilot keeps ([`storage::compare`]); [`outcome::settle`] says what that
+    /// proves. A read-back failure after ACCEPTED is [`LinkError::ReadbackFailed`] (exit 16), an
+    /// unclear end without a matching read-back [`LinkError::Unconfirmed`] (exit 17).
     pub async fn upload_verified(
         &self,
         ty: MissionType,
         items: &[ItemInt],
         verify: bool,
         progress: &mut dyn FnMut(u16, u16),
-    ) -> Result<bool, LinkError> {
-        self.upload(ty, items, progress).await?;
-        if !verify {
-            return Ok(false);
-        }
-        let back = self.download(ty, &mut |_, _| {}).await?;
-        storage::compare(items, &back, self.vehicle.autopilot)
-            .map_err(LinkError::VerifyMismatch)?;
-        Ok(true)
+    ) -> Result<UploadReport, LinkError> {
+        let ack = self.upload(ty, items, progress).await?;
+        let back = if verify {
+            Some(self.download(ty, &mut |_, _| {}).await)
+        } else {
+            None
+        };
+        outcome::settle(ty, items, ack, back, self.vehicle.autopilot)
     }
 }
 
@@ -456,6 +491,7 @@ impl<T: MavTransport> Link<T> {
 mod tests {
     use super::*;
     use crate::link::fake::{FakeAutopilot, FakeConfig};
+    use crate::link::outcome::Ack;
     use crate::link::proto::tests::sample_mission;
     use tokio::sync::{mpsc, Mutex};
 
@@ -463,6 +499,8 @@ mod tests {
     struct ChanTransport {
         to_vehicle: mpsc::UnboundedSender<MavMessage>,
         from_vehicle: Mutex<mpsc::UnboundedReceiver<(u8, u8, MavMessage)>>,
+        /// What [`MavTransport::signed_frames_seen`] reports.
+        signed: u64,
     }
 
     impl MavTransport for ChanTransport {
@@ -478,6 +516,9 @@ mod tests {
                 .recv()
                 .await
                 .ok_or_else(|| LinkError::io("vehicle gone"))
+        }
+        fn signed_frames_seen(&self) -> u64 {
+            self.signed
         }
     }
 
@@ -529,6 +570,7 @@ mod tests {
             ChanTransport {
                 to_vehicle: up_tx,
                 from_vehicle: Mutex::new(down_rx),
+                signed: 0,
             },
             done_rx,
         )
@@ -548,14 +590,17 @@ mod tests {
             })
             .await
             .unwrap();
-        assert!(ok);
+        assert!(ok.verified);
+        assert_eq!(ok.ack, Ack::Accepted);
         assert_eq!(last, (31, 31));
         let fence = proto::fence_items(&m, Autopilot::ArduPilot).unwrap();
         link.clear(MissionType::Fence, 100).await.unwrap();
-        assert!(link
-            .upload_verified(MissionType::Fence, &fence, true, &mut |_, _| {})
-            .await
-            .unwrap());
+        assert!(
+            link.upload_verified(MissionType::Fence, &fence, true, &mut |_, _| {})
+                .await
+                .unwrap()
+                .verified
+        );
     }
 
     #[tokio::test(start_paused = true)]
@@ -569,13 +614,16 @@ mod tests {
             timeout_ms: u64::MAX,
             item_timeout_ms: u64::MAX - 1,
             retries: 5,
+            no_space_retry_ms: u64::MAX,
         };
         let link = Link::over(t, &cfg).await.unwrap();
         let items = proto::mission_items(&sample_mission(3), Autopilot::Px4).unwrap();
-        assert!(link
-            .upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
-            .await
-            .unwrap());
+        assert!(
+            link.upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
+                .await
+                .unwrap()
+                .verified
+        );
         let far = instant_after(Instant::now(), u64::MAX);
         assert!(far > Instant::now() + Duration::from_secs(86_400 * 365));
     }
@@ -606,6 +654,104 @@ mod tests {
         assert_eq!(e.exit_code(), 11, "{e}");
         // (retries + 1) * timeout_ms
         assert_eq!(t0.elapsed(), Duration::from_millis(6 * 1500));
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn a_lost_final_ack_is_settled_by_the_read_back() {
+        // ArduPilot answers our re-sent last item with MAV_MISSION_ERROR (GCS_Common.cpp):
+        // not a refusal; the read-back shows the vehicle holds the mission.
+        let mut fc = FakeConfig::new(Autopilot::ArduPilot);
+        fc.lose_final_acks = 1;
+        let (t, _done) = spawn_vehicle(fc.clone(), true);
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        let items = proto::mission_items(&sample_mission(8), Autopilot::ArduPilot).unwrap();
+        let r = link
+            .upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
+            .await
+            .unwrap();
+        assert!(r.verified);
+        assert_eq!(
+            r.ack,
+            Ack::Unconfirmed {
+                result: "ERROR".into()
+            }
+        );
+        // Without verification it is "probably stored, not verified", exit 17.
+        let (t, _done) = spawn_vehicle(fc, true);
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        let e = link
+            .upload_verified(MissionType::Mission, &items, false, &mut |_, _| {})
+            .await
+            .unwrap_err();
+        assert_eq!(e.exit_code(), 17, "{e}");
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn a_failed_read_back_after_accepted_is_its_own_exit_code() {
+        let mut fc = FakeConfig::new(Autopilot::ArduPilot);
+        fc.silent_after_accept = true;
+        let (t, _done) = spawn_vehicle(fc, true);
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        let items = proto::mission_items(&sample_mission(8), Autopilot::ArduPilot).unwrap();
+        let e = link
+            .upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
+            .await
+            .unwrap_err();
+        assert_eq!(e.exit_code(), 16, "{e}");
+        assert!(
+            e.to_string()
+                .contains("on the vehicle, ACCEPTED, but unverified"),
+            "{e}"
+        );
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn a_timeout_while_the_vehicle_signs_suggests_the_signing_key() {
+        let mut fc = FakeConfig::new(Autopilot::ArduPilot);
+        fc.silent = true; // the vehicle drops our unsigned messages
+        let (mut t, _done) = spawn_vehicle(fc, true);
+        t.signed = 12;
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        let items = proto::mission_items(&sample_mission(3), Autopilot::ArduPilot).unwrap();
+        let e = link
+            .upload(MissionType::Mission, &items, &mut |_, _| {})
+            .await
+            .unwrap_err();
+        assert_eq!(e.exit_code(), 11);
+        let text = e.to_string();
+        assert!(
+            text.starts_with("timeout: first MISSION_REQUEST after MISSION_COUNT(4)")
+                && text.ends_with(
+                    "the vehicle signs its messages (12 signed frames received) and ours are \
+                     unsigned: it probably requires --signing-key"
+                ),
+            "{text}"
+        );
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn no_space_right_after_boot_is_retried() {
+        // ArduCopter SITL answered NO_SPACE within ~1 s of boot, accepted 2 s later (issue 11).
+        let mut fc = FakeConfig::new(Autopilot::ArduPilot);
+        fc.boot_no_space_until_ms = 2000;
+        let (t, _done) = spawn_vehicle(fc.clone(), true);
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        let items = proto::mission_items(&sample_mission(8), Autopilot::ArduPilot).unwrap();
+        let r = link
+            .upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
+            .await
+            .unwrap();
+        assert!(r.verified);
+        // Still NO_SPACE after the 3 s window: a refusal, exit 12, saying how long it tried.
+        fc.boot_no_space_until_ms = 60_000;
+        let (t, _done) = spawn_vehicle(fc, true);
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        let e = link
+            .upload(MissionType::Mission, &items, &mut |_, _| {})
+            .await
+            .unwrap_err();
+        assert_eq!(e.exit_code(), 12);
+        assert!(e.to_string().contains("NO_SPACE, still after 3.0 s"), "{e}");
     }
 
     #[tokio::test(start_paused = true)]

@@ -10,6 +10,8 @@
 //! |   13 | [`LinkError::VerifyMismatch`] | read-back differs from what was sent (first item shown) |
 //! |   14 | [`LinkError::Protocol`] | the vehicle broke the mission protocol (e.g. early ACCEPTED) |
 //! |   15 | [`LinkError::Io`] | socket / file I/O failed (including a send that sent nothing) |
+//! |   16 | [`LinkError::ReadbackFailed`] | uploaded and ACCEPTED, but the read-back failed: on the vehicle, unverified |
+//! |   17 | [`LinkError::Unconfirmed`] | every item sent, the vehicle answered ERROR instead of ACCEPTED, and no read-back settled it: probably stored, not verified |
 //!
 //! Anything else that fails in the CLI glue (e.g. writing the output file) exits with 1.
 
@@ -31,7 +33,7 @@ pub enum TransferError {
         mission_type: MissionType,
     },
     /// The vehicle answered with an error MISSION_ACK.
-    #[error("vehicle refused {mission_type}: MAV_MISSION_{result}{}", seq_suffix(*.seq))]
+    #[error("vehicle refused {mission_type}: MAV_MISSION_{result}{}{}", seq_suffix(*.seq), repeated_suffix(*.repeated_ms))]
     Nack {
         /// MAV_MISSION_RESULT name without the `MAV_MISSION_` prefix (e.g. `NO_SPACE`).
         result: String,
@@ -39,6 +41,9 @@ pub enum TransferError {
         mission_type: MissionType,
         /// The last item sent before the NACK, if any.
         seq: Option<u16>,
+        /// For how long the vehicle kept giving this answer to re-sent requests, ms (0: the
+        /// first answer was final).
+        repeated_ms: u64,
     },
     /// The vehicle violated the protocol.
     #[error("protocol error ({mission_type}): {0}", mission_type = .1)]
@@ -46,6 +51,26 @@ pub enum TransferError {
     /// We cancelled the transfer.
     #[error("transfer cancelled ({0})")]
     Cancelled(MissionType),
+}
+
+fn signing_hint(signed_frames: u64) -> String {
+    match signed_frames {
+        0 => String::new(),
+        n => format!(
+            "; the vehicle signs its messages ({n} signed frames received) and ours are \
+             unsigned: it probably requires --signing-key"
+        ),
+    }
+}
+
+fn repeated_suffix(ms: u64) -> String {
+    match ms {
+        0 => String::new(),
+        ms => format!(
+            ", still after {:.1} s of re-sending MISSION_COUNT",
+            ms as f64 / 1000.0
+        ),
+    }
 }
 
 fn seq_suffix(seq: Option<u16>) -> String {
@@ -72,8 +97,14 @@ pub enum LinkError {
         waited_ms: u64,
     },
     /// Retries exhausted.
-    #[error("{0}")]
-    Timeout(TransferError),
+    #[error("{error}{}", signing_hint(*.signed_frames))]
+    Timeout {
+        /// What we waited for.
+        error: TransferError,
+        /// Signed frames received from the vehicle while we do not sign (the driver counts
+        /// them on UDP): the vehicle probably ignores our unsigned messages.
+        signed_frames: u64,
+    },
     /// The vehicle refused (MAV_MISSION_RESULT other than ACCEPTED).
     #[error("{0}")]
     Nack(TransferError),
@@ -83,6 +114,33 @@ pub enum LinkError {
     /// Protocol violation by the vehicle (or we cancelled).
     #[error("{0}")]
     Protocol(TransferError),
+    /// The vehicle ACCEPTED the upload but reading it back failed: the list is on the vehicle,
+    /// unverified.
+    #[error("{ty} read-back failed (the {ty} is on the vehicle, ACCEPTED, but unverified)")]
+    ReadbackFailed {
+        /// The list.
+        ty: MissionType,
+        /// Why the read-back failed.
+        #[source]
+        source: Box<LinkError>,
+    },
+    /// Every item was sent, then the vehicle answered `result` (ERROR) instead of ACCEPTED, and
+    /// no read-back settled it: probably stored, not verified.
+    #[error(
+        "{ty} probably stored, not verified: every item was sent, then the vehicle answered \
+         MAV_MISSION_{result} instead of ACCEPTED (ArduPilot's answer to an item once it holds \
+         the whole list: its ACCEPTED was probably lost){}",
+        match .readback { None => "; read it back (riskroute download) to check", Some(_) => "; the read-back failed" }
+    )]
+    Unconfirmed {
+        /// The list.
+        ty: MissionType,
+        /// MAV_MISSION_RESULT name.
+        result: String,
+        /// Why the read-back failed (None: verification was off).
+        #[source]
+        readback: Option<Box<LinkError>>,
+    },
     /// Socket or transport I/O; `cause` is the underlying error where there is one.
     #[error("I/O: {context}")]
     Io {
@@ -126,16 +184,18 @@ impl LinkError {
     }
 
     /// Process exit code: BadInput 2, NoHeartbeat 10, Timeout 11, Nack 12, VerifyMismatch 13,
-    /// Protocol 14, Io 15 (see the module docs).
+    /// Protocol 14, Io 15, ReadbackFailed 16, Unconfirmed 17 (see the module docs).
     pub fn exit_code(&self) -> u8 {
         match self {
             LinkError::BadInput(_) => 2,
             LinkError::NoHeartbeat { .. } => 10,
-            LinkError::Timeout(_) => 11,
+            LinkError::Timeout { .. } => 11,
             LinkError::Nack(_) => 12,
             LinkError::VerifyMismatch(_) => 13,
             LinkError::Protocol(_) => 14,
             LinkError::Io { .. } => 15,
+            LinkError::ReadbackFailed { .. } => 16,
+            LinkError::Unconfirmed { .. } => 17,
         }
     }
 }
@@ -143,7 +203,10 @@ impl LinkError {
 impl From<TransferError> for LinkError {
     fn from(e: TransferError) -> Self {
         match e {
-            TransferError::Timeout { .. } => LinkError::Timeout(e),
+            TransferError::Timeout { .. } => LinkError::Timeout {
+                error: e,
+                signed_frames: 0,
+            },
             TransferError::Nack { .. } => LinkError::Nack(e),
             TransferError::Protocol(..) | TransferError::Cancelled(_) => LinkError::Protocol(e),
         }

@@ -23,10 +23,12 @@
 // still requires answering them (ArduPilot sends MISSION_REQUEST).
 #![allow(deprecated)]
 
+use super::outcome::{self, Ack, UploadReport};
 use super::proto::{self, ItemInt};
 use super::storage;
-use super::transfer::{Action, Event, Outcome, Transfer};
+use super::transfer::{Action, Download, Event, Ids, Outcome, RetryPolicy, Transfer, Upload};
 use super::types::{Autopilot, MissionType};
+use super::LinkError;
 use super::TransferError;
 use mavlink::dialects::common::{
     MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_REQUEST_DATA,
@@ -495,13 +497,53 @@ pub fn simulate(
     }
 }
 
+/// One verified upload of `items` as `ty` against `v` over the simulated link, then its
+/// read-back: what the driver would report ([`outcome::settle`]), the read-back if it completed,
+/// and the simulated time, ms. GCS ids 255/190.
+pub fn simulate_verified(
+    v: &mut FakeAutopilot,
+    ty: MissionType,
+    items: &[ItemInt],
+    net: NetConfig,
+    seed: u64,
+    policy: RetryPolicy,
+) -> (Result<UploadReport, LinkError>, Option<Vec<ItemInt>>, u64) {
+    let ap = v.cfg.autopilot;
+    let ids = Ids {
+        gcs_system: 255,
+        gcs_component: 190,
+        target_system: v.cfg.system,
+        target_component: v.cfg.component,
+    };
+    let mut u = Upload::new(ids, policy, ap, ty, items.to_vec());
+    let (r, t_up) = simulate(&mut u, v, net, seed, 3_600_000);
+    let ack = match r {
+        Ok(o) => Ack::from_outcome(&o).expect("an upload outcome"),
+        Err(e) => return (Err(e.into()), None, t_up),
+    };
+    let mut d = Download::new(ids, policy, ty);
+    let (r, t_down) = simulate(&mut d, v, net, seed ^ 0x5eed, 3_600_000);
+    let back = match r {
+        Ok(Outcome::Downloaded(b)) => Ok(b),
+        Ok(o) => Err(LinkError::io(format!("unexpected outcome {o:?}"))),
+        Err(e) => Err(LinkError::from(e)),
+    };
+    let kept = back.as_ref().ok().cloned();
+    (
+        outcome::settle(ty, items, ack, Some(back), ap),
+        kept,
+        t_up + t_down,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::link::proto::tests::sample_mission;
     use crate::link::transfer::test_util::{ids, items};
-    use crate::link::transfer::{Download, RetryPolicy, Upload};
 
+    /// Upload then read back `its` over the simulated link; the settled outcome
+    /// ([`outcome::settle`], what the driver reports) and the read-back.
     fn sim_upload_download(
         ap: Autopilot,
         ty: MissionType,
@@ -511,23 +553,9 @@ mod tests {
         policy: RetryPolicy,
     ) -> (Vec<ItemInt>, u64) {
         let mut v = FakeAutopilot::new(FakeConfig::new(ap));
-        let mut u = Upload::new(ids(), policy, ap, ty, its.clone());
-        let (r, t_up) = simulate(&mut u, &mut v, net, seed, 600_000);
-        assert_eq!(
-            r.unwrap_or_else(|e| panic!("{ap} {net:?} seed {seed}: {e}")),
-            Outcome::Uploaded {
-                count: its.len() as u16
-            }
-        );
-        let mut d = Download::new(ids(), policy, ty);
-        let (r, t_down) = simulate(&mut d, &mut v, net, seed + 1, 600_000);
-        let Outcome::Downloaded(back) =
-            r.unwrap_or_else(|e| panic!("{ap} {net:?} seed {seed}: {e}"))
-        else {
-            panic!()
-        };
-        storage::compare(&its, &back, ap).unwrap();
-        (back, t_up + t_down)
+        let (r, back, t) = simulate_verified(&mut v, ty, &its, net, seed, policy);
+        r.unwrap_or_else(|e| panic!("{ap} {net:?} seed {seed}: {e}"));
+        (back.expect("read back"), t)
     }
 
     #[test]

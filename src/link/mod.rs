@@ -20,6 +20,7 @@ pub mod error;
 pub mod fake;
 #[doc(hidden)]
 pub mod monitor;
+pub mod outcome;
 pub mod proto;
 pub mod storage;
 pub mod transfer;
@@ -28,6 +29,7 @@ pub mod udp;
 
 pub use driver::{load_signing_key, Conn, Link, LinkConfig, MavTransport, Vehicle};
 pub use error::{IoCause, LinkError, TransferError};
+pub use outcome::{Ack, UploadReport};
 pub use proto::ItemInt;
 pub use transfer::{Action, Event, Ids, Outcome, Received, RetryPolicy, Transfer};
 pub use types::{Autopilot, MissionType};

@@ -20,7 +20,8 @@
 //! - the only ACK it sends is OPERATION_CANCELLED, in the same answer as its failure;
 //! - success (`Done(Uploaded)`) is only ever the answer to an ACCEPTED ack for the upload's
 //!   mission type, from the target, addressed to us, fed after every item had been sent, and
-//!   reports the right count.
+//!   reports the right count; an unclear end (`Done(Unconfirmed)`) likewise, but to an ERROR
+//!   ack (ArduPilot's answer to an item once it has them all), never to anything else.
 //!
 //! Download
 //! - MISSION_REQUEST_LIST only before a COUNT was taken; MISSION_REQUEST_INT only for
@@ -148,8 +149,8 @@ fn valid_request(ids: &Ids, ev: &Event, ty: MissionType) -> Option<u16> {
         .then_some(seq)
 }
 
-/// An ACCEPTED ack from the target, addressed to us, for type `ty`.
-fn valid_accepted(ids: &Ids, ev: &Event, ty: MissionType) -> bool {
+/// An ack with `result` from the target, addressed to us, for type `ty`.
+fn valid_ack(ids: &Ids, ev: &Event, ty: MissionType, result: MavMissionResult) -> bool {
     match ev {
         Event::Msg(r) => {
             let MavMessage::MISSION_ACK(d) = &r.message else {
@@ -158,7 +159,7 @@ fn valid_accepted(ids: &Ids, ev: &Event, ty: MissionType) -> bool {
             ids.is_from_target(r.system, r.component)
                 && ids.addressed_to_us(d.target_system)
                 && MissionType::from_mav(d.mission_type) == Some(ty)
-                && d.mavtype == MavMissionResult::MAV_MISSION_ACCEPTED
+                && d.mavtype == result
         }
         _ => false,
     }
@@ -298,9 +299,18 @@ impl Monitor for UploadMonitor {
                     let Input::Event(ev) = input else {
                         return Err(format!("Done from {input:?}"));
                     };
-                    if !valid_accepted(&self.ids, ev, self.ty) {
+                    let (want, count) = match o {
+                        Outcome::Uploaded { count } => {
+                            (MavMissionResult::MAV_MISSION_ACCEPTED, *count)
+                        }
+                        Outcome::Unconfirmed { count, result } if result == "ERROR" => {
+                            (MavMissionResult::MAV_MISSION_ERROR, *count)
+                        }
+                        o => return Err(format!("upload finished with {o:?}")),
+                    };
+                    if !valid_ack(&self.ids, ev, self.ty, want) {
                         return Err(format!(
-                            "success on {ev:?}, not an ACCEPTED ack from the target to us"
+                            "{o:?} on {ev:?}, not an {want:?} ack from the target to us"
                         ));
                     }
                     if !all_sent_before {
@@ -309,7 +319,7 @@ impl Monitor for UploadMonitor {
                             "success, but items {missing:?} had not been sent before the ack"
                         ));
                     }
-                    if o != &(Outcome::Uploaded { count: n as u16 }) {
+                    if count as usize != n {
                         return Err(format!("success reports {o:?} for {n} items"));
                     }
                     self.outcome = Some(Ok(n as u16));

@@ -32,7 +32,7 @@ use mavlink::{
 };
 use std::collections::VecDeque;
 use std::net::{SocketAddr, ToSocketAddrs};
-use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
 use std::sync::Mutex;
 use tokio::net::UdpSocket;
 
@@ -104,14 +104,37 @@ fn check_frame(bytes: &[u8], signing: Option<&SigningData>) -> Candidate {
 /// Every frame in one datagram, in order (see the module doc). With `signing`, only correctly
 /// signed frames (unsigned ones only if the config allows them).
 pub fn parse_datagram(buf: &[u8], signing: Option<&SigningData>) -> Vec<(MavHeader, MavMessage)> {
+    parse_frames(buf, signing)
+        .into_iter()
+        .map(|f| (f.header, f.message))
+        .collect()
+}
+
+/// One frame of a datagram.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// Its header.
+    pub header: MavHeader,
+    /// Its message.
+    pub message: MavMessage,
+    /// Whether it carried a signature (checked against our key if we sign).
+    pub signed: bool,
+}
+
+/// [`parse_datagram`], telling which frames were signed.
+pub fn parse_frames(buf: &[u8], signing: Option<&SigningData>) -> Vec<Frame> {
     let mut out = Vec::new();
     let mut i = 0;
     while let Some(k) = buf[i..].iter().position(|&b| b == STX_V2) {
         i += k;
         let step = match frame_len(&buf[i..]) {
             Some(len) => match check_frame(&buf[i..i + len], signing) {
-                Candidate::Good(h, m) => {
-                    out.push((h, m));
+                Candidate::Good(header, message) => {
+                    out.push(Frame {
+                        header,
+                        message,
+                        signed: buf[i + 2] & IFLAG_SIGNED != 0,
+                    });
                     len
                 }
                 Candidate::Skip => len,
@@ -143,6 +166,8 @@ pub struct UdpConn {
     sequence: AtomicU8,
     /// Frames of the last datagram not handed out yet.
     pending: Mutex<VecDeque<(u8, u8, MavMessage)>>,
+    /// Signed frames received while we do not sign.
+    signed_seen: AtomicU64,
 }
 
 fn resolve(addr: &str) -> Result<SocketAddr, LinkError> {
@@ -208,7 +233,14 @@ impl UdpConn {
             },
             sequence: AtomicU8::new(0),
             pending: Mutex::new(VecDeque::new()),
+            signed_seen: AtomicU64::new(0),
         })
+    }
+
+    /// How many signed frames arrived while we do not sign (a vehicle that signs probably
+    /// drops our unsigned messages).
+    pub fn signed_frames_seen(&self) -> u64 {
+        self.signed_seen.load(Ordering::Relaxed)
     }
 
     /// The local address (for tests: the port a `udpin:…:0` bound).
@@ -270,9 +302,13 @@ impl UdpConn {
                 .recv_from(&mut buf)
                 .await
                 .map_err(|e| LinkError::io_from("receive", e))?;
-            let frames = parse_datagram(&buf[..n], self.signing.as_ref());
+            let frames = parse_frames(&buf[..n], self.signing.as_ref());
             if frames.is_empty() {
                 continue;
+            }
+            if self.signing.is_none() {
+                let signed = frames.iter().filter(|f| f.signed).count() as u64;
+                self.signed_seen.fetch_add(signed, Ordering::Relaxed);
             }
             if self.mode == Mode::In {
                 let mut peer = self.peer.lock().unwrap_or_else(|p| p.into_inner());
@@ -282,7 +318,7 @@ impl UdpConn {
             q.extend(
                 frames
                     .into_iter()
-                    .map(|(h, m)| (h.system_id as u8, h.component_id, m)),
+                    .map(|f| (f.header.system_id as u8, f.header.component_id, f.message)),
             );
         }
     }

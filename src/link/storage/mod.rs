@@ -168,14 +168,9 @@ fn compare_generic(s: &ItemInt, g: &ItemInt) -> Result<(), (String, String, Stri
     Ok(())
 }
 
-/// Compares the kept fields of `want` (the model's read-back) with `got`; with `strict`, every
-/// field (what a fake vehicle returns must match the model exactly, defaults included).
-fn compare_modelled(
-    want: &Stored,
-    g: &ItemInt,
-    strict: bool,
-) -> Result<(), (String, String, String)> {
-    let (w, k) = (&want.readback, if strict { Kept::ALL } else { want.kept });
+/// Compares the fields `k` of `want` (the model's read-back) with `got`.
+fn compare_modelled(want: &Stored, g: &ItemInt, k: Kept) -> Result<(), (String, String, String)> {
+    let w = &want.readback;
     if k.frame && w.frame != g.frame {
         return Err(("frame".into(), w.frame.to_string(), g.frame.to_string()));
     }
@@ -254,7 +249,17 @@ fn compare_with(
                         r.why
                     )
                 })?;
-                compare_modelled(&want, g, strict).map_err(|(f, a, b)| (f, a, b, "expected"))
+                let fields = match (strict, home) {
+                    (false, _) => want.kept,
+                    // The vehicle's own home position is not ours to predict.
+                    (true, true) => Kept {
+                        lat_lon: false,
+                        alt: false,
+                        ..Kept::ALL
+                    },
+                    (true, false) => Kept::ALL,
+                };
+                compare_modelled(&want, g, fields).map_err(|(f, a, b)| (f, a, b, "expected"))
             }
         };
         if let Err((field, a, b, verb)) = diff {

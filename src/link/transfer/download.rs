@@ -97,11 +97,16 @@ impl Download {
     fn on_ack(&mut self, result: MavMissionResult) -> Vec<Action> {
         // We only request seqs < count, so INVALID_SEQUENCE is never an answer to this
         // download: it is ArduPilot's late answer to an item re-sent during the upload just
-        // before (seen in the chaos soak). Ignored like an out-of-sequence item; the retries
-        // still bound us.
+        // before (seen in the chaos soak). ERROR likewise: ArduPilot answers an item re-sent
+        // after it finished the upload with ERROR (GCS_Common.cpp handle_mission_item), and
+        // that answer can arrive after its ACCEPTED, during the read-back. Both are ignored
+        // like an out-of-sequence item; the retries still bound us (a vehicle that really
+        // cannot read its storage ends in a timeout instead).
         if matches!(
             result,
-            MavMissionResult::MAV_MISSION_ACCEPTED | MavMissionResult::MAV_MISSION_INVALID_SEQUENCE
+            MavMissionResult::MAV_MISSION_ACCEPTED
+                | MavMissionResult::MAV_MISSION_INVALID_SEQUENCE
+                | MavMissionResult::MAV_MISSION_ERROR
         ) {
             return vec![];
         }
@@ -272,10 +277,14 @@ mod tests {
         d.handle(item_ev(&its[0]), 4);
         let a = d.handle(item_ev(&its[1]), 5);
         assert!(matches!(done(&a), Some(Outcome::Downloaded(v)) if v.len() == 2));
-        // Other error ACKs still end it.
+        // So is ArduPilot's late ERROR to an item re-sent after it finished the upload.
         let mut d = Download::new(ids(), RetryPolicy::default(), MissionType::Mission);
         d.start(0);
-        let a = d.handle(ack(MavMissionResult::MAV_MISSION_ERROR), 1);
+        assert!(d
+            .handle(ack(MavMissionResult::MAV_MISSION_ERROR), 1)
+            .is_empty());
+        // Other error ACKs still end it.
+        let a = d.handle(ack(MavMissionResult::MAV_MISSION_DENIED), 2);
         assert!(matches!(failed(&a), Some(TransferError::Nack { .. })));
     }
 }

@@ -26,9 +26,9 @@
 //!   is ignored.
 //! - Download ([`download`]): MISSION_REQUEST_LIST → MISSION_COUNT → MISSION_REQUEST_INT(i) →
 //!   MISSION_ITEM_INT (or legacy MISSION_ITEM) → MISSION_ACK(ACCEPTED). Out-of-sequence items
-//!   are dropped and the expected one re-requested on the item timeout. An INVALID_SEQUENCE ack
-//!   is ignored too (we never request beyond the count, so it is a late answer to the preceding
-//!   upload).
+//!   are dropped and the expected one re-requested on the item timeout. INVALID_SEQUENCE and
+//!   ERROR acks are ignored too (we never request beyond the count, so they are ArduPilot's late
+//!   answers to items re-sent during the preceding upload).
 //! - Clear ([`clear`]): MISSION_CLEAR_ALL → MISSION_ACK, re-sent on `timeout_ms`.
 
 // The legacy MISSION_REQUEST / MISSION_ITEM are deprecated in common.xml but the protocol
@@ -50,7 +50,8 @@ use mavlink::dialects::common::{
     MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_REQUEST_INT_DATA,
 };
 
-/// Timeouts and retries (defaults: the protocol's recommendation, 1500 ms / 250 ms / 5).
+/// Timeouts and retries (defaults: the protocol's recommendation, 1500 ms / 250 ms / 5, and
+/// 3000 ms of NO_SPACE retries).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct RetryPolicy {
     /// Timeout for COUNT / REQUEST_LIST / CLEAR_ALL, ms.
@@ -59,6 +60,10 @@ pub struct RetryPolicy {
     pub item_timeout_ms: u64,
     /// Re-sends of one message before giving up.
     pub retries: u32,
+    /// How long a MAV_MISSION_NO_SPACE answer to MISSION_COUNT is retried (COUNT re-sent every
+    /// `timeout_ms`) before it counts as a refusal, ms: ArduCopter SITL answered NO_SPACE to a
+    /// 39-item mission within ~1 s of boot and accepted it 2 s later (issue 11). 0 = never.
+    pub no_space_retry_ms: u64,
 }
 
 impl Default for RetryPolicy {
@@ -67,6 +72,7 @@ impl Default for RetryPolicy {
             timeout_ms: 1500,
             item_timeout_ms: 250,
             retries: 5,
+            no_space_retry_ms: 3000,
         }
     }
 }
@@ -138,6 +144,17 @@ pub enum Outcome {
         /// Items sent.
         count: u16,
     },
+    /// Every item was sent, then the vehicle answered `result` instead of ACCEPTED: ArduPilot's
+    /// answer to an item it no longer expects (`GCS_MAVLINK::handle_mission_item` in
+    /// `GCS_Common.cpp`: `if (!prot->receiving) send_mission_ack(..., MAV_MISSION_ERROR)`), so
+    /// most likely it finished, stored the list, and its ACCEPTED was lost; but a refusal of the
+    /// last item reads the same. Only a read-back can tell.
+    Unconfirmed {
+        /// Items sent.
+        count: u16,
+        /// MAV_MISSION_RESULT name of the answer (`ERROR`).
+        result: String,
+    },
     /// The items read from the vehicle.
     Downloaded(Vec<ItemInt>),
     /// The vehicle cleared the list.
@@ -197,6 +214,7 @@ fn nack(result: MavMissionResult, ty: MissionType, seq: Option<u16>) -> Transfer
         result: proto::result_name(result as u8),
         mission_type: ty,
         seq,
+        repeated_ms: 0,
     }
 }
 
@@ -538,6 +556,7 @@ mod tests {
             timeout_ms: u64::MAX - 3,
             item_timeout_ms: u64::MAX,
             retries: 1,
+            no_space_retry_ms: u64::MAX,
         };
         let mut u = Upload::new(
             ids(),

@@ -1,4 +1,16 @@
 //! [`Upload`]: MISSION_COUNT, then the items the vehicle requests, until its MISSION_ACK.
+//!
+//! Two endings besides ACCEPTED and a refusal (issue 11):
+//! - MAV_MISSION_ERROR once every item has been sent is [`Outcome::Unconfirmed`], not a
+//!   refusal: ArduPilot, once it has the whole list, answers any further item (our re-send of
+//!   the last one when its ACCEPTED was lost, or a duplicate) with ERROR
+//!   (`GCS_MAVLINK::handle_mission_item`, `GCS_Common.cpp`). The read-back settles it.
+//! - MAV_MISSION_NO_SPACE to MISSION_COUNT (before any request) is retried: COUNT is re-sent
+//!   every `timeout_ms` for `no_space_retry_ms` after the first NO_SPACE, then it is final.
+//!   ArduCopter SITL answered NO_SPACE within ~1 s of boot and accepted the same upload 2 s
+//!   later. (`MissionItemProtocol::handle_mission_count` answers NO_SPACE for
+//!   `count > max_items()`, `AP_Mission::num_commands_max()` = storage size / 15 bytes; the
+//!   source read does not show why that is smaller right after boot, see `src/link/README.md`.)
 
 use super::{nack, Action, Core, Event, Ids, Inbound, Outcome, RetryPolicy, Transfer};
 use crate::link::error::TransferError;
@@ -25,6 +37,8 @@ pub struct Upload {
     sent_upto: u16,
     /// The item sent last (a re-request may have been answered after the newest item).
     last_sent: u16,
+    /// When the first NO_SPACE answered our COUNT, ms.
+    no_space_since_ms: Option<u64>,
 }
 
 impl Upload {
@@ -43,6 +57,7 @@ impl Upload {
             phase: Phase::Count,
             sent_upto: 0,
             last_sent: 0,
+            no_space_since_ms: None,
         }
     }
 
@@ -103,10 +118,43 @@ impl Upload {
         out
     }
 
-    fn on_ack(&mut self, result: MavMissionResult) -> Vec<Action> {
+    /// NO_SPACE to our COUNT: re-send COUNT on the timeout while within the window (the vehicle
+    /// answers, so it is alive: the retry budget starts again), else final.
+    fn on_no_space(&mut self, now_ms: u64) -> Vec<Action> {
+        let since = *self.no_space_since_ms.get_or_insert(now_ms);
+        let waited = now_ms.saturating_sub(since);
+        if waited >= self.core.policy.no_space_retry_ms {
+            return self.no_space_final(now_ms);
+        }
+        self.core.fresh(now_ms, self.core.policy.timeout_ms);
+        vec![]
+    }
+
+    fn no_space_final(&mut self, now_ms: u64) -> Vec<Action> {
+        let waited = self
+            .no_space_since_ms
+            .map_or(0, |t| now_ms.saturating_sub(t));
+        let mut e = nack(MavMissionResult::MAV_MISSION_NO_SPACE, self.core.ty, None);
+        if let TransferError::Nack { repeated_ms, .. } = &mut e {
+            *repeated_ms = waited;
+        }
+        self.core.end(Action::Failed(e))
+    }
+
+    fn on_ack(&mut self, result: MavMissionResult, now_ms: u64) -> Vec<Action> {
         let n = self.items.len() as u16;
         let ty = self.core.ty;
         match result {
+            MavMissionResult::MAV_MISSION_NO_SPACE if self.phase == Phase::Count => {
+                self.on_no_space(now_ms)
+            }
+            MavMissionResult::MAV_MISSION_ERROR if self.sent_upto == n && n > 0 => {
+                // Every item is out: ArduPilot's answer to an item it no longer expects.
+                self.core.end(Action::Done(Outcome::Unconfirmed {
+                    count: n,
+                    result: proto::result_name(result as u8),
+                }))
+            }
             MavMissionResult::MAV_MISSION_ACCEPTED => {
                 if self.phase == Phase::Count && n > 0 {
                     vec![] // stale ack of an earlier transfer
@@ -145,6 +193,10 @@ impl Upload {
             return vec![];
         }
         if self.core.out_of_retries() {
+            if self.phase == Phase::Count && self.no_space_since_ms.is_some() {
+                // The last answer we had was NO_SPACE: that, not the silence since, is the news.
+                return self.no_space_final(now_ms);
+            }
             return self.core.give_up(self.waiting_for(), true);
         }
         if self.phase == Phase::Count {
@@ -175,7 +227,7 @@ impl Transfer for Upload {
         match ev {
             Event::Msg(r) => match self.core.gate_own(&r) {
                 Some(Inbound::Request(seq)) => self.on_request(seq, now_ms),
-                Some(Inbound::Ack(result)) => self.on_ack(result),
+                Some(Inbound::Ack(result)) => self.on_ack(result, now_ms),
                 _ => vec![],
             },
             Event::Tick => self.on_tick(now_ms),
@@ -342,10 +394,20 @@ mod tests {
 
     #[test]
     fn every_nack_is_reported_by_name() {
+        let no_retry = RetryPolicy {
+            no_space_retry_ms: 0,
+            ..RetryPolicy::default()
+        };
         for v in 1u8..=15 {
             let r = MavMissionResult::from_u8(v).unwrap();
             for at_count in [true, false] {
-                let mut u = up(3);
+                let mut u = Upload::new(
+                    ids(),
+                    no_retry,
+                    Autopilot::Px4,
+                    MissionType::Mission,
+                    items(3, Autopilot::Px4),
+                );
                 u.start(0);
                 if !at_count {
                     u.handle(req(0), 0);
@@ -357,6 +419,7 @@ mod tests {
                         result,
                         mission_type,
                         seq,
+                        ..
                     }) => {
                         assert_eq!(*result, proto::result_name(v));
                         assert_eq!(*mission_type, MissionType::Mission);
@@ -470,5 +533,90 @@ mod tests {
         assert_eq!(sent_item_seq(&u.handle(req(0), 2)), vec![0]);
         assert_eq!(sent_item_seq(&u.handle(req(1), 3)), vec![1]);
         assert!(done(&u.handle(ack(MavMissionResult::MAV_MISSION_ACCEPTED), 4)).is_some());
+    }
+
+    #[test]
+    fn error_after_every_item_was_sent_is_unconfirmed_not_a_refusal() {
+        // ArduPilot, GCS_Common.cpp GCS_MAVLINK::handle_mission_item: once it has every item it
+        // is no longer receiving and answers our re-sent last item with MAV_MISSION_ERROR.
+        let error = || ack(MavMissionResult::MAV_MISSION_ERROR);
+        let mut u = up(3);
+        u.start(0);
+        for s in 0..3 {
+            u.handle(req(s), 1);
+        }
+        assert_eq!(sent_item_seq(&u.handle(Event::Tick, 1 + 250)), vec![2]);
+        let a = u.handle(error(), 300);
+        assert_eq!(
+            done(&a),
+            Some(&Outcome::Unconfirmed {
+                count: 3,
+                result: "ERROR".into()
+            })
+        );
+        assert!(u.deadline_ms().is_none());
+        // Before the last item was sent, ERROR is a refusal.
+        let mut u = up(3);
+        u.start(0);
+        u.handle(req(0), 1);
+        u.handle(req(1), 2);
+        assert!(matches!(
+            failed(&u.handle(error(), 3)),
+            Some(TransferError::Nack { .. })
+        ));
+        // Other results after the last item stay refusals (an answer to its first send).
+        let mut u = up(2);
+        u.start(0);
+        u.handle(req(0), 1);
+        u.handle(req(1), 2);
+        let a = u.handle(ack(MavMissionResult::MAV_MISSION_INVALID_PARAM4), 3);
+        assert!(
+            matches!(failed(&a), Some(TransferError::Nack { result, seq: Some(1), .. }) if result == "INVALID_PARAM4")
+        );
+    }
+
+    #[test]
+    fn no_space_to_the_count_is_retried_within_the_window() {
+        let no_space = || ack(MavMissionResult::MAV_MISSION_NO_SPACE);
+        let p = RetryPolicy::default();
+        let mut u = up(3);
+        u.start(0);
+        // Right after boot: NO_SPACE, COUNT again on the timeout, then accepted.
+        assert!(u.handle(no_space(), 10).is_empty());
+        assert!(is_count(&u.handle(Event::Tick, 10 + p.timeout_ms)));
+        assert!(u.handle(no_space(), 1600).is_empty());
+        assert!(is_count(&u.handle(Event::Tick, 1600 + p.timeout_ms)));
+        assert_eq!(sent_item_seq(&u.handle(req(0), 3200)), vec![0]);
+        // A vehicle that keeps answering NO_SPACE: final once the window has passed.
+        let mut u = up(3);
+        u.start(0);
+        let mut now = 0;
+        let e = loop {
+            now += 5;
+            let a = u.handle(no_space(), now);
+            if let Some(e) = failed(&a) {
+                break e.clone();
+            }
+            now += p.timeout_ms;
+            assert!(is_count(&u.handle(Event::Tick, now)));
+        };
+        assert!(now >= p.no_space_retry_ms && now < p.no_space_retry_ms + 2 * p.timeout_ms);
+        let text = e.to_string();
+        assert!(
+            text.contains("MAV_MISSION_NO_SPACE") && text.contains("still after 3.0 s"),
+            "{text}"
+        );
+        // NO_SPACE then silence: the NO_SPACE is reported when the retries run out.
+        let mut u = up(3);
+        u.start(0);
+        u.handle(no_space(), 1);
+        let mut last = vec![];
+        for k in 1..=(p.retries as u64 + 1) {
+            last = u.handle(Event::Tick, 1 + k * p.timeout_ms);
+        }
+        assert!(
+            matches!(failed(&last), Some(TransferError::Nack { result, .. }) if result == "NO_SPACE"),
+            "{last:?}"
+        );
     }
 }
