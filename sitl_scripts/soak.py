@@ -2,13 +2,14 @@
 """Soak test: many seeded `riskroute upload`s against the adversarial fake vehicle on loopback.
 
     soak.py --runs 1000 --seed 1 [--parallel 2] [--time-budget 600] [--max-items 300] [--first I]
-            [--bin target/debug/riskroute] [--json runs.json] [--run-timeout 60]
+            [--autopilot ardupilot|px4] [--bin target/debug/riskroute] [--json runs.json]
+            [--run-timeout 60]
     soak.py --combine part1.json part2.json ...   (one summary of parts run separately)
 
 Run i draws (from seed S and i only) a random valid mission of 5..--max-items items near
 1.27 N 103.8 E (takeoff first, waypoints with the odd DO_CHANGE_SPEED, LAND or RTL last,
 altitudes <= the 120 m ceiling, relative or AMSL frame, an inclusion fence with 0-2 exclusions
-that no leg crosses, 0-3 rally points), an autopilot (ArduPilot / PX4), whether to upload the
+that no leg crosses, 0-3 rally points), an autopilot (ArduPilot / PX4, or --autopilot), whether to upload the
 fence / rally too, whether to pass --target-system, and a chaos scale; it then starts
 `fake_vehicle.py --chaos` on a free 127.0.0.1 port and runs riskroute against it (both
 processes bounded in time and always cleaned up).
@@ -104,13 +105,14 @@ def random_mission(r, n_items):
                 fence=fence, rally=rally)
 
 
-def plan_run(seed, i, max_items):
-    """Everything about run i, from (seed, i) only."""
+def plan_run(seed, i, max_items, autopilot=None):
+    """Everything about run i, from (seed, i) only (the autopilot drawn too, unless given)."""
     r = random.Random("riskroute-soak:%d:%d" % (seed, i))
     n = r.randint(5, max_items)
+    drawn = r.choice(["ardupilot", "px4"])
     spec = dict(
         index=i,
-        autopilot=r.choice(["ardupilot", "px4"]),
+        autopilot=autopilot or drawn,
         items=n,
         mission=random_mission(r, n),
         fence=r.random() < 0.3,
@@ -200,7 +202,7 @@ def one_run(binary, spec, run_timeout, workroot):
 
 
 def soak(runs, seed, parallel=2, binary=None, time_budget=None, max_items=300, run_timeout=60,
-         progress=None, first=0):
+         progress=None, first=0, autopilot=None):
     """Runs runs first..runs-1 of the soak; returns (results, seconds)."""
     binary = rt.find_bin(binary)
     workroot = tempfile.mkdtemp(prefix="rr-soak-")
@@ -212,7 +214,8 @@ def soak(runs, seed, parallel=2, binary=None, time_budget=None, max_items=300, r
         while i < runs or pending:
             while i < runs and len(pending) < parallel and (
                     time_budget is None or time.monotonic() - t0 < time_budget):
-                pending.add(ex.submit(one_run, binary, plan_run(seed, i, max_items), run_timeout, workroot))
+                spec = plan_run(seed, i, max_items, autopilot)
+                pending.add(ex.submit(one_run, binary, spec, run_timeout, workroot))
                 i += 1
             if not pending:
                 break
@@ -285,6 +288,8 @@ def main():
     p.add_argument("--time-budget", type=float, default=None, metavar="S",
                    help="start no new run after S seconds")
     p.add_argument("--max-items", type=int, default=300)
+    p.add_argument("--autopilot", choices=["ardupilot", "px4"], default=None,
+                   help="every run against this mode (default: drawn per run)")
     p.add_argument("--run-timeout", type=float, default=60)
     p.add_argument("--bin")
     p.add_argument("--json", metavar="FILE", help="write every run's result")
@@ -317,7 +322,7 @@ def main():
             print("... %d runs" % k, file=sys.stderr, flush=True)
 
     results, secs = soak(a.runs, a.seed, a.parallel, a.bin, a.time_budget, a.max_items,
-                         a.run_timeout, progress, a.first)
+                         a.run_timeout, progress, a.first, a.autopilot)
     print(summary(results, secs, a.runs - a.first, a.seed, a.parallel))
     if a.json:
         with open(a.json, "w") as f:

@@ -6,7 +6,7 @@
 use mavlink::dialects::common::{
     MavAutopilot, MavMessage, MavModeFlag, MavState, MavType, HEARTBEAT_DATA,
 };
-use mavlink::MavHeader;
+use mavlink::{MavHeader, SigningConfig, SigningData};
 use riskroute::link::fake::{FakeAutopilot, FakeConfig};
 use riskroute::link::udp::parse_datagram;
 use riskroute::link::Autopilot;
@@ -27,6 +27,13 @@ pub struct UdpVehicle {
 impl UdpVehicle {
     /// Starts a vehicle with `cfg` on a free loopback port.
     pub fn start(cfg: FakeConfig) -> UdpVehicle {
+        UdpVehicle::start_signing(cfg, None)
+    }
+
+    /// [`UdpVehicle::start`], signing every message it sends with `key` (MAVLink 2 signing,
+    /// link id 0). It still reads unsigned messages; use `cfg.silent` for a vehicle that
+    /// ignores them.
+    pub fn start_signing(cfg: FakeConfig, key: Option<[u8; 32]>) -> UdpVehicle {
         let sock = UdpSocket::bind("127.0.0.1:0").expect("bind");
         sock.set_read_timeout(Some(Duration::from_millis(5)))
             .expect("timeout");
@@ -34,7 +41,7 @@ impl UdpVehicle {
         let stop = Arc::new(AtomicBool::new(false));
         let vehicle = Arc::new(Mutex::new(FakeAutopilot::new(cfg.clone())));
         let (stop2, vehicle2) = (stop.clone(), vehicle.clone());
-        let thread = std::thread::spawn(move || serve(sock, cfg, stop2, vehicle2));
+        let thread = std::thread::spawn(move || serve(sock, cfg, key, stop2, vehicle2));
         UdpVehicle {
             port,
             stop,
@@ -81,6 +88,7 @@ fn heartbeat(ap: Autopilot) -> MavMessage {
 fn serve(
     sock: UdpSocket,
     cfg: FakeConfig,
+    key: Option<[u8; 32]>,
     stop: Arc<AtomicBool>,
     vehicle: Arc<Mutex<FakeAutopilot>>,
 ) {
@@ -89,6 +97,7 @@ fn serve(
     let mut seq = 0u8;
     let mut next_hb = Duration::ZERO;
     let mut buf = vec![0u8; 65_536];
+    let signing = key.map(|k| SigningData::from_config(SigningConfig::new(k, 0, true, false)));
     let mut send = |peer: SocketAddr, msg: &MavMessage| {
         let hdr = MavHeader {
             system_id: cfg.system as u32,
@@ -97,7 +106,7 @@ fn serve(
         };
         seq = seq.wrapping_add(1);
         let mut out = Vec::new();
-        if mavlink::write_v2_msg(&mut out, hdr, msg).is_ok() {
+        if mavlink::write_v2_msg_signed(&mut out, hdr, msg, signing.as_ref()).is_ok() {
             let _ = sock.send_to(&out, peer);
         }
     };

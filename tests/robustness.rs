@@ -604,3 +604,91 @@ fn absurd_link_timeouts_and_retries_are_refused_before_connecting() {
         has_all(&err, &[want]);
     }
 }
+
+/// `upload --plan tests/data/good.plan` against the library's fake vehicle `v`; the one-line
+/// error, after checking the exit code (warnings about fields the vehicle drops are allowed
+/// before it).
+fn upload_fails(v: &crate::fake_udp::UdpVehicle, extra: &[&str], code: i32) -> String {
+    let good = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/good.plan");
+    let mut args = vec!["upload", "--plan", path_str(&good), "--connect"];
+    let addr = v.addr();
+    args.push(&addr);
+    args.extend_from_slice(&["--timeout-ms", "300", "--item-timeout-ms", "60"]);
+    args.extend_from_slice(extra);
+    let out = riskroute(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {stderr}");
+    let errors: Vec<&str> = stderr
+        .lines()
+        .filter(|l| !l.starts_with("warning: "))
+        .collect();
+    assert_eq!(errors.len(), 1, "expected a one-line error, got:\n{stderr}");
+    errors[0].to_string()
+}
+
+#[test]
+fn upload_read_back_failure_after_accepted() {
+    use riskroute::link::fake::FakeConfig;
+    let mut cfg = FakeConfig::new(riskroute::link::Autopilot::Px4);
+    cfg.silent_after_accept = true;
+    let v = crate::fake_udp::UdpVehicle::start(cfg);
+    let err = upload_fails(&v, &[], 16);
+    has_all(
+        &err,
+        &[
+            "mission read-back failed",
+            "on the vehicle, ACCEPTED, but unverified",
+            "timeout: MISSION_COUNT after MISSION_REQUEST_LIST",
+        ],
+    );
+}
+
+#[test]
+fn upload_probably_stored_not_verified() {
+    use riskroute::link::fake::FakeConfig;
+    let mut cfg = FakeConfig::new(riskroute::link::Autopilot::ArduPilot);
+    cfg.lose_final_acks = 1;
+    let v = crate::fake_udp::UdpVehicle::start(cfg);
+    let err = upload_fails(&v, &["--no-verify"], 17);
+    has_all(
+        &err,
+        &[
+            "mission probably stored, not verified",
+            "answered MAV_MISSION_ERROR instead of ACCEPTED",
+            "riskroute download",
+        ],
+    );
+}
+
+#[test]
+fn upload_timeout_when_the_vehicle_signs_and_we_do_not() {
+    use riskroute::link::fake::FakeConfig;
+    let mut cfg = FakeConfig::new(riskroute::link::Autopilot::ArduPilot);
+    cfg.silent = true; // it drops our unsigned messages
+    let v = crate::fake_udp::UdpVehicle::start_signing(cfg, Some([7; 32]));
+    let err = upload_fails(&v, &["--retries", "1"], 11);
+    has_all(
+        &err,
+        &[
+            "timeout: first MISSION_REQUEST after MISSION_COUNT",
+            "the vehicle signs its messages",
+            "probably requires --signing-key",
+        ],
+    );
+}
+
+#[test]
+fn upload_no_space_after_the_retry_window() {
+    use riskroute::link::fake::FakeConfig;
+    let mut cfg = FakeConfig::new(riskroute::link::Autopilot::ArduPilot);
+    cfg.boot_no_space_until_ms = 600_000;
+    let v = crate::fake_udp::UdpVehicle::start(cfg);
+    let err = upload_fails(&v, &["--no-space-retry-ms", "500"], 12);
+    has_all(
+        &err,
+        &[
+            "vehicle refused mission: MAV_MISSION_NO_SPACE",
+            "still after",
+        ],
+    );
+}

@@ -57,8 +57,9 @@ fn signing_hint(signed_frames: u64) -> String {
     match signed_frames {
         0 => String::new(),
         n => format!(
-            "; the vehicle signs its messages ({n} signed frames received) and ours are \
-             unsigned: it probably requires --signing-key"
+            "; the vehicle signs its messages ({n} signed frame{} received) and ours are \
+             unsigned: it probably requires --signing-key",
+            if n == 1 { "" } else { "s" }
         ),
     }
 }

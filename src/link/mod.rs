@@ -2,11 +2,14 @@
 //!
 //! Layers, top to bottom:
 //! - [`proto`]: [`Mission`](crate::mission::Mission) → wire items ([`proto::ItemInt`]), the one
-//!   degree → degE7 conversion, autopilot conventions, validation, read-back comparison.
+//!   degree → degE7 conversion, autopilot conventions, validation.
+//! - [`storage`]: what ArduPilot and PX4 keep of each item and return on read-back (from their
+//!   source), the read-back comparison, warnings for dropped fields.
 //! - [`transfer`]: sans-IO state machines (upload, download, clear) driven by events and a
 //!   millisecond clock.
 //! - [`driver`]: tokio and sockets: connects, waits for the vehicle's HEARTBEAT, sends ours at
 //!   1 Hz, signs, and runs the state machines; [`udp`] is its datagram-at-a-time UDP transport.
+//! - [`outcome`]: what an upload achieved (ACCEPTED, verified, unclear, read-back failed).
 //! - [`error`]: [`LinkError`] and its exit codes; [`types`]: [`MissionType`] and [`Autopilot`],
 //!   shared by all of the above.
 //!
