@@ -84,11 +84,11 @@ async fn one(ap: &str, extra: &[&str], policy: RetryPolicy) -> Result<Duration, 
     let items =
         proto::mission_items(&mission(200), link.vehicle().autopilot).map_err(|e| e.to_string())?;
     let t0 = Instant::now();
-    let verified = link
+    let report = link
         .upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
         .await
         .map_err(|e| e.to_string())?;
-    assert!(verified);
+    assert!(report.verified);
     Ok(t0.elapsed())
 }
 

@@ -189,7 +189,10 @@ def one_run(binary, spec, run_timeout, workroot):
         elif diffs:
             res.update(outcome="VERIFIED-BUT-DIFFERENT", message="; ".join(diffs[:5]))
         else:
-            res.update(outcome="verified-identical", message="")
+            # ArduPilot answered ERROR instead of ACCEPTED after the last item (its ACCEPTED
+            # lost) and the read-back settled it.
+            res.update(outcome="verified-identical", message="",
+                       unclear_end="instead of ACCEPTED" in out)
     elif 10 <= rc <= 17 and res["message"]:
         res["outcome"] = "failed-with-cause"
     else:
@@ -257,6 +260,8 @@ def summary(results, seconds, runs_requested, seed, parallel):
         out.append("verified uploads: %d-%d mission items (median %d), %d with fence, %d with rally"
                    % (items[0], items[-1], items[len(items) // 2], sum(r["fence"] for r in ok),
                       sum(r["rally"] for r in ok)))
+        out.append("verified after an unclear end (MAV_MISSION_ERROR instead of ACCEPTED, settled by "
+                   "the read-back): %d" % sum(bool(r.get("unclear_end")) for r in ok))
     causes = collections.Counter((r["rc"], normalise(r["message"])) for r in results
                                  if r["outcome"] != "verified-identical")
     if causes:

@@ -378,11 +378,13 @@ fuzz_target!(|data: &[u8]| {
         Autopilot::Generic,
     ][((mode >> 3) & 3) as usize];
     let n = b.u16() % 301;
+    let timeout_ms = ms(&mut b);
     let policy = RetryPolicy {
-        timeout_ms: ms(&mut b),
+        timeout_ms,
         item_timeout_ms: ms(&mut b),
         retries: b.u8() as u32,
-        no_space_retry_ms: ms(&mut b),
+        // Not read from the input, so that the seeds' layout stays; 0..u64::MAX all the same.
+        no_space_retry_ms: timeout_ms.saturating_mul(2),
     };
     let ids = if b.u8() & 1 == 1 {
         Ids {

@@ -244,8 +244,8 @@ fn upload_case(seed: u64) -> bool {
         count: n as u16,
         next: 0,
     };
-    let mut now = rng.gen_range(0..1_000_000u64);
-    let out = ok(m.start(now));
+    let mut now_ms = rng.gen_range(0..1_000_000u64);
+    let out = ok(m.start(now_ms));
     v.on_sent(&out, &mut rng, loss);
     let steps = rng.gen_range(1..=(n * 6 + 50));
     for _ in 0..steps {
@@ -253,13 +253,13 @@ fn upload_case(seed: u64) -> bool {
             break;
         }
         // time moves by 0, a little, or past the deadline
-        now += match rng.gen_range(0..4) {
+        now_ms += match rng.gen_range(0..4) {
             0 => 0,
             1 | 2 => rng.gen_range(0..=pol.item_timeout_ms),
             _ => rng.gen_range(0..=2 * pol.timeout_ms.max(pol.item_timeout_ms)),
         };
         let ev = gen_upload_event(&mut rng, &v, ty, adversity).unwrap_or(Event::Tick);
-        let out = ok(m.feed(ev, now));
+        let out = ok(m.feed(ev, now_ms));
         v.on_sent(&out, &mut rng, loss);
     }
     // Traffic stops: it must finish within retries + 2 deadline ticks, then stay silent.
@@ -295,8 +295,8 @@ fn download_case(seed: u64) -> bool {
     let ctx = format!("download seed {seed} ({ty}, {n} items, {pol:?}, adversity {adversity})");
     let ok = |r: Result<Vec<Action>, String>| r.unwrap_or_else(|e| panic!("{ctx}: {e}"));
     let mut m = monitor::download(ids(), pol, ty);
-    let mut now = rng.gen_range(0..1_000_000u64);
-    let out = ok(m.start(now));
+    let mut now_ms = rng.gen_range(0..1_000_000u64);
+    let out = ok(m.start(now_ms));
     // the seq the machine last asked for (helpful answers)
     let mut asked: Option<u16> = None;
     let note = |out: &[Action], asked: &mut Option<u16>| {
@@ -312,7 +312,7 @@ fn download_case(seed: u64) -> bool {
         if m.finished() {
             break;
         }
-        now += rng.gen_range(0..=pol.item_timeout_ms + 10);
+        now_ms += rng.gen_range(0..=pol.item_timeout_ms + 10);
         let hdr = if rng.gen_bool(adversity) {
             gen_hdr(&mut rng)
         } else {
@@ -367,7 +367,7 @@ fn download_case(seed: u64) -> bool {
             7 | 8 => unrelated(&mut rng, hdr),
             _ => Event::Tick,
         };
-        let out = ok(m.feed(ev, now));
+        let out = ok(m.feed(ev, now_ms));
         note(&out, &mut asked);
     }
     m.finish().unwrap_or_else(|e| panic!("{ctx}: {e}"));

@@ -541,10 +541,10 @@ mod tests {
                 Autopilot::Generic => MavAutopilot::MAV_AUTOPILOT_GENERIC,
             };
             loop {
-                let now = t0.elapsed().as_millis() as u64;
+                let now_ms = t0.elapsed().as_millis() as u64;
                 tokio::select! {
                     m = up_rx.recv() => match m {
-                        Some(m) => for r in v.handle(255, 190, &m, now) {
+                        Some(m) => for r in v.handle(255, 190, &m, now_ms) {
                             let _ = down_tx.send((cfg.system, cfg.component, r));
                         },
                         None => break,
@@ -559,7 +559,7 @@ mod tests {
                             mavlink_version: 3,
                         })));
                     }
-                    _ = tick.tick() => for r in v.tick(now) {
+                    _ = tick.tick() => for r in v.tick(now_ms) {
                         let _ = down_tx.send((cfg.system, cfg.component, r));
                     },
                 }
@@ -574,6 +574,36 @@ mod tests {
             },
             done_rx,
         )
+    }
+
+    /// A link to a fake vehicle with `fc` (heartbeating), and ArduPilot items of an n-item
+    /// sample mission.
+    async fn connected(
+        fc: FakeConfig,
+        n: usize,
+    ) -> (
+        Link<ChanTransport>,
+        Vec<ItemInt>,
+        tokio::sync::oneshot::Receiver<FakeAutopilot>,
+    ) {
+        let ap = fc.autopilot;
+        let (t, done) = spawn_vehicle(fc, true);
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        (
+            link,
+            proto::mission_items(&sample_mission(n), ap).unwrap(),
+            done,
+        )
+    }
+
+    /// A verified upload of the mission `items` that must succeed.
+    async fn verified_mission(link: &Link<ChanTransport>, items: &[ItemInt]) -> UploadReport {
+        let r = link
+            .upload_verified(MissionType::Mission, items, true, &mut |_, _| {})
+            .await
+            .unwrap();
+        assert!(r.verified);
+        r
     }
 
     #[tokio::test(start_paused = true)]
@@ -662,14 +692,8 @@ mod tests {
         // not a refusal; the read-back shows the vehicle holds the mission.
         let mut fc = FakeConfig::new(Autopilot::ArduPilot);
         fc.lose_final_acks = 1;
-        let (t, _done) = spawn_vehicle(fc.clone(), true);
-        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
-        let items = proto::mission_items(&sample_mission(8), Autopilot::ArduPilot).unwrap();
-        let r = link
-            .upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
-            .await
-            .unwrap();
-        assert!(r.verified);
+        let (link, items, _done) = connected(fc.clone(), 8).await;
+        let r = verified_mission(&link, &items).await;
         assert_eq!(
             r.ack,
             Ack::Unconfirmed {
@@ -690,9 +714,7 @@ mod tests {
     async fn a_failed_read_back_after_accepted_is_its_own_exit_code() {
         let mut fc = FakeConfig::new(Autopilot::ArduPilot);
         fc.silent_after_accept = true;
-        let (t, _done) = spawn_vehicle(fc, true);
-        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
-        let items = proto::mission_items(&sample_mission(8), Autopilot::ArduPilot).unwrap();
+        let (link, items, _done) = connected(fc, 8).await;
         let e = link
             .upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
             .await
@@ -734,14 +756,8 @@ mod tests {
         // ArduCopter SITL answered NO_SPACE within ~1 s of boot, accepted 2 s later (issue 11).
         let mut fc = FakeConfig::new(Autopilot::ArduPilot);
         fc.boot_no_space_until_ms = 2000;
-        let (t, _done) = spawn_vehicle(fc.clone(), true);
-        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
-        let items = proto::mission_items(&sample_mission(8), Autopilot::ArduPilot).unwrap();
-        let r = link
-            .upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
-            .await
-            .unwrap();
-        assert!(r.verified);
+        let (link, items, _done) = connected(fc.clone(), 8).await;
+        verified_mission(&link, &items).await;
         // Still NO_SPACE after the 3 s window: a refusal, exit 12, saying how long it tried.
         fc.boot_no_space_until_ms = 60_000;
         let (t, _done) = spawn_vehicle(fc, true);

@@ -343,22 +343,11 @@ mod tests {
     //! Expected values from ArduPilot's source (file and function in each test) and, where
     //! noted, from the real ArduCopter 4.7.0-dev SITL read-back of issue 11.
     use super::*;
-    use crate::link::storage::compare;
+    use crate::link::storage::{compare, test_item};
     use crate::link::types::Autopilot;
 
     fn item(command: u16, frame: u8, params: [f32; 4], z: f32) -> ItemInt {
-        ItemInt {
-            seq: 1,
-            frame,
-            command,
-            current: 0,
-            autocontinue: 1,
-            params,
-            x: 12_700_000,
-            y: 1_038_000_000,
-            z,
-            mission_type: MissionType::Mission,
-        }
+        test_item(MissionType::Mission, command, frame, params, z)
     }
 
     #[test]

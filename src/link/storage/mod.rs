@@ -342,16 +342,16 @@ pub fn notes(items: &[ItemInt], ap: Autopilot) -> Vec<Note> {
             continue;
         }
         let Ok(st) = store(it, ap) else { continue };
-        for k in 0..4 {
+        for (k, field) in PARAM.into_iter().enumerate() {
             let p = it.params[k];
             if p == 0.0 || p.is_nan() {
                 continue;
             }
             let back = st.readback.params[k];
             if !st.kept.params[k] {
-                add(it, PARAM[k], p, None);
+                add(it, field, p, None);
             } else if (back - p).abs() > 0.01 + st.param_tolerance[k] {
-                add(it, PARAM[k], p, Some(back));
+                add(it, field, p, Some(back));
             }
         }
         if st.kept.alt && (st.readback.z - it.z).abs() > 0.0101 {
@@ -359,6 +359,29 @@ pub fn notes(items: &[ItemInt], ap: Autopilot) -> Vec<Note> {
         }
     }
     out
+}
+
+/// One item for the models' tests: seq 1, autocontinue, at 1.27 N 103.8 E.
+#[cfg(test)]
+pub(crate) fn test_item(
+    ty: MissionType,
+    command: u16,
+    frame: u8,
+    params: [f32; 4],
+    z: f32,
+) -> ItemInt {
+    ItemInt {
+        seq: 1,
+        frame,
+        command,
+        current: 0,
+        autocontinue: 1,
+        params,
+        x: 12_700_000,
+        y: 1_038_000_000,
+        z,
+        mission_type: ty,
+    }
 }
 
 #[cfg(test)]

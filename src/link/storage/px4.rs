@@ -154,20 +154,10 @@ mod tests {
     //! Expected values from `src/modules/mavlink/mavlink_mission.cpp`
     //! (`parse_mavlink_mission_item`, `format_mavlink_mission_item`, `send_mission_item`).
     use super::*;
+    use crate::link::storage::test_item;
 
     fn item(ty: MissionType, command: u16, frame: u8, params: [f32; 4]) -> ItemInt {
-        ItemInt {
-            seq: 1,
-            frame,
-            command,
-            current: 0,
-            autocontinue: 1,
-            params,
-            x: 473_977_420,
-            y: 85_455_941,
-            z: 31.237,
-            mission_type: ty,
-        }
+        test_item(ty, command, frame, params, 31.237)
     }
 
     #[test]
@@ -184,7 +174,7 @@ mod tests {
         assert_eq!(s.kept.params, [true, true, false, true]);
         assert_eq!(
             (s.readback.frame, s.readback.x, s.readback.z),
-            (6, 473_977_420, 31.237)
+            (6, 12_700_000, 31.237)
         );
         // wrap_2pi: -90 deg reads back as 270 deg.
         let s = store(&item(MissionType::Mission, 16, 5, [0.0, 0.0, 0.0, -90.0])).unwrap();
@@ -245,7 +235,7 @@ mod tests {
             let back = yaw_deg(d);
             assert!((0.0..=360.0).contains(&back), "{d} -> {back}");
             let diff = (back - d).rem_euclid(360.0);
-            assert!(diff < 1e-3 || diff > 360.0 - 1e-3, "{d} -> {back}");
+            assert!(!(1e-3..=360.0 - 1e-3).contains(&diff), "{d} -> {back}");
         }
     }
 }
