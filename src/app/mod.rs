@@ -70,6 +70,15 @@ pub const EXIT_CODES: &[ExitCodeRow] = &[
         15,
         "upload/download: I/O error (socket, a send that sent nothing)",
     ),
+    row(
+        16,
+        "upload: uploaded and ACCEPTED, but the read-back failed (on the vehicle, unverified)",
+    ),
+    row(
+        17,
+        "upload: the vehicle answered ERROR instead of ACCEPTED after the last item and no \
+         read-back settled it: probably stored, not verified",
+    ),
 ];
 
 /// The "Exit codes:" section of `--help` for the codes `codes` selects.

@@ -3,14 +3,11 @@
 
 use super::io::OutputSet;
 use super::scenario_input;
-use super::upload::{LinkArgs, UploadArgs};
 use super::{classify, ClassExt, ExitClass};
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
 use riskroute::flight::endurance;
-use riskroute::link::driver::LinkConfig;
-use riskroute::link::transfer::RetryPolicy;
 use riskroute::mission::build::End;
 use riskroute::mission::AltFrame;
 use riskroute::pipeline::{
@@ -268,32 +265,9 @@ pub fn run(args: PlanArgs) -> Result<()> {
     }
     print!("{}", summary(&req, &outcome, args.out.as_deref(), &written));
     if let (Some(addr), Some(mission)) = (&args.upload, &outcome.mission) {
-        super::upload::send(mission, &upload_args(addr))?;
+        super::upload::send(mission, &super::upload::UploadArgs::plan_upload(addr))?;
     }
     Ok(())
-}
-
-/// `plan --upload ADDR`: the mission and its fence with the default link settings.
-fn upload_args(addr: &str) -> UploadArgs {
-    let policy = RetryPolicy::default();
-    UploadArgs {
-        link: LinkArgs {
-            connect: addr.to_string(),
-            target_system: None,
-            target_component: None,
-            signing_key: None,
-            timeout_ms: policy.timeout_ms,
-            item_timeout_ms: policy.item_timeout_ms,
-            retries: policy.retries,
-            heartbeat_timeout_ms: LinkConfig::new(addr).heartbeat_timeout_ms,
-        },
-        plan: None,
-        mission_json: None,
-        fence: true,
-        rally: false,
-        clear: false,
-        no_verify: false,
-    }
 }
 
 /// The one-screen summary.

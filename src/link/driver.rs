@@ -15,7 +15,9 @@
 //! is what tells the vehicle where we are.
 
 use super::error::LinkError;
+use super::outcome::{self, Ack, UploadReport};
 use super::proto::{self, Autopilot, ItemInt, MissionType};
+use super::storage;
 use super::transfer::{
     Action, Clear, Download, Event, Ids, Outcome, RetryPolicy, Transfer, Upload,
 };
@@ -118,6 +120,11 @@ pub trait MavTransport: Send + Sync + 'static {
     /// Receives the next message with its sender (system, component). May wait forever; the
     /// driver always bounds it with a timeout.
     fn recv(&self) -> impl Future<Output = Result<(u8, u8, MavMessage), LinkError>> + Send;
+    /// How many signed frames arrived while this end does not sign (0 where the transport
+    /// cannot tell).
+    fn signed_frames_seen(&self) -> u64 {
+        0
+    }
 }
 
 /// A `mavlink` crate async connection with our header (used for TCP and serial).
@@ -136,7 +143,7 @@ impl MavConn {
     ) -> Result<Self, LinkError> {
         let mut conn = mavlink::connect_async::<MavMessage>(address)
             .await
-            .map_err(|e| LinkError::Io(format!("connect {address}: {e}")))?;
+            .map_err(|e| LinkError::io_from(format!("connect {address}"), e))?;
         conn.set_protocol_version(mavlink::MavlinkVersion::V2);
         if let Some(k) = key {
             conn.setup_signing(Some(mavlink::SigningConfig::new(k, 0, true, false)));
@@ -155,8 +162,8 @@ impl MavConn {
 impl MavTransport for MavConn {
     async fn send(&self, msg: &MavMessage) -> Result<(), LinkError> {
         match self.conn.send(&self.header, msg).await? {
-            0 => Err(LinkError::Io(
-                "send wrote 0 bytes (no peer address yet on udpin)".into(),
+            0 => Err(LinkError::io(
+                "send wrote 0 bytes (no peer address yet on udpin)",
             )),
             _ => Ok(()),
         }
@@ -184,6 +191,10 @@ impl MavTransport for UdpConn {
 
     async fn recv(&self) -> Result<(u8, u8, MavMessage), LinkError> {
         UdpConn::recv(self).await
+    }
+
+    fn signed_frames_seen(&self) -> u64 {
+        UdpConn::signed_frames_seen(self)
     }
 }
 
@@ -229,10 +240,18 @@ impl MavTransport for Conn {
             Conn::Mav(c) => MavTransport::recv(c).await,
         }
     }
+
+    fn signed_frames_seen(&self) -> u64 {
+        match self {
+            Conn::Udp(c) => c.signed_frames_seen(),
+            Conn::Mav(_) => 0,
+        }
+    }
 }
 
 /// `t + ms`, or about 30 years from now if that does not fit an `Instant` (`Instant + Duration`
-/// panics on overflow, and every timeout flag takes any u64). Fuzz finding, docs/FUZZING.md.
+/// panics on overflow, and [`LinkConfig`] takes any u64; the CLI bounds its flags to one hour).
+/// Fuzz finding, docs/FUZZING.md.
 fn instant_after(t: Instant, ms: u64) -> Instant {
     t.checked_add(Duration::from_millis(ms))
         .unwrap_or_else(|| Instant::now() + Duration::from_secs(30 * 365 * 86_400))
@@ -255,6 +274,8 @@ pub struct Link<T: MavTransport> {
     ids: Ids,
     vehicle: Vehicle,
     policy: RetryPolicy,
+    /// Whether we sign (for the "the vehicle probably requires --signing-key" hint).
+    signing: bool,
     clock0: Instant,
     heartbeat: tokio::task::JoinHandle<()>,
 }
@@ -343,6 +364,7 @@ impl<T: MavTransport> Link<T> {
             },
             vehicle,
             policy: cfg.policy,
+            signing: cfg.signing_key.is_some(),
             clock0,
             heartbeat,
         })
@@ -353,7 +375,7 @@ impl<T: MavTransport> Link<T> {
         self.vehicle
     }
 
-    fn now(&self) -> u64 {
+    fn now_ms(&self) -> u64 {
         self.clock0.elapsed().as_millis() as u64
     }
 
@@ -363,40 +385,53 @@ impl<T: MavTransport> Link<T> {
         m: &mut dyn Transfer,
         progress: &mut dyn FnMut(u16, u16),
     ) -> Result<Outcome, LinkError> {
-        let mut actions = m.start(self.now());
+        let mut actions = m.start(self.now_ms());
         loop {
             for a in std::mem::take(&mut actions) {
                 match a {
                     Action::Send(msg) => self.t.send(&msg).await?,
                     Action::Progress { done, total } => progress(done, total),
                     Action::Done(o) => return Ok(o),
-                    Action::Failed(e) => return Err(e.into()),
+                    Action::Failed(e) => return Err(self.explain(e.into())),
                 }
             }
-            let due = m.deadline().unwrap_or(self.now() + 100);
+            let due = m.deadline_ms().unwrap_or(self.now_ms() + 100);
             let at = instant_after(self.clock0, due);
             match tokio::time::timeout_at(at, self.t.recv()).await {
                 Ok(Ok((s, c, msg))) => {
-                    actions = m.handle(Event::Msg(s, c, msg), self.now());
+                    actions = m.handle(Event::msg(s, c, msg), self.now_ms());
                     // A steady stream of unrelated messages must not starve the timers.
-                    if actions.is_empty() && m.deadline().is_some_and(|d| d <= self.now()) {
-                        actions = m.handle(Event::Tick, self.now());
+                    if actions.is_empty() && m.deadline_ms().is_some_and(|d| d <= self.now_ms()) {
+                        actions = m.handle(Event::Tick, self.now_ms());
                     }
                 }
                 Ok(Err(e)) => return Err(e),
-                Err(_) => actions = m.handle(Event::Tick, self.now()),
+                Err(_) => actions = m.handle(Event::Tick, self.now_ms()),
             }
         }
     }
 
-    /// Uploads `items` (already converted and validated) as mission type `ty`.
+    /// A timeout while the vehicle's own messages arrive signed and ours are not: say so.
+    fn explain(&self, e: LinkError) -> LinkError {
+        match e {
+            LinkError::Timeout { error, .. } if !self.signing => LinkError::Timeout {
+                error,
+                signed_frames: self.t.signed_frames_seen(),
+            },
+            e => e,
+        }
+    }
+
+    /// Uploads `items` (already converted and validated) as mission type `ty`; how the
+    /// vehicle ended it ([`Ack::Unconfirmed`]: every item sent, then ERROR instead of ACCEPTED).
     pub async fn upload(
         &self,
         ty: MissionType,
         items: &[ItemInt],
         progress: &mut dyn FnMut(u16, u16),
-    ) -> Result<(), LinkError> {
+    ) -> Result<Ack, LinkError> {
         proto::validate(items, ty, self.vehicle.autopilot)?;
+        storage::check(items, self.vehicle.autopilot)?;
         let mut m = Upload::new(
             self.ids,
             self.policy,
@@ -404,7 +439,8 @@ impl<T: MavTransport> Link<T> {
             ty,
             items.to_vec(),
         );
-        self.run(&mut m, progress).await.map(|_| ())
+        let o = self.run(&mut m, progress).await?;
+        Ack::from_outcome(&o).ok_or_else(|| LinkError::io(format!("unexpected outcome {o:?}")))
     }
 
     /// Reads the list of mission type `ty` from the vehicle.
@@ -416,7 +452,7 @@ impl<T: MavTransport> Link<T> {
         let mut m = Download::new(self.ids, self.policy, ty);
         match self.run(&mut m, progress).await? {
             Outcome::Downloaded(v) => Ok(v),
-            o => Err(LinkError::Io(format!("unexpected outcome {o:?}"))),
+            o => Err(LinkError::io(format!("unexpected outcome {o:?}"))),
         }
     }
 
@@ -430,22 +466,24 @@ impl<T: MavTransport> Link<T> {
         Ok(())
     }
 
-    /// Uploads, then (unless `verify` is false) downloads and compares item by item.
-    /// Returns whether the upload was verified.
+    /// Uploads, then (unless `verify` is false) reads the list back and compares it with what
+    /// the vehicle's autopilot keeps ([`storage::compare`]); [`outcome::settle`] says what that
+    /// proves. A read-back failure after ACCEPTED is [`LinkError::ReadbackFailed`] (exit 16), an
+    /// unclear end without a matching read-back [`LinkError::Unconfirmed`] (exit 17).
     pub async fn upload_verified(
         &self,
         ty: MissionType,
         items: &[ItemInt],
         verify: bool,
         progress: &mut dyn FnMut(u16, u16),
-    ) -> Result<bool, LinkError> {
-        self.upload(ty, items, progress).await?;
-        if !verify {
-            return Ok(false);
-        }
-        let back = self.download(ty, &mut |_, _| {}).await?;
-        proto::compare(items, &back, self.vehicle.autopilot).map_err(LinkError::VerifyMismatch)?;
-        Ok(true)
+    ) -> Result<UploadReport, LinkError> {
+        let ack = self.upload(ty, items, progress).await?;
+        let back = if verify {
+            Some(self.download(ty, &mut |_, _| {}).await)
+        } else {
+            None
+        };
+        outcome::settle(ty, items, ack, back, self.vehicle.autopilot)
     }
 }
 
@@ -453,6 +491,7 @@ impl<T: MavTransport> Link<T> {
 mod tests {
     use super::*;
     use crate::link::fake::{FakeAutopilot, FakeConfig};
+    use crate::link::outcome::Ack;
     use crate::link::proto::tests::sample_mission;
     use tokio::sync::{mpsc, Mutex};
 
@@ -460,13 +499,15 @@ mod tests {
     struct ChanTransport {
         to_vehicle: mpsc::UnboundedSender<MavMessage>,
         from_vehicle: Mutex<mpsc::UnboundedReceiver<(u8, u8, MavMessage)>>,
+        /// What [`MavTransport::signed_frames_seen`] reports.
+        signed: u64,
     }
 
     impl MavTransport for ChanTransport {
         async fn send(&self, msg: &MavMessage) -> Result<(), LinkError> {
             self.to_vehicle
                 .send(msg.clone())
-                .map_err(|_| LinkError::Io("vehicle gone".into()))
+                .map_err(|_| LinkError::io("vehicle gone"))
         }
         async fn recv(&self) -> Result<(u8, u8, MavMessage), LinkError> {
             self.from_vehicle
@@ -474,7 +515,10 @@ mod tests {
                 .await
                 .recv()
                 .await
-                .ok_or_else(|| LinkError::Io("vehicle gone".into()))
+                .ok_or_else(|| LinkError::io("vehicle gone"))
+        }
+        fn signed_frames_seen(&self) -> u64 {
+            self.signed
         }
     }
 
@@ -497,10 +541,10 @@ mod tests {
                 Autopilot::Generic => MavAutopilot::MAV_AUTOPILOT_GENERIC,
             };
             loop {
-                let now = t0.elapsed().as_millis() as u64;
+                let now_ms = t0.elapsed().as_millis() as u64;
                 tokio::select! {
                     m = up_rx.recv() => match m {
-                        Some(m) => for r in v.handle(255, 190, &m, now) {
+                        Some(m) => for r in v.handle(255, 190, &m, now_ms) {
                             let _ = down_tx.send((cfg.system, cfg.component, r));
                         },
                         None => break,
@@ -515,7 +559,7 @@ mod tests {
                             mavlink_version: 3,
                         })));
                     }
-                    _ = tick.tick() => for r in v.tick(now) {
+                    _ = tick.tick() => for r in v.tick(now_ms) {
                         let _ = down_tx.send((cfg.system, cfg.component, r));
                     },
                 }
@@ -526,9 +570,40 @@ mod tests {
             ChanTransport {
                 to_vehicle: up_tx,
                 from_vehicle: Mutex::new(down_rx),
+                signed: 0,
             },
             done_rx,
         )
+    }
+
+    /// A link to a fake vehicle with `fc` (heartbeating), and ArduPilot items of an n-item
+    /// sample mission.
+    async fn connected(
+        fc: FakeConfig,
+        n: usize,
+    ) -> (
+        Link<ChanTransport>,
+        Vec<ItemInt>,
+        tokio::sync::oneshot::Receiver<FakeAutopilot>,
+    ) {
+        let ap = fc.autopilot;
+        let (t, done) = spawn_vehicle(fc, true);
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        (
+            link,
+            proto::mission_items(&sample_mission(n), ap).unwrap(),
+            done,
+        )
+    }
+
+    /// A verified upload of the mission `items` that must succeed.
+    async fn verified_mission(link: &Link<ChanTransport>, items: &[ItemInt]) -> UploadReport {
+        let r = link
+            .upload_verified(MissionType::Mission, items, true, &mut |_, _| {})
+            .await
+            .unwrap();
+        assert!(r.verified);
+        r
     }
 
     #[tokio::test(start_paused = true)]
@@ -545,14 +620,17 @@ mod tests {
             })
             .await
             .unwrap();
-        assert!(ok);
+        assert!(ok.verified);
+        assert_eq!(ok.ack, Ack::Accepted);
         assert_eq!(last, (31, 31));
         let fence = proto::fence_items(&m, Autopilot::ArduPilot).unwrap();
         link.clear(MissionType::Fence, 100).await.unwrap();
-        assert!(link
-            .upload_verified(MissionType::Fence, &fence, true, &mut |_, _| {})
-            .await
-            .unwrap());
+        assert!(
+            link.upload_verified(MissionType::Fence, &fence, true, &mut |_, _| {})
+                .await
+                .unwrap()
+                .verified
+        );
     }
 
     #[tokio::test(start_paused = true)]
@@ -566,13 +644,16 @@ mod tests {
             timeout_ms: u64::MAX,
             item_timeout_ms: u64::MAX - 1,
             retries: 5,
+            no_space_retry_ms: u64::MAX,
         };
         let link = Link::over(t, &cfg).await.unwrap();
         let items = proto::mission_items(&sample_mission(3), Autopilot::Px4).unwrap();
-        assert!(link
-            .upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
-            .await
-            .unwrap());
+        assert!(
+            link.upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
+                .await
+                .unwrap()
+                .verified
+        );
         let far = instant_after(Instant::now(), u64::MAX);
         assert!(far > Instant::now() + Duration::from_secs(86_400 * 365));
     }
@@ -603,6 +684,90 @@ mod tests {
         assert_eq!(e.exit_code(), 11, "{e}");
         // (retries + 1) * timeout_ms
         assert_eq!(t0.elapsed(), Duration::from_millis(6 * 1500));
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn a_lost_final_ack_is_settled_by_the_read_back() {
+        // ArduPilot answers our re-sent last item with MAV_MISSION_ERROR (GCS_Common.cpp):
+        // not a refusal; the read-back shows the vehicle holds the mission.
+        let mut fc = FakeConfig::new(Autopilot::ArduPilot);
+        fc.lose_final_acks = 1;
+        let (link, items, _done) = connected(fc.clone(), 8).await;
+        let r = verified_mission(&link, &items).await;
+        assert_eq!(
+            r.ack,
+            Ack::Unconfirmed {
+                result: "ERROR".into()
+            }
+        );
+        // Without verification it is "probably stored, not verified", exit 17.
+        let (t, _done) = spawn_vehicle(fc, true);
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        let e = link
+            .upload_verified(MissionType::Mission, &items, false, &mut |_, _| {})
+            .await
+            .unwrap_err();
+        assert_eq!(e.exit_code(), 17, "{e}");
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn a_failed_read_back_after_accepted_is_its_own_exit_code() {
+        let mut fc = FakeConfig::new(Autopilot::ArduPilot);
+        fc.silent_after_accept = true;
+        let (link, items, _done) = connected(fc, 8).await;
+        let e = link
+            .upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
+            .await
+            .unwrap_err();
+        assert_eq!(e.exit_code(), 16, "{e}");
+        assert!(
+            e.to_string()
+                .contains("on the vehicle, ACCEPTED, but unverified"),
+            "{e}"
+        );
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn a_timeout_while_the_vehicle_signs_suggests_the_signing_key() {
+        let mut fc = FakeConfig::new(Autopilot::ArduPilot);
+        fc.silent = true; // the vehicle drops our unsigned messages
+        let (mut t, _done) = spawn_vehicle(fc, true);
+        t.signed = 12;
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        let items = proto::mission_items(&sample_mission(3), Autopilot::ArduPilot).unwrap();
+        let e = link
+            .upload(MissionType::Mission, &items, &mut |_, _| {})
+            .await
+            .unwrap_err();
+        assert_eq!(e.exit_code(), 11);
+        let text = e.to_string();
+        assert!(
+            text.starts_with("timeout: first MISSION_REQUEST after MISSION_COUNT(4)")
+                && text.ends_with(
+                    "the vehicle signs its messages (12 signed frames received) and ours are \
+                     unsigned: it probably requires --signing-key"
+                ),
+            "{text}"
+        );
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn no_space_right_after_boot_is_retried() {
+        // ArduCopter SITL answered NO_SPACE within ~1 s of boot, accepted 2 s later (issue 11).
+        let mut fc = FakeConfig::new(Autopilot::ArduPilot);
+        fc.boot_no_space_until_ms = 2000;
+        let (link, items, _done) = connected(fc.clone(), 8).await;
+        verified_mission(&link, &items).await;
+        // Still NO_SPACE after the 3 s window: a refusal, exit 12, saying how long it tried.
+        fc.boot_no_space_until_ms = 60_000;
+        let (t, _done) = spawn_vehicle(fc, true);
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        let e = link
+            .upload(MissionType::Mission, &items, &mut |_, _| {})
+            .await
+            .unwrap_err();
+        assert_eq!(e.exit_code(), 12);
+        assert!(e.to_string().contains("NO_SPACE, still after 3.0 s"), "{e}");
     }
 
     #[tokio::test(start_paused = true)]

@@ -7,8 +7,9 @@
 //! Conventions (decided here, see `src/link/README.md`):
 //! - Positional items go on the wire with the `_INT` frames (6 relative, 5 AMSL, 11 terrain);
 //!   items without a position keep MAV_FRAME_MISSION (2).
-//! - ArduPilot: the planned home is item 0 (MAV_CMD_NAV_WAYPOINT, frame 5, AMSL altitude). It is
-//!   skipped when comparing the read-back, because ArduPilot overwrites it with its own home.
+//! - ArduPilot: the planned home is item 0 (MAV_CMD_NAV_WAYPOINT, frame 5, AMSL altitude).
+//!   ArduPilot returns its own home there on read-back (see [`super::storage`], which also
+//!   holds the read-back comparison).
 //! - `current`: exactly one mission item, seq 0, has `current = 1` (for ArduPilot that is the
 //!   home item, as QGroundControl does); values 2/3 are refused because ArduPilot treats them as
 //!   guided / altitude-change requests. Fence and rally items all have `current = 0`.
@@ -23,95 +24,12 @@
 use super::error::LinkError;
 use crate::mission::{cmd, AltFrame, Mission, MissionItem, MAV_FRAME_MISSION};
 use mavlink::dialects::common::{
-    MavCmd, MavFrame, MavMessage, MavMissionType, MISSION_ITEM_DATA, MISSION_ITEM_INT_DATA,
+    MavCmd, MavFrame, MavMessage, MISSION_ITEM_DATA, MISSION_ITEM_INT_DATA,
 };
 use num_traits::FromPrimitive;
 use serde::{Deserialize, Serialize};
-use std::fmt;
 
-/// MAV_MISSION_TYPE of a transfer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum MissionType {
-    /// MAV_MISSION_TYPE_MISSION (0).
-    Mission,
-    /// MAV_MISSION_TYPE_FENCE (1).
-    Fence,
-    /// MAV_MISSION_TYPE_RALLY (2).
-    Rally,
-    /// MAV_MISSION_TYPE_ALL (255), only for clearing.
-    All,
-}
-
-impl MissionType {
-    /// Wire value.
-    pub fn to_mav(self) -> MavMissionType {
-        match self {
-            MissionType::Mission => MavMissionType::MAV_MISSION_TYPE_MISSION,
-            MissionType::Fence => MavMissionType::MAV_MISSION_TYPE_FENCE,
-            MissionType::Rally => MavMissionType::MAV_MISSION_TYPE_RALLY,
-            MissionType::All => MavMissionType::MAV_MISSION_TYPE_ALL,
-        }
-    }
-
-    /// From the wire value (None for values we do not know).
-    pub fn from_mav(t: MavMissionType) -> Option<Self> {
-        match t {
-            MavMissionType::MAV_MISSION_TYPE_MISSION => Some(MissionType::Mission),
-            MavMissionType::MAV_MISSION_TYPE_FENCE => Some(MissionType::Fence),
-            MavMissionType::MAV_MISSION_TYPE_RALLY => Some(MissionType::Rally),
-            MavMissionType::MAV_MISSION_TYPE_ALL => Some(MissionType::All),
-        }
-    }
-}
-
-impl fmt::Display for MissionType {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            MissionType::Mission => "mission",
-            MissionType::Fence => "fence",
-            MissionType::Rally => "rally",
-            MissionType::All => "all",
-        })
-    }
-}
-
-/// Which autopilot conventions to follow, from HEARTBEAT.autopilot.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Autopilot {
-    /// MAV_AUTOPILOT_ARDUPILOTMEGA (3): home at seq 0, legacy MISSION_REQUEST, non-INT read-back.
-    ArduPilot,
-    /// MAV_AUTOPILOT_PX4 (12): no home item, no terrain frames.
-    Px4,
-    /// Anything else: MAVLink spec behaviour, no home item.
-    Generic,
-}
-
-impl Autopilot {
-    /// From HEARTBEAT.autopilot.
-    pub fn from_heartbeat(ap: mavlink::dialects::common::MavAutopilot) -> Self {
-        use mavlink::dialects::common::MavAutopilot as A;
-        match ap {
-            A::MAV_AUTOPILOT_ARDUPILOTMEGA => Autopilot::ArduPilot,
-            A::MAV_AUTOPILOT_PX4 => Autopilot::Px4,
-            _ => Autopilot::Generic,
-        }
-    }
-
-    fn has_home_item(self) -> bool {
-        self == Autopilot::ArduPilot
-    }
-}
-
-impl fmt::Display for Autopilot {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Autopilot::ArduPilot => "ArduPilot",
-            Autopilot::Px4 => "PX4",
-            Autopilot::Generic => "generic autopilot",
-        })
-    }
-}
+pub use super::types::{Autopilot, MissionType};
 
 /// The raw fields of one MISSION_ITEM_INT (what the protocol code sees).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -504,62 +422,6 @@ pub fn legacy_item_message(it: &ItemInt, target_system: u8, target_component: u8
     })
 }
 
-fn same_f32(a: f32, b: f32) -> bool {
-    a == b || (a.is_nan() && b.is_nan())
-}
-
-/// Compares what was sent with what was read back, item by item. ArduPilot's home (seq 0 of a
-/// mission) is skipped. Frames compare up to their INT/non-INT twins (items sent with
-/// MAV_FRAME_MISSION may come back with any frame), lat/lon exactly in degE7, params as f32
-/// (NaN equals NaN), altitude within 1 cm (ArduPilot truncates to whole centimetres).
-/// Returns a description of the first difference.
-pub fn compare(sent: &[ItemInt], got: &[ItemInt], ap: Autopilot) -> Result<(), String> {
-    if sent.len() != got.len() {
-        return Err(format!(
-            "vehicle holds {} items, {} were sent",
-            got.len(),
-            sent.len()
-        ));
-    }
-    for (s, g) in sent.iter().zip(got) {
-        if ap.has_home_item() && s.mission_type == MissionType::Mission && s.seq == 0 {
-            continue;
-        }
-        let diff = |field: &str, a: String, b: String| {
-            Err(format!(
-                "{} item {}: {field} sent {a}, read back {b}",
-                s.mission_type, s.seq
-            ))
-        };
-        if s.command != g.command {
-            return diff("command", s.command.to_string(), g.command.to_string());
-        }
-        if s.frame != MAV_FRAME_MISSION && non_int_frame(s.frame) != non_int_frame(g.frame) {
-            return diff("frame", s.frame.to_string(), g.frame.to_string());
-        }
-        if s.x != g.x || s.y != g.y {
-            return diff(
-                "lat/lon (degE7)",
-                format!("{},{}", s.x, s.y),
-                format!("{},{}", g.x, g.y),
-            );
-        }
-        for k in 0..4 {
-            if !same_f32(s.params[k], g.params[k]) {
-                return diff(
-                    &format!("param{}", k + 1),
-                    s.params[k].to_string(),
-                    g.params[k].to_string(),
-                );
-            }
-        }
-        if !((s.z - g.z).abs() <= 0.0101 || (s.z.is_nan() && g.z.is_nan())) {
-            return diff("altitude", format!("{} m", s.z), format!("{} m", g.z));
-        }
-    }
-    Ok(())
-}
-
 /// Best-effort inverse of [`mission_items`]/[`fence_items`]/[`rally_items`]: builds a
 /// [`Mission`] from downloaded items (for `riskroute download`). ArduPilot's seq 0 becomes the
 /// home; the ceiling is the highest altitude found (0 if none); cruise speed comes from the first
@@ -816,30 +678,6 @@ pub(crate) mod tests {
         let mut small = m.clone();
         small.fence[1].vertices.pop();
         assert!(fence_items(&small, Autopilot::Px4).is_err());
-    }
-
-    #[test]
-    fn compare_accepts_ardupilot_readback_quirks() {
-        let m = sample_mission(6);
-        let sent = mission_items(&m, Autopilot::ArduPilot).unwrap();
-        let mut got = sent.clone();
-        got[0].x += 100; // home replaced by the vehicle's own
-        for g in &mut got {
-            g.frame = non_int_frame(g.frame);
-            g.z = ((g.z as f64 * 100.0).trunc() / 100.0) as f32;
-        }
-        compare(&sent, &got, Autopilot::ArduPilot).unwrap();
-        got[3].y += 1;
-        let e = compare(&sent, &got, Autopilot::ArduPilot).unwrap_err();
-        assert!(e.contains("item 3"), "{e}");
-        // PX4 compares seq 0 too.
-        let sent = mission_items(&m, Autopilot::Px4).unwrap();
-        let mut got = sent.clone();
-        got[0].z += 0.05;
-        assert!(compare(&sent, &got, Autopilot::Px4)
-            .unwrap_err()
-            .contains("altitude"));
-        assert!(compare(&sent, &got[1..], Autopilot::Px4).is_err());
     }
 
     #[test]
