@@ -2,7 +2,8 @@
 //! standard max–min ant system on the voxel graph).
 //!
 //! - Pheromone τ on voxels (τ0 = 1, clamped to [`AcoParams::tau_min`], [`AcoParams::tau_max`]).
-//! - Each ant walks from the start over the 26 moves, never into an obstacle nor a voxel it has
+//! - Each ant walks from the start over the query's moves ([`Moves`](super::Moves)), never into
+//!   an obstacle nor a voxel it has
 //!   already visited (so its path is simple), choosing the next voxel w with probability
 //!   ∝ τ(w)^α · η(w)^β · π(u, w)^γ, where η(w) = 1 / (c(w) + κ) is the risk desirability
 //!   (c = the weight of a horizontal step into w, κ = 1 % of the mean free c), and
@@ -16,6 +17,7 @@
 
 use super::eda::{MetaResult, MetaStats};
 use super::fra::step_cost;
+use super::moves::allowed_mask;
 use super::{check_query, path_cost, CostField, PlanError, PlanResult, Query};
 use crate::grid::{GridSpec, Voxel, MOVES};
 use rand::{Rng, SeedableRng};
@@ -139,18 +141,18 @@ impl Colony<'_> {
             cand.clear();
             let du = dist_idx(u, goal);
             let mut total = 0.0;
-            for &(di, dj, dk) in MOVES.iter() {
-                let (i, j, k) = (
-                    u.i as i64 + di as i64,
-                    u.j as i64 + dj as i64,
-                    u.k as i64 + dk as i64,
+            let mut bits = allowed_mask(g, self.cost, u, self.q.moves);
+            while bits != 0 {
+                let d = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let (di, dj, dk) = MOVES[d];
+                let w = Voxel::new(
+                    (u.i as i64 + di as i64) as usize,
+                    (u.j as i64 + dj as i64) as usize,
+                    (u.k as i64 + dk as i64) as usize,
                 );
-                if !g.contains(i, j, k) {
-                    continue;
-                }
-                let w = Voxel::new(i as usize, j as usize, k as usize);
                 let wi = g.index(w);
-                if visited[wi] || !(self.cost[wi] < f64::INFINITY) {
+                if visited[wi] {
                     continue;
                 }
                 if w == goal {

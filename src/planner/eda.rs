@@ -397,6 +397,8 @@ mod tests {
         for v in &r.path {
             assert!(cost[g.index(*v)].is_finite(), "enters obstacle {v}");
         }
+        let bad = crate::planner::first_disallowed_step(g, cost, &r.path, q.moves);
+        assert!(bad.is_none(), "{bad:?} not allowed under {} moves", q.moves);
         let c = path_cost(g, cost, &r.path, q.objective, q.distance_weight);
         assert!(
             (c - r.cost).abs() <= 1e-9 * c.abs().max(1.0),
@@ -589,7 +591,8 @@ mod tests {
             cost[0] = 0.1;
             let last = g.len() - 1;
             cost[last] = 0.1;
-            let q = Query::new(Voxel::new(0, 0, 0), g.voxel(last), Objective::Vertex);
+            let moves = if seed % 2 == 0 { crate::planner::Moves::Safe } else { crate::planner::Moves::Eq21 };
+            let q = Query::new(Voxel::new(0, 0, 0), g.voxel(last), Objective::Vertex).with_moves(moves);
             if dijkstra(&g, &cost, &q).is_err() {
                 return Ok(());
             }

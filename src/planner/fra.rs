@@ -30,7 +30,8 @@
 //!   itself fails the ε = 0.2 test and ε must be widened (k = 4: on every pattern), which prunes
 //!   good regions (worst case +46 %).
 //! - *RiskA* search:* on the whole map (Algorithm 3 reads `CostDataset`), closed set, no
-//!   re-expansion (the heuristic is not admissible); returns the first path to the goal.
+//!   re-expansion (the heuristic is not admissible); returns the first path to the goal. Its
+//!   moves are the query's [`Moves`](super::Moves), as for every planner.
 //! - *Fallback:* if the pruned search finds no path, ε is multiplied by `epsilon_growth` up to
 //!   `max_widenings` times; if it still fails, the best mask's own path (plain A* restricted to the
 //!   best mask, computed by the EDA stage) is returned. Every widening and the fallback are
@@ -38,6 +39,7 @@
 
 use super::eda::{run_eda, EdaParams, MetaResult};
 use super::kmeans::kmeans;
+use super::moves::allowed_mask;
 use super::{check_query, path_cost, CostField, Objective, PlanError, PlanResult, Query};
 use crate::grid::{GridSpec, Voxel, MOVES};
 use rand::SeedableRng;
@@ -325,17 +327,17 @@ pub fn risk_astar(
             return (Some(path), expanded);
         }
         let vu = grid.voxel(u);
-        for &(di, dj, dk) in MOVES.iter() {
-            let (i, j, k) = (
-                vu.i as i64 + di as i64,
-                vu.j as i64 + dj as i64,
-                vu.k as i64 + dk as i64,
-            );
-            if !grid.contains(i, j, k) {
-                continue;
-            }
-            let w = grid.index(Voxel::new(i as usize, j as usize, k as usize));
-            if closed[w] || !(cost[w] < f64::INFINITY) || !admit(w, &mut state, &mut h) {
+        let mut bits = allowed_mask(grid, cost, vu, q.moves);
+        while bits != 0 {
+            let d = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let (di, dj, dk) = MOVES[d];
+            let w = grid.index(Voxel::new(
+                (vu.i as i64 + di as i64) as usize,
+                (vu.j as i64 + dj as i64) as usize,
+                (vu.k as i64 + dk as i64) as usize,
+            ));
+            if closed[w] || !admit(w, &mut state, &mut h) {
                 continue;
             }
             let len = grid.step_length(di as i64, dj as i64, dk as i64);

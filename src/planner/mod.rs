@@ -24,12 +24,14 @@ pub mod aco;
 pub mod eda;
 pub mod fra;
 pub mod kmeans;
+pub mod moves;
 mod queue;
 mod search;
 #[cfg(test)]
 mod tests;
 
 use crate::grid::{GridSpec, Voxel};
+pub use moves::{first_disallowed_step, move_allowed, Moves};
 use queue::BucketQueue;
 use search::{
     All, Bits, Edge, ExposureEdge, F64State, Geometry, LexState, LowerBound, Outcome, VertexEdge,
@@ -82,17 +84,26 @@ pub struct Query {
     pub objective: Objective,
     /// λ: cost added per metre flown (≥ 0), for `Vertex` and `Exposure`.
     pub distance_weight: f64,
+    /// Which moves are allowed (SPEC §1): [`Moves::Safe`] unless set.
+    pub moves: Moves,
 }
 
 impl Query {
-    /// A query with λ = 0.
+    /// A query with λ = 0 and [`Moves::Safe`].
     pub fn new(start: Voxel, goal: Voxel, objective: Objective) -> Query {
         Query {
             start,
             goal,
             objective,
             distance_weight: 0.0,
+            moves: Moves::Safe,
         }
+    }
+
+    /// The same query with the move set `moves`.
+    pub fn with_moves(mut self, moves: Moves) -> Query {
+        self.moves = moves;
+        self
     }
 
     /// The same query with distance weight λ (per metre).
@@ -105,7 +116,8 @@ impl Query {
 /// A found path.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanResult {
-    /// Voxels from start to goal, both included; consecutive voxels are one of the 26 moves.
+    /// Voxels from start to goal, both included; consecutive voxels are one of the 26 moves,
+    /// allowed under the query's [`Moves`].
     pub path: Vec<Voxel>,
     /// The objective value of `path` (for `Distance`: its length in metres).
     pub cost: f64,
@@ -239,14 +251,17 @@ pub enum PlanError {
 pub const MAX_VOXELS: usize = 1 << 31;
 
 /// A cost slice checked once against its grid (no negative cost), with the minimum free-voxel
-/// cost (for A*) and the number of free voxels. Build it once and reuse it for many searches.
-#[derive(Debug, Clone, Copy)]
+/// cost (for A*), the number of free voxels and the voxels next to an obstacle (for
+/// [`Moves::Safe`], one bit per voxel). Build it once and reuse it for many searches.
+#[derive(Debug, Clone)]
 pub struct CostField<'a> {
     grid: GridSpec,
     cost: &'a [f64],
     min_free: f64,
     max_free: f64,
     free: usize,
+    /// Voxels with an obstacle among their 26 neighbours (a superset; empty without obstacles).
+    near: Vec<u64>,
 }
 
 impl<'a> CostField<'a> {
@@ -287,13 +302,33 @@ impl<'a> CostField<'a> {
                 value: cost[idx],
             });
         }
+        let near = if free < n {
+            let mut obstacle = vec![0u64; n.div_ceil(64)];
+            for (idx, &c) in cost.iter().enumerate() {
+                if !(c < f64::INFINITY) {
+                    obstacle[idx >> 6] |= 1 << (idx & 63);
+                }
+            }
+            moves::near_obstacle_bits(n, grid.nx, grid.ny, &obstacle)
+        } else {
+            Vec::new()
+        };
         Ok(CostField {
             grid: *grid,
             cost,
             min_free: if free > 0 { min_free } else { 0.0 },
             max_free,
             free,
+            near,
         })
+    }
+
+    /// The near-obstacle bits a search under `moves` must honour (empty for Eq. 21).
+    fn near_for(&self, moves: Moves) -> &[u64] {
+        match moves {
+            Moves::Safe => &self.near,
+            Moves::Eq21 => &[],
+        }
     }
 
     /// The grid.
@@ -460,6 +495,7 @@ impl Workspace {
             }
         }
         let (s, g) = (grid.index(q.start), grid.index(q.goal));
+        let near = field.near_for(q.moves);
         let geo = Geometry::new(&grid);
         let astar = algorithm == Algorithm::AStar;
         let lam = q.distance_weight;
@@ -510,16 +546,16 @@ impl Workspace {
                                 Some(layout) => {
                                     let k = 1.0 - ASTAR_BUCKET_EPS;
                                     let h = LowerBound::new(&grid, goal_c, per_step * k, per_metre * k);
-                                    with_admit!(a => ws.run(&geo, cost, s, g, &e, &h, &a, Some(layout)))
+                                    with_admit!(a => ws.run(&geo, cost, near, s, g, &e, &h, &a, Some(layout)))
                                 }
                                 None => {
                                     let h = LowerBound::new(&grid, goal_c, per_step, per_metre);
-                                    with_admit!(a => ws.run(&geo, cost, s, g, &e, &h, &a, None))
+                                    with_admit!(a => ws.run(&geo, cost, near, s, g, &e, &h, &a, None))
                                 }
                             }
                         } else {
                             let buckets = (!self.radix_only).then(|| bucket_layout(&e, field)).flatten();
-                            with_admit!(a => ws.run(&geo, cost, s, g, &e, &Zero, &a, buckets))
+                            with_admit!(a => ws.run(&geo, cost, near, s, g, &e, &Zero, &a, buckets))
                         };
                         let path = match outcome {
                             Outcome::Found { .. } => ws.path(&geo, &e, s, g),
@@ -540,15 +576,19 @@ impl Workspace {
                 let ws = &mut self.lex;
                 let outcome = match tie {
                     Tie::LeastRisk => {
-                        with_admit!(a => ws.run::<false, _>(&geo, cost, s, g, astar, &a))
+                        with_admit!(a => ws.run::<false, _>(&geo, cost, near, s, g, astar, &a))
                     }
                     Tie::MostRisk => {
-                        with_admit!(a => ws.run::<true, _>(&geo, cost, s, g, astar, &a))
+                        with_admit!(a => ws.run::<true, _>(&geo, cost, near, s, g, astar, &a))
                     }
                 };
                 let path = match (&outcome, tie) {
-                    (Outcome::Found { .. }, Tie::LeastRisk) => ws.path::<false>(&geo, cost, s, g),
-                    (Outcome::Found { .. }, Tie::MostRisk) => ws.path::<true>(&geo, cost, s, g),
+                    (Outcome::Found { .. }, Tie::LeastRisk) => {
+                        ws.path::<false>(&geo, cost, near, s, g)
+                    }
+                    (Outcome::Found { .. }, Tie::MostRisk) => {
+                        ws.path::<true>(&geo, cost, near, s, g)
+                    }
                     _ => Vec::new(),
                 };
                 (outcome, path)

@@ -16,7 +16,15 @@
 //! precomputed; a 6-bit "which faces of the grid does this voxel touch" code selects a 26-bit mask
 //! of in-grid moves from a 64-entry table, so interior voxels run a plain 0..26 loop and no move
 //! needs a coordinate bounds check. Indices are then in range by construction and read unchecked.
+//!
+//! Safe moves ([`super::Moves::Safe`]): the searches get the field's near-obstacle bits (empty
+//! for Eq. 21). A voxel without one keeps the plain in-grid mask (so the unrolled interior case
+//! is unchanged); a voxel with one intersects it with [`safe_mask`] of its neighbours' obstacle
+//! pattern. The f64 records carry that bit as the sign bit of the cost word (free costs are
+//! ≥ 0, so the bit is otherwise unused), so the expanded voxel's own record says which case
+//! applies and the search reads no extra memory.
 
+use super::moves::{bit, safe_mask};
 use super::queue::{BucketQueue, Frontier, RadixHeap};
 use crate::grid::{GridSpec, MOVES};
 use std::cmp::Reverse;
@@ -411,21 +419,71 @@ fn prefetch_neighbourhood<T>(node: &[T], geo: &Geometry, v: usize) {
 
 /// Closed flag (bit 63) of an f64 label.
 const CLOSED_BIT: u64 = 1 << 63;
+/// Near-obstacle flag (bit 63, the sign bit) of a free voxel's cost word.
+const NEAR_BIT: u64 = 1 << 63;
+/// Cost word of an obstacle record (+inf; free costs are finite, with or without [`NEAR_BIT`]).
+const OBSTACLE_COST: u64 = 0x7FF0_0000_0000_0000;
+
+/// The allowed moves among `valid` from voxel `u` whose record has [`NEAR_BIT`]: the obstacle
+/// pattern of its in-grid neighbours, through [`safe_mask`]. Out of line: it runs only next to
+/// obstacles.
+#[inline(never)]
+fn safe_moves_f64(node: &[[u64; 2]], geo: &Geometry, u: usize, valid: u32) -> u32 {
+    let mut blocked = 0u32;
+    let mut bits = valid;
+    while bits != 0 {
+        let d = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        let v = (u as isize + geo.off[d]) as usize;
+        if node[v][1] == OBSTACLE_COST {
+            blocked |= 1 << d;
+        }
+    }
+    valid & safe_mask(blocked)
+}
+
+/// As [`safe_moves_f64`], reading obstacles from the cost slice (the distance objective).
+#[inline(never)]
+pub(crate) fn safe_moves_cost(cost: &[f64], geo: &Geometry, u: usize, valid: u32) -> u32 {
+    let mut blocked = 0u32;
+    let mut bits = valid;
+    while bits != 0 {
+        let d = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        let v = (u as isize + geo.off[d]) as usize;
+        if super::moves::is_obstacle(cost[v]) {
+            blocked |= 1 << d;
+        }
+    }
+    valid & safe_mask(blocked)
+}
 /// Label of a voxel not reached yet: a NaN bit pattern, above every finite label's bits.
 const UNREACHED_LABEL: u64 = 0x7FFF_FFFF_FFFF_FFFF;
 
 impl F64State {
-    /// Fill the records from the costs (and the admission rule).
-    fn fill<A: Admit>(&mut self, cost: &[f64], start: usize, admit: &A) {
+    /// Fill the records from the costs, the near-obstacle bits and the admission rule. A free
+    /// voxel outside the mask keeps its cost (closed, so never relaxed): only obstacles carry
+    /// [`OBSTACLE_COST`], which the safe-move test reads.
+    fn fill<A: Admit>(&mut self, cost: &[f64], near: &[u64], start: usize, admit: &A) {
         self.node.clear();
-        self.node.extend(cost.iter().enumerate().map(|(idx, &c)| {
-            if c < f64::INFINITY && admit.admits(idx) {
-                [UNREACHED_LABEL, c.to_bits()]
-            } else {
-                [CLOSED_BIT | UNREACHED_LABEL, f64::INFINITY.to_bits()]
-            }
-        }));
-        self.node[start] = [UNREACHED_LABEL, cost[start].to_bits()];
+        self.node.reserve(cost.len());
+        for (w, chunk) in cost.chunks(64).enumerate() {
+            let nw = near.get(w).copied().unwrap_or(0);
+            let base = w * 64;
+            self.node.extend(chunk.iter().enumerate().map(|(b, &c)| {
+                if c < f64::INFINITY {
+                    let bits = c.to_bits() | ((nw >> b) & 1) << 63;
+                    if admit.admits(base + b) {
+                        [UNREACHED_LABEL, bits]
+                    } else {
+                        [CLOSED_BIT | UNREACHED_LABEL, bits]
+                    }
+                } else {
+                    [CLOSED_BIT | UNREACHED_LABEL, OBSTACLE_COST]
+                }
+            }));
+        }
+        self.node[start][0] = UNREACHED_LABEL;
     }
 
     /// Dijkstra (with `Zero`) or A* (closed set, no re-opening: the heuristics are consistent).
@@ -436,6 +494,7 @@ impl F64State {
         &mut self,
         geo: &Geometry,
         cost: &[f64],
+        near: &[u64],
         start: usize,
         goal: usize,
         edge: &E,
@@ -443,7 +502,7 @@ impl F64State {
         admit: &A,
         buckets: Option<(f64, usize)>,
     ) -> Outcome {
-        self.fill(cost, start, admit);
+        self.fill(cost, near, start, admit);
         match buckets {
             Some((inv, count)) => {
                 self.buckets.reset(inv, count);
@@ -489,7 +548,7 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
         let mut expanded = 0usize;
         while let Some(u) = heap.pop() {
             let u = u as usize;
-            let [lu, cu] = node[u];
+            let [lu, cu_word] = node[u];
             if lu & CLOSED_BIT != 0 {
                 continue; // stale entry
             }
@@ -502,7 +561,7 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
                 };
             }
             let du = f64::from_bits(lu);
-            let cu = f64::from_bits(cu);
+            let cu = f64::from_bits(cu_word & !NEAR_BIT);
             let (i, j, k) = geo.coords(u);
             // The search is bound by the latency of loading neighbour records: start loading the
             // neighbourhood of the next voxel to expand while this one's is processed.
@@ -522,7 +581,8 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
                     let lv = rec[0];
                     // Closed: expanded, obstacle or outside the mask.
                     if lv & CLOSED_BIT == 0 {
-                        let nd = (du + edge.w(cu, f64::from_bits(rec[1]), d)).to_bits();
+                        let cv = f64::from_bits(rec[1] & !NEAR_BIT);
+                        let nd = (du + edge.w(cu, cv, d)).to_bits();
                         if nd < lv {
                             rec[0] = nd;
                             let (di, dj, dk) = MOVES[d];
@@ -541,7 +601,10 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
                     }
                 }};
             }
-            let mask = geo.valid_mask(i, j, k);
+            let mut mask = geo.valid_mask(i, j, k);
+            if cu_word & NEAR_BIT != 0 {
+                mask = safe_moves_f64(node, geo, u, mask);
+            }
             if mask == FULL {
                 relax!(0);
                 relax!(1);
@@ -604,8 +667,14 @@ impl F64State {
                 break;
             }
             let (i, j, k) = geo.coords(v);
-            let cv = f64::from_bits(self.node[v][1]);
-            let mut bits = geo.valid_mask(i, j, k) & !*tried;
+            let cv_word = self.node[v][1];
+            let cv = f64::from_bits(cv_word & !NEAR_BIT);
+            let mut valid = geo.valid_mask(i, j, k);
+            if cv_word & NEAR_BIT != 0 {
+                // Safe moves are symmetric: u → v is allowed iff v → u is.
+                valid = safe_moves_f64(&self.node, geo, v, valid);
+            }
+            let mut bits = valid & !*tried;
             let mut next = None;
             while bits != 0 {
                 let d = bits.trailing_zeros() as usize;
@@ -616,7 +685,7 @@ impl F64State {
                 if lu == UNREACHED_LABEL || visited.contains(&u) {
                     continue;
                 }
-                let cu = f64::from_bits(self.node[u][1]);
+                let cu = f64::from_bits(self.node[u][1] & !NEAR_BIT);
                 // The move from u to v is the opposite of d: index 25 - d.
                 if (f64::from_bits(lu) + edge.w(cu, cv, 25 - d)).to_bits() == label(v) {
                     next = Some(u);
@@ -697,6 +766,7 @@ impl LexState {
         &mut self,
         geo: &Geometry,
         cost: &[f64],
+        near: &[u64],
         start: usize,
         goal: usize,
         astar: bool,
@@ -782,7 +852,10 @@ impl LexState {
                     }
                 }
             };
-            let mask = geo.valid_mask(i, j, k);
+            let mut mask = geo.valid_mask(i, j, k);
+            if bit(near, u) {
+                mask = safe_moves_cost(cost, geo, u, mask);
+            }
             let mut bits = mask;
             while bits != 0 {
                 let d = bits.trailing_zeros() as usize;
@@ -800,6 +873,7 @@ impl LexState {
         &self,
         geo: &Geometry,
         cost: &[f64],
+        near: &[u64],
         start: usize,
         goal: usize,
     ) -> Vec<usize> {
@@ -808,6 +882,9 @@ impl LexState {
         while v != start {
             let (i, j, k) = geo.coords(v);
             let mut bits = geo.valid_mask(i, j, k);
+            if bit(near, v) {
+                bits = safe_moves_cost(cost, geo, v, bits);
+            }
             let mut next = None;
             while bits != 0 {
                 let d = bits.trailing_zeros() as usize;

@@ -15,6 +15,8 @@ fn v(i: usize, j: usize, k: usize) -> Voxel {
     Voxel::new(i, j, k)
 }
 
+const MOVE_SETS: [Moves; 2] = [Moves::Safe, Moves::Eq21];
+
 const OBJECTIVES: [Objective; 4] = [
     Objective::Vertex,
     Objective::Exposure {
@@ -44,6 +46,10 @@ fn check_path(grid: &GridSpec, cost: &[f64], q: &Query, r: &PlanResult) {
     }
     for &p in &r.path {
         assert!(cost[grid.index(p)].is_finite(), "path enters obstacle {p}");
+    }
+    // Every step allowed under the query's moves (Safe: the move's whole bounding box is free).
+    if let Some((n, a, b)) = first_disallowed_step(grid, cost, &r.path, q.moves) {
+        panic!("step {n} {a} -> {b} is not allowed under {} moves", q.moves);
     }
     let recomputed = path_cost(grid, cost, &r.path, q.objective, q.distance_weight);
     assert!(
@@ -119,10 +125,19 @@ fn wall_with_gap() {
         assert!(d.path.contains(&v(2, 4, 0)), "{obj:?}: {:?}", d.path);
         assert!(rel_eq(d.cost, a.cost));
     }
-    // Vertex: shortest in steps is 8 moves (up 4 diagonally-ish, then down); each entered costs 1.
+    // Vertex, Eq. 21: shortest in steps is 8 moves (up 4 diagonally-ish, then down); each
+    // entered costs 1. Safe: the gap can only be crossed straight, (1,4) → (2,4) → (3,4) (a
+    // diagonal into it passes the wall's corner): 4 + 2 + 4 = 10 moves.
     let q = Query::new(v(0, 0, 0), v(4, 0, 0), Objective::Vertex);
-    assert_eq!(dijkstra(&grid, &cost, &q).unwrap().cost, 8.0);
-    // Distance: (0,0)→(2,4) needs 4 steps, 2 diagonal + 2 straight, and the same back.
+    assert_eq!(
+        dijkstra(&grid, &cost, &q.with_moves(Moves::Eq21))
+            .unwrap()
+            .cost,
+        8.0
+    );
+    assert_eq!(dijkstra(&grid, &cost, &q).unwrap().cost, 10.0);
+    // Distance, Eq. 21: (0,0)→(2,4) needs 4 steps, 2 diagonal + 2 straight, and the same back.
+    // Safe: (0,0)→(1,4) is 1 diagonal + 3 straight, 2 straight through the gap, and back.
     let q = Query::new(
         v(0, 0, 0),
         v(4, 0, 0),
@@ -130,9 +145,16 @@ fn wall_with_gap() {
             tie: Tie::LeastRisk,
         },
     );
-    let len = dijkstra(&grid, &cost, &q).unwrap().cost;
+    let len = dijkstra(&grid, &cost, &q.with_moves(Moves::Eq21))
+        .unwrap()
+        .cost;
     assert!(
         (len - 2.0 * (2.0 * 10.0 * 2f64.sqrt() + 20.0)).abs() < 1e-9,
+        "{len}"
+    );
+    let len = dijkstra(&grid, &cost, &q).unwrap().cost;
+    assert!(
+        (len - (2.0 * (10.0 * 2f64.sqrt() + 30.0) + 20.0)).abs() < 1e-9,
         "{len}"
     );
 }
@@ -465,8 +487,8 @@ proptest! {
     fn astar_equals_dijkstra((grid, mut cost, s, t, lam) in arb_case()) {
         cost[grid.index(s)] = cost[grid.index(s)].min(0.5);
         cost[grid.index(t)] = cost[grid.index(t)].min(0.5);
-        for obj in OBJECTIVES {
-            let q = Query::new(s, t, obj).with_distance_weight(lam);
+        for (obj, moves) in OBJECTIVES.into_iter().flat_map(|o| MOVE_SETS.map(|m| (o, m))) {
+            let q = Query::new(s, t, obj).with_distance_weight(lam).with_moves(moves);
             let d = dijkstra(&grid, &cost, &q);
             let a = astar(&grid, &cost, &q);
             match (&d, &a) {
@@ -502,8 +524,8 @@ proptest! {
         let field = CostField::new(&grid, &cost).unwrap();
         let (mut buckets, mut radix) = (Workspace::new(), Workspace::new());
         radix.radix_only = true;
-        for obj in OBJECTIVES {
-            let q = Query::new(s, t, obj).with_distance_weight(lam);
+        for (obj, moves) in OBJECTIVES.into_iter().flat_map(|o| MOVE_SETS.map(|m| (o, m))) {
+            let q = Query::new(s, t, obj).with_distance_weight(lam).with_moves(moves);
             match (buckets.dijkstra(&field, &q), radix.dijkstra(&field, &q)) {
                 (Ok(b), Ok(r)) => {
                     check_path(&grid, &cost, &q, &b);
@@ -538,7 +560,8 @@ proptest! {
         let mask = VoxelMask::from_bools(&allowed);
         let mut ws = Workspace::new();
         for obj in OBJECTIVES {
-            let q = Query::new(s, t, obj).with_distance_weight(lam);
+            // Eq. 21: a mask is exactly "the other voxels are obstacles".
+            let q = Query::new(s, t, obj).with_distance_weight(lam).with_moves(Moves::Eq21);
             let r = ws.astar_restricted(&field, &q, &mask);
             let d = dijkstra(&grid, &masked, &q);
             match (&r, &d) {
@@ -549,6 +572,25 @@ proptest! {
                 (Err(PlanError::NoPath { .. }), Err(PlanError::NoPath { .. })) => {}
                 _ => prop_assert!(false, "{:?} vs {:?}", r, d),
             }
+            // Safe: a voxel outside the mask is not an obstacle (it may not be entered, but a
+            // diagonal may pass its corner), so the restricted optimum is at most the one on
+            // the masked costs, every step is safe on the real obstacles, and the path stays
+            // in the mask.
+            let q = q.with_moves(Moves::Safe);
+            match (ws.astar_restricted(&field, &q, &mask), dijkstra(&grid, &masked, &q)) {
+                (Ok(r), d) => {
+                    check_path(&grid, &cost, &q, &r);
+                    for p in &r.path {
+                        let i = grid.index(*p);
+                        prop_assert!(allowed[i] || *p == s || *p == t, "{} outside the mask", p);
+                    }
+                    if let Ok(d) = d {
+                        prop_assert!(r.cost <= d.cost * (1.0 + 1e-9) + 1e-12, "{:?}: {} vs {}", obj, r.cost, d.cost);
+                    }
+                }
+                (Err(PlanError::NoPath { .. }), Err(PlanError::NoPath { .. })) => {}
+                (r, d) => prop_assert!(false, "{:?}: {:?} vs {:?}", obj, r, d),
+            }
         }
     }
 
@@ -556,8 +598,11 @@ proptest! {
     fn optimum_matches_brute_force((grid, mut cost, s, t, lam) in arb_case()) {
         cost[grid.index(s)] = cost[grid.index(s)].min(0.5);
         cost[grid.index(t)] = cost[grid.index(t)].min(0.5);
-        for obj in [Objective::Vertex, Objective::Exposure { cruise_speed_mps: 7.0 }] {
-            let q = Query::new(s, t, obj).with_distance_weight(lam);
+        for (obj, moves) in [Objective::Vertex, Objective::Exposure { cruise_speed_mps: 7.0 }]
+            .into_iter()
+            .flat_map(|o| MOVE_SETS.map(|m| (o, m)))
+        {
+            let q = Query::new(s, t, obj).with_distance_weight(lam).with_moves(moves);
             let best = bellman_ford(&grid, &cost, &q);
             match dijkstra(&grid, &cost, &q) {
                 Ok(r) => prop_assert!(rel_eq(r.cost, best), "{:?}: {} vs brute {}", obj, r.cost, best),
@@ -570,15 +615,44 @@ proptest! {
     fn tie_rules_same_length_ordered_risk((grid, mut cost, s, t, _lam) in arb_case()) {
         cost[grid.index(s)] = cost[grid.index(s)].min(0.5);
         cost[grid.index(t)] = cost[grid.index(t)].min(0.5);
-        let ql = Query::new(s, t, Objective::Distance { tie: Tie::LeastRisk });
-        let qm = Query::new(s, t, Objective::Distance { tie: Tie::MostRisk });
-        if let (Ok(l), Ok(m)) = (dijkstra(&grid, &cost, &ql), astar(&grid, &cost, &qm)) {
-            prop_assert!(rel_eq(l.cost, m.cost));
-            prop_assert!(path_risk(&grid, &cost, &l.path) <= path_risk(&grid, &cost, &m.path) + 1e-12);
-            // The shortest length equals a brute-force shortest path.
-            let qd = Query::new(s, t, Objective::Vertex).with_distance_weight(1.0);
-            let zero: Vec<f64> = cost.iter().map(|&c| if c.is_finite() { 0.0 } else { c }).collect();
-            prop_assert!(rel_eq(bellman_ford(&grid, &zero, &qd), l.cost));
+        for moves in MOVE_SETS {
+            let ql = Query::new(s, t, Objective::Distance { tie: Tie::LeastRisk }).with_moves(moves);
+            let qm = Query::new(s, t, Objective::Distance { tie: Tie::MostRisk }).with_moves(moves);
+            if let (Ok(l), Ok(m)) = (dijkstra(&grid, &cost, &ql), astar(&grid, &cost, &qm)) {
+                prop_assert!(rel_eq(l.cost, m.cost));
+                prop_assert!(path_risk(&grid, &cost, &l.path) <= path_risk(&grid, &cost, &m.path) + 1e-12);
+                // The shortest length equals a brute-force shortest path.
+                let qd = Query::new(s, t, Objective::Vertex).with_distance_weight(1.0).with_moves(moves);
+                let zero: Vec<f64> = cost.iter().map(|&c| if c.is_finite() { 0.0 } else { c }).collect();
+                prop_assert!(rel_eq(bellman_ford(&grid, &zero, &qd), l.cost));
+            }
+        }
+    }
+
+    /// Safe moves are a subgraph of Eq. 21: never cheaper, never a path where Eq. 21 has none;
+    /// and no step of a Safe path has an obstacle in its bounding box (checked by `check_path`
+    /// through `first_disallowed_step`, and here directly on the box).
+    #[test]
+    fn safe_costs_at_least_eq21((grid, mut cost, s, t, lam) in arb_case()) {
+        cost[grid.index(s)] = cost[grid.index(s)].min(0.5);
+        cost[grid.index(t)] = cost[grid.index(t)].min(0.5);
+        for obj in OBJECTIVES {
+            let q = Query::new(s, t, obj).with_distance_weight(lam);
+            let safe = dijkstra(&grid, &cost, &q.with_moves(Moves::Safe));
+            let eq21 = dijkstra(&grid, &cost, &q.with_moves(Moves::Eq21));
+            match (&safe, &eq21) {
+                (Ok(a), Ok(b)) => {
+                    prop_assert!(a.cost >= b.cost * (1.0 - 1e-12) - 1e-12, "{:?}: safe {} < eq21 {}", obj, a.cost, b.cost);
+                    for w in a.path.windows(2) {
+                        for bx in moves::bounding_box(w[0], w[1]) {
+                            prop_assert!(cost[grid.index(bx)].is_finite(), "{} -> {} passes obstacle {}", w[0], w[1], bx);
+                        }
+                    }
+                }
+                (Err(PlanError::NoPath { .. }), _) => {}
+                (Ok(_), Err(e)) => prop_assert!(false, "safe found a path, eq21 did not: {e}"),
+                (Err(e), _) => prop_assert!(false, "{e}"),
+            }
         }
     }
 }
@@ -598,7 +672,7 @@ fn bellman_ford(grid: &GridSpec, cost: &[f64], q: &Query) -> f64 {
             for (pv, len) in grid.neighbours(pu) {
                 let vi = grid.index(pv);
                 let cv = cost[vi];
-                if !cv.is_finite() {
+                if !move_allowed(grid, cost, pu, pv, q.moves) {
                     continue;
                 }
                 let w = match q.objective {
@@ -640,5 +714,36 @@ fn zero_cost_plateau() {
             check_path(&grid, &cost, &q, &r);
             assert_eq!(r.cost, 0.0);
         }
+    }
+}
+
+/// The two corner cases seen on PX4 SITL (issue 11): Eq. 21 takes the diagonal past the blocked
+/// voxel's corner, Safe goes around; both planners agree.
+#[test]
+fn px4_corner_cases_are_avoided_under_safe() {
+    let grid = g(8, 8, 3, 100.0, 30.0);
+    let mut cost = vec![0.1; grid.len()];
+    for k in 0..3 {
+        cost[grid.index(v(3, 3, k))] = f64::INFINITY;
+    }
+    let q = Query::new(v(4, 3, 0), v(3, 4, 1), Objective::Vertex);
+    let eq21 = dijkstra(&grid, &cost, &q.with_moves(Moves::Eq21)).unwrap();
+    assert_eq!(eq21.path, vec![v(4, 3, 0), v(3, 4, 1)]);
+    for f in [dijkstra, astar] {
+        let safe = f(&grid, &cost, &q).unwrap();
+        check_path(&grid, &cost, &q, &safe);
+        assert!(safe.path.len() > 2, "{:?}", safe.path);
+    }
+    let grid = g(14, 14, 4, 100.0, 30.0);
+    let mut cost = vec![0.1; grid.len()];
+    cost[grid.index(v(11, 11, 1))] = f64::INFINITY;
+    let q = Query::new(v(10, 10, 1), v(12, 12, 1), Objective::Vertex);
+    let eq21 = dijkstra(&grid, &cost, &q.with_moves(Moves::Eq21)).unwrap();
+    assert_eq!(eq21.path.len(), 3, "{:?}", eq21.path);
+    for f in [dijkstra, astar] {
+        let safe = f(&grid, &cost, &q).unwrap();
+        check_path(&grid, &cost, &q, &safe);
+        assert!(!safe.path.contains(&v(11, 11, 2)) && !safe.path.contains(&v(11, 11, 0)));
+        assert!(safe.cost > eq21.cost);
     }
 }
