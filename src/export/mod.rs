@@ -52,7 +52,7 @@ pub(crate) mod tests {
 
     /// A small synthetic airspace: 8 × 6 columns of 100 m, 4 layers of 30 m, origin Singapore at
     /// 10 m AMSL, a full-height no-fly zone over column i = 3, j = 1..=4, and a hand-made legal
-    /// path around it from (0, 2) to (7, 2).
+    /// path around it from (0, 2) to (7, 2) (safe moves: no diagonal passes the zone's corners).
     pub(crate) fn sample_setup() -> (Airspace, RiskMap, Vec<NoFlyZone>, Vec<Voxel>) {
         let grid = GridSpec::from_extent(800.0, 600.0, 100.0, 30.0, 120.0, 64).unwrap();
         let air = Airspace {
@@ -95,10 +95,11 @@ pub(crate) mod tests {
             (0, 2, 1),
             (1, 3, 2),
             (2, 4, 3),
+            (2, 5, 3),
             (3, 5, 3),
-            (4, 4, 3),
-            (5, 3, 2),
-            (6, 2, 1),
+            (4, 5, 3),
+            (5, 4, 2),
+            (6, 3, 1),
             (7, 2, 1),
         ]
         .iter()
@@ -108,8 +109,9 @@ pub(crate) mod tests {
     }
 
     pub(crate) fn sample_options() -> MissionOptions {
+        // Collinear waypoints, so the sample keeps its six waypoints (9 items).
         MissionOptions {
-            change_speed: Some(10.0),
+            simplify: crate::waypoints::Simplify::Collinear,
             ..MissionOptions::default()
         }
     }

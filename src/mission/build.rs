@@ -2,10 +2,30 @@
 //! frame, geofence, and the ceiling checks. A mission that would break the ceiling is refused with
 //! an error naming the item and by how much; nothing is clamped.
 //!
-//! Layout: NAV_TAKEOFF (at the start column, to the first waypoint's altitude) → optional
-//! DO_CHANGE_SPEED → one NAV_WAYPOINT per simplified point (the first is the start voxel, straight
-//! above the takeoff) → NAV_LAND at the destination column on the ground, or NAV_RETURN_TO_LAUNCH.
-//! Home (not an item) is the start column's centroid on the ground, AMSL.
+//! Layout: NAV_TAKEOFF (at the start column, to the first waypoint's altitude) →
+//! DO_CHANGE_SPEED to the cruise speed (default; SPEC §7 revised: without it PX4 flies missions at
+//! its own MPC_XY_CRUISE, 5 m/s, not at the speed the risk and time model assume) → one
+//! NAV_WAYPOINT per simplified point (the first is the start voxel, straight above the takeoff) →
+//! NAV_LAND at the destination column on the ground, or NAV_RETURN_TO_LAUNCH. Home (not an item)
+//! is the start column's centroid on the ground, AMSL.
+//!
+//! DO_CHANGE_SPEED is `[1, cruise, -1, 0]`: param1 speed type 1 = ground speed, param2 the speed
+//! in m/s, param3 −1 = throttle unchanged. ArduCopter (`ModeAuto::do_change_speed`,
+//! ArduCopter/mode_auto.cpp) sets the horizontal waypoint speed for types 0 and 1 alike (2 and 3
+//! are climb and descent); PX4's navigator (`VEHICLE_CMD_DO_CHANGE_SPEED` in
+//! src/modules/navigator/navigator_main.cpp) sets the cruising speed from param2 > 0 whatever the
+//! type and keeps the throttle for param3 ≤ 0.
+//!
+//! Item limit ([`MissionOptions::max_items`], default [`DEFAULT_MAX_ITEMS`]): a mission with more
+//! items than the vehicle can store is refused with the count and advice. ArduPilot stores
+//! `(mission storage bytes − 4) / 15` commands, home included (`AP_Mission::num_commands_max`,
+//! libraries/AP_Mission/AP_Mission.cpp; 15 = `AP_MISSION_EEPROM_COMMAND_SIZE`): the copter layout
+//! of libraries/StorageManager/StorageManager.cpp gives boards with 8–15 kB of storage 4554 mission
+//! bytes = 303 commands, 16 kB boards (Pixhawk-class FRAM, SITL) 9758 bytes = 650, 4 kB boards
+//! 161; `BRD_SD_MISSION` (up to 64 kB on the microSD card) raises it to thousands. PX4 stores
+//! `NUM_MISSIONS_SUPPORTED` items (src/modules/navigator/navigation.h): 2000 on boards with an SD
+//! card, 50 on `MEMORY_CONSTRAINED_SYSTEM` boards. The default, 302 items + home, fits every
+//! ArduPilot board with at least 8 kB of storage and PX4 boards with an SD card.
 //!
 //! Fence: the grid boundary as the inclusion polygon; every no-fly zone that blocks the whole
 //! height of the airspace (no floor, or floor ≤ 0; no ceiling, or ceiling ≥ the airspace ceiling)
@@ -36,6 +56,10 @@ pub enum End {
     Rtl,
 }
 
+/// Default of [`MissionOptions::max_items`]: 302 items (+ home = 303 ArduPilot commands), the
+/// mission storage of ArduPilot boards with 8–15 kB of storage (module docs).
+pub const DEFAULT_MAX_ITEMS: usize = 302;
+
 /// Options of [`build_mission`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MissionOptions {
@@ -45,13 +69,15 @@ pub struct MissionOptions {
     pub acceptance_radius_m: f64,
     /// Land or RTL at the end (`--end`).
     pub end: End,
-    /// Cruise ground speed in m/s for a DO_CHANGE_SPEED right after takeoff; None = no item.
-    pub change_speed: Option<f64>,
+    /// A DO_CHANGE_SPEED to `cruise_speed_mps` right after takeoff (default true;
+    /// `--no-change-speed` leaves it out).
+    pub change_speed: bool,
     /// Waypoint simplification (`--simplify`).
     pub simplify: Simplify,
-    /// Cruise speed written to the mission (QGC `cruiseSpeed`), m/s. When `change_speed` is set
-    /// the mission uses that instead.
+    /// Cruise speed, m/s: the DO_CHANGE_SPEED target and the mission's QGC `cruiseSpeed`.
     pub cruise_speed_mps: f64,
+    /// Most mission items (home not counted) the vehicle can store (`--max-items`).
+    pub max_items: usize,
 }
 
 impl Default for MissionOptions {
@@ -60,9 +86,10 @@ impl Default for MissionOptions {
             frame: AltFrame::Relative,
             acceptance_radius_m: 2.0,
             end: End::Land,
-            change_speed: None,
-            simplify: Simplify::Collinear,
+            change_speed: true,
+            simplify: Simplify::default(),
             cruise_speed_mps: 10.0,
+            max_items: DEFAULT_MAX_ITEMS,
         }
     }
 }
@@ -124,6 +151,18 @@ pub enum MissionError {
     /// Simplification failed.
     #[error(transparent)]
     Simplify(#[from] SimplifyError),
+    /// More items than the vehicle can store.
+    #[error("mission refused: {items} items ({waypoints} waypoints, {collinear} before simplification) are more than the {max} a vehicle holds (--max-items {max}; ArduPilot stores (storage − 4)/15 commands with home: 302 items on boards with 8–15 kB, 649 with 16 kB, thousands with BRD_SD_MISSION; PX4 2000 with an SD card): allow a larger risk increase (--max-risk-increase) for fewer waypoints, split the route into several flights, or raise --max-items to what your autopilot holds")]
+    TooManyItems {
+        /// Items of the mission (home not counted).
+        items: usize,
+        /// The limit.
+        max: usize,
+        /// Waypoints after simplification.
+        waypoints: usize,
+        /// Collinear waypoints (before simplification).
+        collinear: usize,
+    },
     /// The mission breaks a safety rule (ceiling, fence, obstacle…): one line per violation.
     #[error("mission refused:\n{0}")]
     Refused(Violations),
@@ -156,12 +195,11 @@ fn validate(
             opts.acceptance_radius_m
         )));
     }
-    if let Some(s) = opts.change_speed {
-        if !(s.is_finite() && s > 0.0) {
-            return Err(MissionError::BadOption(format!(
-                "cruise speed for DO_CHANGE_SPEED must be > 0 m/s, got {s}"
-            )));
-        }
+    if opts.max_items < 3 {
+        return Err(MissionError::BadOption(format!(
+            "the item limit must allow at least 3 items (takeoff, a waypoint, the end), got {}",
+            opts.max_items
+        )));
     }
     if !(opts.cruise_speed_mps.is_finite() && opts.cruise_speed_mps > 0.0) {
         return Err(MissionError::BadOption(format!(
@@ -275,11 +313,11 @@ pub fn build_mission(
         alt_m: alt_of(wps[0]),
         autocontinue: true,
     });
-    if let Some(speed) = opts.change_speed {
+    if opts.change_speed {
         items.push(MissionItem {
             command: cmd::DO_CHANGE_SPEED,
             frame: MAV_FRAME_MISSION,
-            params: [1.0, speed, -1.0, 0.0],
+            params: [1.0, opts.cruise_speed_mps, -1.0, 0.0],
             lat_deg: 0.0,
             lon_deg: 0.0,
             alt_m: 0.0,
@@ -326,10 +364,18 @@ pub fn build_mission(
         items,
         frame,
         ceiling_m: airspace.ceiling_m,
-        cruise_speed_mps: opts.change_speed.unwrap_or(opts.cruise_speed_mps),
+        cruise_speed_mps: opts.cruise_speed_mps,
         fence: fence_for(airspace, city_no_fly),
         rally: Vec::new(),
     };
+    if mission.items.len() > opts.max_items {
+        return Err(MissionError::TooManyItems {
+            items: mission.items.len(),
+            max: opts.max_items,
+            waypoints: wps.len(),
+            collinear: crate::waypoints::drop_collinear(path).len(),
+        });
+    }
     let ctx = CheckContext {
         airspace,
         obstacles: Some(&map.obstacle),
@@ -359,7 +405,7 @@ mod tests {
         let air = flat_airspace(6, 4, 4, 100.0, 30.0);
         let map = free_map(&air);
         let opts = MissionOptions {
-            change_speed: Some(8.0),
+            cruise_speed_mps: 8.0,
             ..Default::default()
         };
         let (m, rep) = build_mission(&air, &map, &[], &line_path(1), &opts).unwrap();
@@ -400,6 +446,150 @@ mod tests {
         .unwrap();
         assert_eq!(m.items.last().unwrap().command, cmd::NAV_RETURN_TO_LAUNCH);
         assert_eq!(m.items.last().unwrap().frame, MAV_FRAME_MISSION);
+    }
+
+    #[test]
+    fn no_change_speed_leaves_it_out() {
+        let air = flat_airspace(6, 4, 4, 100.0, 30.0);
+        let map = free_map(&air);
+        let opts = MissionOptions {
+            change_speed: false,
+            ..Default::default()
+        };
+        let (m, _) = build_mission(&air, &map, &[], &line_path(1), &opts).unwrap();
+        let cmds: Vec<u16> = m.items.iter().map(|i| i.command).collect();
+        assert_eq!(
+            cmds,
+            vec![
+                cmd::NAV_TAKEOFF,
+                cmd::NAV_WAYPOINT,
+                cmd::NAV_WAYPOINT,
+                cmd::NAV_LAND
+            ]
+        );
+        assert_eq!(m.cruise_speed_mps, 10.0);
+    }
+
+    /// More items than `max_items`: refused with the count, the waypoints before and after
+    /// simplification, and advice.
+    #[test]
+    fn item_limit() {
+        let air = flat_airspace(12, 4, 2, 100.0, 30.0);
+        let map = free_map(&air);
+        // A zigzag: every voxel is a turn point.
+        let path: Vec<Voxel> = (0..12).map(|i| Voxel::new(i, i % 2, 0)).collect();
+        let opts = MissionOptions {
+            simplify: Simplify::Collinear,
+            max_items: 10,
+            ..Default::default()
+        };
+        let e = build_mission(&air, &map, &[], &path, &opts).unwrap_err();
+        assert_eq!(
+            e,
+            MissionError::TooManyItems {
+                items: 15,
+                max: 10,
+                waypoints: 12,
+                collinear: 12
+            }
+        );
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("mission refused: 15 items (12 waypoints, 12 before simplification) are more than the 10 a vehicle holds (--max-items 10;"),
+            "{msg}"
+        );
+        assert!(msg.contains("--max-risk-increase") && msg.contains("split the route"));
+        // Exactly at the limit it passes; the default simplification needs far fewer.
+        assert!(build_mission(
+            &air,
+            &map,
+            &[],
+            &path,
+            &MissionOptions {
+                max_items: 15,
+                ..opts
+            }
+        )
+        .is_ok());
+        let (m, rep) = build_mission(
+            &air,
+            &map,
+            &[],
+            &path,
+            &MissionOptions {
+                max_items: 10,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(
+            m.items.len() <= 10 && rep.waypoints.len() < 12,
+            "{:?}",
+            rep.waypoints
+        );
+        assert!(matches!(
+            build_mission(
+                &air,
+                &map,
+                &[],
+                &path,
+                &MissionOptions {
+                    max_items: 2,
+                    ..opts
+                }
+            ),
+            Err(MissionError::BadOption(_))
+        ));
+    }
+
+    /// The PX4 SITL observations of issue 11, as the checker sees them: a leg passing exactly over
+    /// a blocked voxel's corner (an Eq. 21 move) is refused, naming the voxel; the default
+    /// pipeline (Safe moves) plans around it and passes.
+    #[test]
+    fn legs_over_an_obstacle_corner_are_refused() {
+        let air = flat_airspace(14, 14, 4, 100.0, 30.0);
+        let g = air.grid;
+        let mut costs = vec![0.1; g.len()];
+        for k in 0..4 {
+            costs[g.index(Voxel::new(3, 3, k))] = f64::INFINITY;
+        }
+        costs[g.index(Voxel::new(11, 11, 1))] = f64::INFINITY;
+        let map = RiskMap::from_raw_costs(g, costs);
+        let opts = MissionOptions {
+            simplify: Simplify::None,
+            ..Default::default()
+        };
+        let v = |i, j, k| Voxel::new(i, j, k);
+        for (path, blocked) in [
+            (
+                vec![v(5, 3, 0), v(4, 3, 0), v(3, 4, 1), v(3, 5, 1)],
+                "(3, 3, 0), (3, 3, 1)",
+            ),
+            (
+                vec![v(10, 10, 1), v(11, 11, 2), v(12, 12, 1)],
+                "(11, 11, 1)",
+            ),
+        ] {
+            let e = build_mission(&air, &map, &[], &path, &opts).unwrap_err();
+            let MissionError::Refused(viol) = &e else {
+                panic!("{e}")
+            };
+            assert!(
+                viol.0.iter().any(|x| x.kind == ViolationKind::Obstacle
+                    && x.message
+                        .contains(&format!("touches obstacle voxel(s) {blocked}"))),
+                "{e}"
+            );
+            // The same endpoints planned with Safe moves fly clear.
+            let q = crate::planner::Query::new(
+                path[0],
+                *path.last().unwrap(),
+                crate::planner::Objective::Vertex,
+            );
+            let plan = crate::planner::dijkstra(&g, &map.total, &q).unwrap();
+            assert!(build_mission(&air, &map, &[], &plan.path, &opts).is_ok());
+            assert!(build_mission(&air, &map, &[], &plan.path, &MissionOptions::default()).is_ok());
+        }
     }
 
     fn terrain(air: &Airspace, f: impl Fn(usize, usize) -> (f64, f64, f64)) -> Terrain {
@@ -447,8 +637,9 @@ mod tests {
             unreachable!()
         };
         assert!((excess_m - 5.0).abs() < 1e-6, "{excess_m}");
-        // The message names the item (item 3 = second NAV_WAYPOINT, the end of the leg).
-        assert!(err.to_string().contains("item 3 (NAV_WAYPOINT)"), "{err}");
+        // The message names the item (item 4 = second NAV_WAYPOINT, the end of the leg; item 2
+        // is DO_CHANGE_SPEED).
+        assert!(err.to_string().contains("item 4 (NAV_WAYPOINT)"), "{err}");
         assert!(err.to_string().contains("by 5.0 m"), "{err}");
         // One layer lower it flies: 75 + 20 = 95 m above the ravine.
         assert!(build_mission(&air, &map, &[], &line_path(2), &MissionOptions::default()).is_ok());
@@ -458,8 +649,9 @@ mod tests {
             ..Default::default()
         };
         let (m, _) = build_mission(&air, &map, &[], &line_path(3), &opts).unwrap();
-        assert_eq!(m.items[1].alt_m, 105.0);
-        assert_eq!(m.items[1].frame, 10);
+        assert_eq!(m.items[1].command, cmd::DO_CHANGE_SPEED);
+        assert_eq!(m.items[2].alt_m, 105.0);
+        assert_eq!(m.items[2].frame, 10);
         // AMSL frame behaves like relative.
         let opts = MissionOptions {
             frame: AltFrame::Amsl,
@@ -509,11 +701,12 @@ mod tests {
         )
         .unwrap();
         assert_eq!(m.home.alt_m, 10.0);
-        // Waypoint over column i: ground 10 + i, 45 m above it → relative 45 + i.
-        for (n, it) in m.items[1..7].iter().enumerate() {
+        // Waypoint over column i: ground 10 + i, 45 m above it → relative 45 + i (item 1 is
+        // DO_CHANGE_SPEED).
+        for (n, it) in m.items[2..8].iter().enumerate() {
             assert!((it.alt_m - (45.0 + n as f64)).abs() < 1e-9);
         }
-        assert!((m.items[7].alt_m - 5.0).abs() < 1e-9); // land on ground 15 m, home 10 m
+        assert!((m.items[8].alt_m - 5.0).abs() < 1e-9); // land on ground 15 m, home 10 m
         let (m, _) = build_mission(
             &air,
             &map,
@@ -525,7 +718,7 @@ mod tests {
             },
         )
         .unwrap();
-        assert!((m.items[1].alt_m - 55.0).abs() < 1e-9);
+        assert!((m.items[2].alt_m - 55.0).abs() < 1e-9);
     }
 
     #[test]

@@ -18,8 +18,11 @@
 //!   polygon (boundary counts as inside) and outside every exclusion polygon's interior; no leg
 //!   entering an exclusion polygon's interior (lat/lon treated as planar, exact enough for a
 //!   city-sized grid).
-//! - **Obstacles** (with the risk map's obstacle mask): no leg enters an obstacle voxel
-//!   ([`Touch::Open`]: a diagonal move past an obstacle's edge or corner is a legal planner move).
+//! - **Obstacles** (with the risk map's obstacle mask): no leg touches an obstacle voxel's closed
+//!   box ([`Touch::Closed`](crate::waypoints::Touch::Closed), edges and corners included: a leg
+//!   passing exactly over a blocked voxel's edge or corner has zero clearance, and PX4 SITL was
+//!   seen flying 0.1 m inside one, issue 11). Missions planned with `--moves safe` (the default)
+//!   pass; a diagonal past an obstacle's corner, which `--moves eq21` allows, is refused.
 //!
 //! Legs: the climb at the takeoff position from home ground to the takeoff altitude, then straight
 //! lines between consecutive positional items; the NAV_LAND leg flies at the previous altitude to
@@ -29,11 +32,9 @@
 use crate::airspace::Airspace;
 use crate::geo::LatLonAlt;
 use crate::grid::MAX_CEILING_M;
+use crate::mission::clearance::{segment_height_extremes_agl, segment_obstacles};
 use crate::mission::{cmd, AltFrame, Mission, MissionItem, MAV_FRAME_MISSION};
-use crate::waypoints::{
-    segment_max_height_agl, segment_min_height_agl, segment_touches, SegPoint, Touch, Touched,
-    Vertical,
-};
+use crate::waypoints::{SegPoint, Vertical};
 use geo::algorithm::coordinate_position::CoordPos;
 use geo::algorithm::dimensions::Dimensions;
 use geo::{Contains, Intersects, Line, LineString, Point, Polygon, Relate};
@@ -72,7 +73,7 @@ pub enum ViolationKind {
         /// Index of the polygon in `mission.fence`.
         polygon: usize,
     },
-    /// A leg through an obstacle voxel.
+    /// A leg touching an obstacle voxel (its closed box: edges and corners count).
     Obstacle,
     /// A malformed fence.
     Fence,
@@ -527,7 +528,7 @@ fn check_leg(
 ) {
     let air = ctx.airspace;
     let c = m.ceiling_m.min(air.ceiling_m);
-    let hmax = segment_max_height_agl(air, a, b, vertical);
+    let (hmax, hmin) = segment_height_extremes_agl(air, a, b, vertical);
     if hmax > c + 1e-9 {
         out.item(
             idx,
@@ -541,37 +542,27 @@ fn check_leg(
             ),
         );
     }
-    if clearance {
-        let hmin = segment_min_height_agl(air, a, b, vertical);
-        if hmin < -1e-9 {
-            out.item(
-                idx,
-                it,
-                ViolationKind::BelowGround,
-                format!(
-                    "the leg to this item goes {} m below the highest ground beneath it",
-                    fmt_m(-hmin)
-                ),
-            );
-        }
+    if clearance && hmin < -1e-9 {
+        out.item(
+            idx,
+            it,
+            ViolationKind::BelowGround,
+            format!(
+                "the leg to this item goes {} m below the highest ground beneath it",
+                fmt_m(-hmin)
+            ),
+        );
     }
     if let Some(obst) = ctx.obstacles {
-        let mut hit = Vec::new();
-        for t in segment_touches(air, a, b, vertical, Touch::Open) {
-            if let Touched::Voxel(v) = t {
-                if obst.get(air.grid.index(v)).copied().unwrap_or(false) {
-                    hit.push(v);
-                }
-            }
-        }
+        let hit = segment_obstacles(air, obst, a, b, vertical, 5);
         if !hit.is_empty() {
-            let list: Vec<String> = hit.iter().take(5).map(|v| v.to_string()).collect();
+            let list: Vec<String> = hit.iter().map(|v| v.to_string()).collect();
             out.item(
                 idx,
                 it,
                 ViolationKind::Obstacle,
                 format!(
-                    "the leg to this item passes through obstacle voxel(s) {}",
+                    "the leg to this item touches obstacle voxel(s) {} (edges and corners count: zero clearance)",
                     list.join(", ")
                 ),
             );

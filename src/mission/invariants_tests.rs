@@ -10,8 +10,9 @@
 //!   ceiling above the lowest ground of the column beneath it;
 //! - every positional item inside the grid rectangle (the inclusion fence) and, within each
 //!   zone's height band, outside every no-fly polygon — the legs too (sampled);
-//! - no leg through an obstacle voxel ([`flown_voxels`] of the waypoints and
-//!   [`segment_voxels`] of the items' own positions).
+//! - no leg touching an obstacle voxel's closed box, edges and corners included
+//!   ([`segment_voxels`] with [`Touch::Closed`] of the waypoints and of the items' own
+//!   positions), and with line-of-sight the flown risk index within its tolerance.
 //!
 //! Refusals (blocked endpoint, no path, a mission over the ceiling on hilly terrain) are allowed,
 //! as errors; a planner path that is not a chain of legal moves is not.
@@ -28,7 +29,8 @@ use crate::mission::{cmd, AltFrame, Mission};
 use crate::planner::{self, Objective, PlanError, Query};
 use crate::risk::build::{build_risk_map, RiskParams};
 use crate::waypoints::{
-    flown_voxels, path_max_risk, segment_voxels, SegPoint, Simplify, Touch, Vertical,
+    centroid_point, flown_voxels, path_max_risk, segment_voxels, SegPoint, Simplify, Touch,
+    Vertical,
 };
 use geo::{Contains, LineString, Point, Polygon};
 use proptest::prelude::*;
@@ -53,6 +55,7 @@ struct Case {
     end: End,
     simplify: u8,
     change_speed: bool,
+    increase: f64,
 }
 
 fn case() -> impl Strategy<Value = Case> {
@@ -81,6 +84,7 @@ fn case() -> impl Strategy<Value = Case> {
             prop::sample::select(vec![End::Land, End::Rtl]),
             0u8..3,
             any::<bool>(),
+            prop::sample::select(vec![0.0, 0.1, 0.5]),
         ),
     )
         .prop_map(
@@ -90,7 +94,7 @@ fn case() -> impl Strategy<Value = Case> {
                 zones,
                 terrain,
                 (a, b),
-                (frame, end, simplify, change_speed),
+                (frame, end, simplify, change_speed, increase),
             )| {
                 let nz = (ceiling / 30.0) as usize;
                 let vox = |r: u64| {
@@ -116,6 +120,7 @@ fn case() -> impl Strategy<Value = Case> {
                     end,
                     simplify,
                     change_speed,
+                    increase,
                 }
             },
         )
@@ -289,13 +294,28 @@ fn verify(
             }
         }
     }
-    // No leg through an obstacle voxel: the planner's waypoints, and the items' own positions.
+    // No leg touching an obstacle voxel (closed boxes): the planner's waypoints, and the items'
+    // own positions.
     let vertical = match m.frame {
         AltFrame::Terrain => Vertical::AboveGround,
         _ => Vertical::Amsl,
     };
     for v in flown_voxels(air, waypoints, vertical) {
         prop_assert!(!obstacle[g.index(v)], "flown voxel {v} is an obstacle");
+    }
+    for w in waypoints.windows(2) {
+        let (a, b) = (
+            centroid_point(air, w[0], vertical),
+            centroid_point(air, w[1], vertical),
+        );
+        for v in segment_voxels(air, a, b, vertical, Touch::Closed) {
+            prop_assert!(
+                !obstacle[g.index(v)],
+                "leg {} → {} touches obstacle voxel {v}",
+                w[0],
+                w[1]
+            );
+        }
     }
     let wp: Vec<SegPoint> = m
         .items
@@ -315,8 +335,11 @@ fn verify(
         })
         .collect();
     for w in wp.windows(2) {
-        for v in segment_voxels(air, w[0], w[1], vertical, Touch::Open) {
-            prop_assert!(!obstacle[g.index(v)], "leg {w:?} enters obstacle voxel {v}");
+        for v in segment_voxels(air, w[0], w[1], vertical, Touch::Closed) {
+            prop_assert!(
+                !obstacle[g.index(v)],
+                "leg {w:?} touches obstacle voxel {v}"
+            );
         }
     }
     Ok(())
@@ -370,13 +393,13 @@ proptest! {
         let simplify = match c.simplify {
             0 => Simplify::None,
             1 => Simplify::Collinear,
-            _ => Simplify::LineOfSight { risk_tolerance: path_max_risk(&map, &plan.path) },
+            _ => Simplify::LineOfSight { risk_tolerance: Some(path_max_risk(&map, &plan.path)), max_risk_increase: c.increase },
         };
         let opts = MissionOptions {
             frame: c.frame,
             end: c.end,
             simplify,
-            change_speed: c.change_speed.then_some(10.0),
+            change_speed: c.change_speed,
             ..MissionOptions::default()
         };
         let (m, rep) = match build_mission(&air, &map, &city.no_fly, &plan.path, &opts) {
@@ -395,5 +418,9 @@ proptest! {
         prop_assert!(back.same_as(&m));
         prop_assert_eq!(check_mission(&back, None), Ok(()));
         verify(&m, &air, &city.no_fly, &map.obstacle, &rep.waypoints, start, goal)?;
+        if let Simplify::LineOfSight { max_risk_increase, .. } = simplify {
+            prop_assert!(rep.flown_risk <= (1.0 + max_risk_increase) * rep.voxel_path_risk * (1.0 + 1e-12),
+                "flown risk {} over (1 + {}) × {}", rep.flown_risk, max_risk_increase, rep.voxel_path_risk);
+        }
     }
 }

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 pub mod build;
 pub mod check;
+pub mod clearance;
 #[cfg(test)]
 mod invariants_tests;
 

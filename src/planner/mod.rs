@@ -24,6 +24,7 @@ pub mod aco;
 pub mod eda;
 pub mod fra;
 pub mod kmeans;
+mod lex;
 pub mod moves;
 mod queue;
 mod search;
@@ -31,11 +32,11 @@ mod search;
 mod tests;
 
 use crate::grid::{GridSpec, Voxel};
+use lex::LexState;
 pub use moves::{first_disallowed_step, move_allowed, Moves};
 use queue::BucketQueue;
 use search::{
-    All, Bits, Edge, ExposureEdge, F64State, Geometry, LexState, LowerBound, Outcome, VertexEdge,
-    Zero,
+    All, Bits, Edge, ExposureEdge, F64State, Geometry, LowerBound, Outcome, VertexEdge, Zero,
 };
 use std::fmt;
 use thiserror::Error;
@@ -305,7 +306,7 @@ impl<'a> CostField<'a> {
         let near = if free < n {
             let mut obstacle = vec![0u64; n.div_ceil(64)];
             for (idx, &c) in cost.iter().enumerate() {
-                if !(c < f64::INFINITY) {
+                if moves::is_obstacle(c) {
                     obstacle[idx >> 6] |= 1 << (idx & 63);
                 }
             }

@@ -1,0 +1,633 @@
+//! From a voxel path to the waypoints flown (SPEC §7, issue 11 point 6).
+//!
+//! [`Simplify::LineOfSight`] (the default) gives the **fewest waypoints** among the
+//! simplifications whose waypoints are turn points of the voxel path (the collinear waypoints)
+//! and whose every leg is a qualifying shortcut: the shortest path, in legs, of the visibility
+//! DAG over the turn points, where `p → q` is an edge when
+//!
+//! 1. **clear** ([`shortcut_ok`]): every voxel whose closed box the leg touches is free and in
+//!    the grid (edges and corners count), the leg stays under the ceiling above the lowest ground
+//!    and above the highest ground of every column it crosses, and outside every no-fly polygon
+//!    within its height band;
+//! 2. **no riskier voxel**: every voxel it touches has C_total ≤ the per-voxel cap (default: the
+//!    highest C_total on the voxel path, so no leg flies through a voxel riskier than one the
+//!    planner chose);
+//! 3. **risk budget**: the risk index of the voxels whose interior the leg enters (its start
+//!    voxel excluded) is at most `(1 + max_risk_increase)` × the risk index of the voxel-path
+//!    part it replaces (the path's voxels after `p` up to `q`). Summed over the legs, the flown
+//!    risk index ([`flown_risk`](super::flown_risk)) is then at most `(1 + max_risk_increase)` ×
+//!    the voxel path's risk index: the documented tolerance (default
+//!    [`DEFAULT_MAX_RISK_INCREASE`], 10 %). A leg's own risk is counted with multiplicity where
+//!    the walk reports a voxel twice, which can only make the test stricter.
+//!
+//! Consecutive turn points are always an edge (the planner's own straight run), so a solution
+//! always exists; among the solutions with the fewest legs the one with the lowest summed leg
+//! risk is kept (ties: the earliest predecessor). Why the exact DAG rather than the greedy
+//! "farthest visible point next": visibility along a path is not monotone (a point can see a far
+//! point but not a nearer one past an obstacle), and then greedy can need more waypoints; the DAG
+//! gives the minimum for the same rules. The edges of all `O(m²)` pairs of the `m` turn points
+//! are tested in parallel (rayon), each walk stopping at its first failure; results are
+//! identical for any thread count.
+
+use super::traverse::{centroid_point, for_each_touch, SegPoint, Touch, Touched, Vertical};
+use crate::airspace::Airspace;
+use crate::city::NoFlyZone;
+use crate::grid::Voxel;
+use crate::mission::clearance::{segment_height_extremes_agl, segment_hits_no_fly};
+use crate::risk::map::RiskMap;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::ops::ControlFlow;
+
+/// Default of [`Simplify::LineOfSight::max_risk_increase`]: the flown risk index may exceed the
+/// voxel path's by at most 10 %.
+pub const DEFAULT_MAX_RISK_INCREASE: f64 = 0.10;
+
+/// How a voxel path is reduced to waypoints (`--simplify`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum Simplify {
+    /// Every voxel centroid is a waypoint.
+    None,
+    /// Drop centroids where the direction of travel does not change.
+    Collinear,
+    /// The fewest waypoints whose legs are clear, touch no voxel above the per-voxel cap and keep
+    /// the flown risk index within `max_risk_increase` of the voxel path's (module docs). The
+    /// default.
+    LineOfSight {
+        /// Per-voxel bound on C_total for every voxel a leg touches; None = the highest C_total
+        /// on the voxel path ([`path_max_risk`](super::path_max_risk)).
+        risk_tolerance: Option<f64>,
+        /// Allowed relative increase of the flown risk index over the voxel path's (0.1 = 10 %).
+        max_risk_increase: f64,
+    },
+}
+
+impl Default for Simplify {
+    fn default() -> Self {
+        Simplify::LineOfSight {
+            risk_tolerance: None,
+            max_risk_increase: DEFAULT_MAX_RISK_INCREASE,
+        }
+    }
+}
+
+/// Errors of the simplification.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimplifyError {
+    /// The per-voxel tolerance is not a number ≥ 0.
+    #[error("line-of-sight risk tolerance must be a number ≥ 0, got {0}")]
+    BadTolerance(f64),
+    /// The allowed risk increase is not a finite number ≥ 0.
+    #[error("line-of-sight maximum risk increase must be a finite number ≥ 0 (a fraction, 0.1 = 10 %), got {0}")]
+    BadRiskIncrease(f64),
+}
+
+/// True when the leg `a → b` between two voxel centroids is clear and touches no voxel with
+/// C_total above `tolerance` (rules 1 and 2 of the module docs).
+pub fn shortcut_ok(
+    air: &Airspace,
+    map: &RiskMap,
+    zones: &[NoFlyZone],
+    a: Voxel,
+    b: Voxel,
+    vertical: Vertical,
+    tolerance: f64,
+) -> bool {
+    let (pa, pb) = (
+        centroid_point(air, a, vertical),
+        centroid_point(air, b, vertical),
+    );
+    let blocked = for_each_touch(air, pa, pb, vertical, Touch::Closed, |t| match t {
+        Touched::Voxel(v) => {
+            let c = map.cost(v);
+            if map.is_obstacle(v) || !c.is_finite() || c > tolerance {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        }
+        Touched::BelowGround(..) | Touched::AboveTop(..) => ControlFlow::Break(()),
+    });
+    if blocked.is_break() {
+        return false;
+    }
+    let (hmax, hmin) = segment_height_extremes_agl(air, pa, pb, vertical);
+    if hmax > air.ceiling_m || (vertical == Vertical::Amsl && hmin < 0.0) {
+        return false;
+    }
+    segment_hits_no_fly(air, zones, pa, pb, vertical).is_none()
+}
+
+/// Σ C_total over the voxels whose interior the leg `pa → pb` enters, `skip` excluded (counted
+/// with multiplicity where the walk repeats a voxel), or None as soon as it exceeds `limit`.
+fn leg_risk(
+    air: &Airspace,
+    map: &RiskMap,
+    pa: SegPoint,
+    pb: SegPoint,
+    vertical: Vertical,
+    skip: Voxel,
+    limit: f64,
+) -> Option<f64> {
+    let mut sum = 0.0;
+    let r = for_each_touch(air, pa, pb, vertical, Touch::Open, |t| {
+        if let Touched::Voxel(v) = t {
+            if v != skip {
+                sum += map.cost(v);
+                // NaN (never: costs are finite here) would also stop.
+                if sum.is_nan() || sum > limit {
+                    return ControlFlow::Break(());
+                }
+            }
+        }
+        ControlFlow::Continue(())
+    });
+    r.is_continue().then_some(sum)
+}
+
+/// Drop the points of `pts` where the direction does not change (integer voxel differences
+/// parallel and pointing the same way). Start and end are kept.
+pub fn drop_collinear(pts: &[Voxel]) -> Vec<Voxel> {
+    turn_points(pts).into_iter().map(|n| pts[n]).collect()
+}
+
+/// Indices into `pts` of the points [`drop_collinear`] keeps.
+fn turn_points(pts: &[Voxel]) -> Vec<usize> {
+    let d = |a: Voxel, b: Voxel| {
+        [
+            b.i as i64 - a.i as i64,
+            b.j as i64 - a.j as i64,
+            b.k as i64 - a.k as i64,
+        ]
+    };
+    let mut out: Vec<usize> = Vec::with_capacity(pts.len());
+    for (n, &p) in pts.iter().enumerate() {
+        if out.last().is_some_and(|&l| pts[l] == p) {
+            continue;
+        }
+        if out.len() >= 2 {
+            let (a, b) = (pts[out[out.len() - 2]], pts[out[out.len() - 1]]);
+            let (u, v) = (d(a, b), d(b, p));
+            let cross = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
+            let dot = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+            if cross == [0, 0, 0] && dot > 0 {
+                out.pop();
+            }
+        }
+        out.push(n);
+    }
+    out
+}
+
+/// Reduce a voxel path to waypoints: voxel centroids, a subsequence of `path` with its start and
+/// end (module docs for [`Simplify::LineOfSight`]).
+pub fn simplify(
+    air: &Airspace,
+    map: &RiskMap,
+    zones: &[NoFlyZone],
+    path: &[Voxel],
+    how: Simplify,
+    vertical: Vertical,
+) -> Result<Vec<Voxel>, SimplifyError> {
+    match how {
+        Simplify::None => Ok(path.to_vec()),
+        Simplify::Collinear => Ok(drop_collinear(path)),
+        Simplify::LineOfSight {
+            risk_tolerance,
+            max_risk_increase,
+        } => {
+            let tol = match risk_tolerance {
+                Some(t) if t.is_nan() || t < 0.0 => return Err(SimplifyError::BadTolerance(t)),
+                Some(t) => t,
+                None => super::path_max_risk(map, path),
+            };
+            if !(max_risk_increase.is_finite() && max_risk_increase >= 0.0) {
+                return Err(SimplifyError::BadRiskIncrease(max_risk_increase));
+            }
+            Ok(fewest_legs(
+                air,
+                map,
+                zones,
+                path,
+                vertical,
+                tol,
+                1.0 + max_risk_increase,
+            ))
+        }
+    }
+}
+
+/// The shortest path in legs of the visibility DAG over the turn points (module docs).
+fn fewest_legs(
+    air: &Airspace,
+    map: &RiskMap,
+    zones: &[NoFlyZone],
+    path: &[Voxel],
+    vertical: Vertical,
+    tol: f64,
+    factor: f64,
+) -> Vec<Voxel> {
+    let legs = Legs::new(air, map, zones, path, vertical, tol, factor);
+    let m = legs.turns.len();
+    if m <= 2 {
+        return legs.turns.iter().map(|&n| path[n]).collect();
+    }
+    // Edges out of each turn point: (target, the leg's risk).
+    let edges: Vec<Vec<(usize, f64)>> = (0..m - 1)
+        .into_par_iter()
+        .map(|p| {
+            (p + 1..m)
+                .filter_map(|q| legs.leg(p, q).map(|r| (q, r)))
+                .collect()
+        })
+        .collect();
+    // best[q] = (legs, summed leg risk, predecessor); processed in index order (a DAG).
+    let mut best: Vec<(usize, f64, usize)> = vec![(usize::MAX, f64::INFINITY, usize::MAX); m];
+    best[0] = (0, 0.0, 0);
+    for (p, out) in edges.iter().enumerate() {
+        let (n, risk, _) = best[p];
+        if n == usize::MAX {
+            continue;
+        }
+        for &(q, r) in out {
+            let cand = (n + 1, risk + r);
+            if cand.0 < best[q].0 || (cand.0 == best[q].0 && cand.1 < best[q].1) {
+                best[q] = (cand.0, cand.1, p);
+            }
+        }
+    }
+    let mut idx = vec![m - 1];
+    let mut q = m - 1;
+    while q != 0 {
+        q = best[q].2;
+        idx.push(q);
+    }
+    idx.reverse();
+    idx.into_iter().map(|t| path[legs.turns[t]]).collect()
+}
+
+/// The legs between turn points of one path and their rules (module docs).
+struct Legs<'a> {
+    air: &'a Airspace,
+    map: &'a RiskMap,
+    zones: &'a [NoFlyZone],
+    path: &'a [Voxel],
+    vertical: Vertical,
+    /// Per-voxel cap on C_total.
+    tol: f64,
+    /// 1 + the allowed relative risk increase.
+    factor: f64,
+    /// Indices into `path` of the turn points.
+    turns: Vec<usize>,
+    /// Their centroids.
+    points: Vec<SegPoint>,
+    /// `prefix[n]` = Σ C_total of `path[..n]`.
+    prefix: Vec<f64>,
+}
+
+impl<'a> Legs<'a> {
+    fn new(
+        air: &'a Airspace,
+        map: &'a RiskMap,
+        zones: &'a [NoFlyZone],
+        path: &'a [Voxel],
+        vertical: Vertical,
+        tol: f64,
+        factor: f64,
+    ) -> Legs<'a> {
+        let turns = turn_points(path);
+        let mut prefix = Vec::with_capacity(path.len() + 1);
+        prefix.push(0.0f64);
+        for &v in path {
+            prefix.push(prefix[prefix.len() - 1] + map.cost(v));
+        }
+        Legs {
+            air,
+            map,
+            zones,
+            path,
+            vertical,
+            tol,
+            factor,
+            points: turns
+                .iter()
+                .map(|&n| centroid_point(air, path[n], vertical))
+                .collect(),
+            turns,
+            prefix,
+        }
+    }
+
+    /// Risk index of the path's voxels after turn point `p` up to turn point `q`.
+    fn replaced(&self, p: usize, q: usize) -> f64 {
+        self.prefix[self.turns[q] + 1] - self.prefix[self.turns[p] + 1]
+    }
+
+    /// The leg from turn point `p` to turn point `q > p`: its risk when it is an edge of the DAG,
+    /// None otherwise. Consecutive turn points are the planner's own straight run.
+    fn leg(&self, p: usize, q: usize) -> Option<f64> {
+        if q == p + 1 {
+            return Some(self.replaced(p, q));
+        }
+        let (a, b) = (self.path[self.turns[p]], self.path[self.turns[q]]);
+        let budget = self.factor * self.replaced(p, q);
+        let risk = leg_risk(
+            self.air,
+            self.map,
+            self.points[p],
+            self.points[q],
+            self.vertical,
+            a,
+            budget,
+        )?;
+        shortcut_ok(
+            self.air,
+            self.map,
+            self.zones,
+            a,
+            b,
+            self.vertical,
+            self.tol,
+        )
+        .then_some(risk)
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::waypoints::traverse::tests::{flat_airspace, seg};
+    use crate::waypoints::{flown_risk, path_max_risk, voxel_path_risk};
+    use geo::Polygon;
+
+    pub(crate) fn map_with(
+        air: &Airspace,
+        obstacles: &[Voxel],
+        cost: impl Fn(Voxel) -> f64,
+    ) -> RiskMap {
+        let g = air.grid;
+        let costs: Vec<f64> = (0..g.len())
+            .map(|idx| {
+                if obstacles.contains(&g.voxel(idx)) {
+                    f64::INFINITY
+                } else {
+                    cost(g.voxel(idx))
+                }
+            })
+            .collect();
+        RiskMap::from_raw_costs(g, costs)
+    }
+
+    fn los(tol: Option<f64>, inc: f64) -> Simplify {
+        Simplify::LineOfSight {
+            risk_tolerance: tol,
+            max_risk_increase: inc,
+        }
+    }
+
+    #[test]
+    fn collinear_drops_straight_runs_only() {
+        let p: Vec<Voxel> = [
+            (0, 0, 0),
+            (1, 0, 0),
+            (2, 0, 0),
+            (3, 1, 0),
+            (4, 2, 0),
+            (4, 2, 1),
+        ]
+        .iter()
+        .map(|&(i, j, k)| Voxel::new(i, j, k))
+        .collect();
+        assert_eq!(drop_collinear(&p), vec![p[0], p[2], p[4], p[5]]);
+    }
+
+    #[test]
+    fn line_of_sight_goes_straight_in_the_open_and_around_a_wall() {
+        let air = flat_airspace(10, 10, 2, 100.0, 30.0);
+        let map = map_with(&air, &[], |_| 0.1);
+        let path: Vec<Voxel> = (0..10).map(|i| Voxel::new(i, i.min(5), 0)).collect();
+        // Straight from (0,0) to (9,5): 14 voxels entered against the path's 9, +55 %.
+        let w = simplify(
+            &air,
+            &map,
+            &[],
+            &path,
+            los(Some(0.1), 1.0),
+            Vertical::AboveGround,
+        )
+        .unwrap();
+        assert_eq!(w, vec![path[0], path[9]]);
+        // Within 10 %: no shortcut over the whole path, but fewer points than collinear ones are
+        // not possible here either (two turn points only), so the collinear waypoints.
+        let w = simplify(
+            &air,
+            &map,
+            &[],
+            &path,
+            los(None, 0.1),
+            Vertical::AboveGround,
+        )
+        .unwrap();
+        assert_eq!(w, drop_collinear(&path));
+        // Tolerance below the costs: nothing is shortened beyond collinear.
+        let w = simplify(
+            &air,
+            &map,
+            &[],
+            &path,
+            los(Some(0.05), 1.0),
+            Vertical::AboveGround,
+        )
+        .unwrap();
+        assert_eq!(w, drop_collinear(&path));
+        // An obstacle exactly on the straight line.
+        let map = map_with(&air, &[Voxel::new(4, 2, 0)], |_| 0.1);
+        let w = simplify(
+            &air,
+            &map,
+            &[],
+            &path,
+            los(Some(1.0), 1.0),
+            Vertical::AboveGround,
+        )
+        .unwrap();
+        assert!(w.len() > 2);
+        for s in w.windows(2) {
+            assert!(!seg(&air, s[0], s[1], Touch::Closed).contains(&Voxel::new(4, 2, 0)));
+        }
+    }
+
+    /// A leg passing exactly over an obstacle's corner is not a shortcut (closed boxes).
+    #[test]
+    fn a_leg_over_an_obstacle_corner_is_refused() {
+        let air = flat_airspace(6, 6, 1, 100.0, 30.0);
+        // Obstacle (2, 1): the leg (1, 0) → (3, 2) passes exactly over its corner at (2, 1)…
+        // through the point (250, 150), the corner shared by (1..2, 0..1) and (2, 1).
+        let map = map_with(&air, &[Voxel::new(2, 1, 0)], |_| 0.1);
+        assert!(!shortcut_ok(
+            &air,
+            &map,
+            &[],
+            Voxel::new(1, 0, 0),
+            Voxel::new(3, 2, 0),
+            Vertical::AboveGround,
+            1.0
+        ));
+        let free = map_with(&air, &[], |_| 0.1);
+        assert!(shortcut_ok(
+            &air,
+            &free,
+            &[],
+            Voxel::new(1, 0, 0),
+            Voxel::new(3, 2, 0),
+            Vertical::AboveGround,
+            1.0
+        ));
+    }
+
+    /// The DAG's answer is the fewest legs over every subsequence of the turn points whose legs
+    /// all qualify (exhaustive search on a small case with obstacles across the shortcuts).
+    #[test]
+    fn fewest_legs_is_the_exhaustive_minimum() {
+        let air = flat_airspace(9, 9, 1, 100.0, 30.0);
+        let obstacles = [
+            Voxel::new(4, 2, 0),
+            Voxel::new(5, 6, 0),
+            Voxel::new(2, 5, 0),
+        ];
+        let map = map_with(&air, &obstacles, |v| 0.05 + 0.01 * (v.i + v.j) as f64);
+        let path: Vec<Voxel> = [
+            (0, 0),
+            (1, 1),
+            (2, 2),
+            (3, 3),
+            (3, 4),
+            (4, 5),
+            (4, 6),
+            (4, 7),
+            (5, 8),
+            (6, 7),
+            (7, 6),
+            (8, 5),
+            (8, 4),
+            (8, 3),
+        ]
+        .iter()
+        .map(|&(i, j)| Voxel::new(i, j, 0))
+        .collect();
+        for inc in [0.0, 0.1, 0.5, 10.0] {
+            let w = simplify(
+                &air,
+                &map,
+                &[],
+                &path,
+                los(None, inc),
+                Vertical::AboveGround,
+            )
+            .unwrap();
+            let legs = Legs::new(
+                &air,
+                &map,
+                &[],
+                &path,
+                Vertical::AboveGround,
+                path_max_risk(&map, &path),
+                1.0 + inc,
+            );
+            let m = legs.turns.len();
+            let mut best = usize::MAX;
+            for mask in 0u32..(1 << (m - 2)) {
+                let mut pts = vec![0];
+                pts.extend((1..m - 1).filter(|i| mask & (1 << (i - 1)) != 0));
+                pts.push(m - 1);
+                if pts.windows(2).all(|x| legs.leg(x[0], x[1]).is_some()) {
+                    best = best.min(pts.len());
+                }
+            }
+            assert_eq!(w.len(), best, "{inc}: {w:?}");
+            let (flown, voxel) = (
+                flown_risk(&air, &map, &w, Vertical::AboveGround),
+                voxel_path_risk(&map, &path),
+            );
+            assert!(
+                flown <= (1.0 + inc) * voxel + 1e-12,
+                "{inc}: {flown} vs {voxel}"
+            );
+        }
+    }
+
+    #[test]
+    fn no_fly_polygon_is_a_second_guard() {
+        // The map has no obstacle, but a zone sits on the straight line: the guard refuses it.
+        let air = flat_airspace(10, 10, 2, 100.0, 30.0);
+        let map = map_with(&air, &[], |_| 0.1);
+        let zone = NoFlyZone {
+            name: "z".into(),
+            area: Polygon::new(
+                geo::LineString::from(vec![
+                    (420.0, 180.0),
+                    (480.0, 180.0),
+                    (480.0, 260.0),
+                    (420.0, 260.0),
+                ]),
+                vec![],
+            ),
+            floor_m: None,
+            ceiling_m: None,
+        };
+        let path: Vec<Voxel> = (0..10).map(|i| Voxel::new(i, i.min(5), 0)).collect();
+        assert!(!shortcut_ok(
+            &air,
+            &map,
+            std::slice::from_ref(&zone),
+            path[0],
+            path[9],
+            Vertical::AboveGround,
+            1.0
+        ));
+        // A zone with a floor above the flight level does not block.
+        let high = NoFlyZone {
+            floor_m: Some(40.0),
+            ..zone.clone()
+        };
+        assert!(shortcut_ok(
+            &air,
+            &map,
+            &[high],
+            path[0],
+            path[9],
+            Vertical::AboveGround,
+            1.0
+        ));
+    }
+
+    #[test]
+    fn bad_parameters_are_refused() {
+        let air = flat_airspace(4, 4, 1, 100.0, 30.0);
+        let map = map_with(&air, &[], |_| 0.1);
+        let path = vec![
+            Voxel::new(0, 0, 0),
+            Voxel::new(1, 1, 0),
+            Voxel::new(2, 1, 0),
+        ];
+        for (how, e) in [
+            (los(Some(-1.0), 0.1), SimplifyError::BadTolerance(-1.0)),
+            (los(None, -0.5), SimplifyError::BadRiskIncrease(-0.5)),
+            (
+                los(None, f64::INFINITY),
+                SimplifyError::BadRiskIncrease(f64::INFINITY),
+            ),
+        ] {
+            assert_eq!(
+                simplify(&air, &map, &[], &path, how, Vertical::Amsl),
+                Err(e)
+            );
+        }
+        let _ = path_max_risk(&map, &path);
+    }
+}
