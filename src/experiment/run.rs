@@ -5,7 +5,9 @@ use crate::grid::{GridSpec, Voxel};
 use crate::planner::aco::{aco, AcoParams};
 use crate::planner::eda::{eda_ra, EdaParams, MetaStats};
 use crate::planner::fra::{eda_fra, FraParams};
-use crate::planner::{path_length_m, CostField, Objective, PlanError, Query, Tie, Workspace};
+use crate::planner::{
+    path_length_m, CostField, Moves, Objective, PlanError, Query, Tie, Workspace,
+};
 use crate::risk::{RiskMap, Weights};
 use std::time::Instant;
 
@@ -34,8 +36,13 @@ impl Planner {
     }
 }
 
-/// Planner parameters and the seed of the stochastic planners.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// The move set of the paper's experiments by default: Eq. 21 as written (the experiments
+/// reproduce the paper's tables on the paper's graph; `riskroute experiment --moves safe` runs
+/// them on the corner-safe graph of SPEC §1 instead). `src/experiment/README.md`, decisions.
+pub const PAPER_MOVES: Moves = Moves::Eq21;
+
+/// Planner parameters, the move set and the seed of the stochastic planners.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlannerConfig {
     /// EDA-RA*.
     pub eda: EdaParams,
@@ -45,6 +52,28 @@ pub struct PlannerConfig {
     pub aco: AcoParams,
     /// Seed of the stochastic planners.
     pub seed: u64,
+    /// The move set every query of the experiment uses ([`PAPER_MOVES`] by default).
+    pub moves: Moves,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig {
+            eda: EdaParams::default(),
+            fra: FraParams::default(),
+            aco: AcoParams::default(),
+            seed: 0,
+            moves: PAPER_MOVES,
+        }
+    }
+}
+
+impl PlannerConfig {
+    /// The vertex-objective query of an experiment from `start` to `goal`, with the
+    /// configuration's move set.
+    pub fn query(&self, start: Voxel, goal: Voxel) -> Query {
+        Query::new(start, goal, Objective::Vertex).with_moves(self.moves)
+    }
 }
 
 /// One planner's result on one map.
@@ -73,7 +102,7 @@ pub fn risk_index(grid: &GridSpec, cost: &[f64], path: &[Voxel]) -> f64 {
     path.iter().map(|&v| cost[grid.index(v)]).sum()
 }
 
-/// Run one planner on `cost` (the `Vertex` objective of `q`).
+/// Run one planner on `cost` (the `Vertex` objective and the move set of `q`).
 pub fn run_planner(
     planner: Planner,
     grid: &GridSpec,
@@ -153,7 +182,12 @@ pub struct AblationRow {
 /// over the categories they keep (Path2 (1, 0, 0), Path3 (⅔, ⅓, 0) with the default α), and every
 /// path is planned with exact Dijkstra, so the comparison is about the risk model, not about
 /// planner noise.
-pub fn table2(map: &RiskMap, start: Voxel, goal: Voxel) -> Result<Vec<AblationRow>, PlanError> {
+pub fn table2(
+    map: &RiskMap,
+    start: Voxel,
+    goal: Voxel,
+    moves: Moves,
+) -> Result<Vec<AblationRow>, PlanError> {
     let grid = map.grid;
     let full = &map.total;
     let w = map.weights;
@@ -196,7 +230,7 @@ pub fn table2(map: &RiskMap, start: Voxel, goal: Voxel) -> Result<Vec<AblationRo
             Some(ws) => map.weighted_total(ws),
             None => full.clone(),
         };
-        let q = Query::new(start, goal, objective);
+        let q = Query::new(start, goal, objective).with_moves(moves);
         let r = Workspace::new().dijkstra(&CostField::new(&grid, &cost)?, &q)?;
         let mut parts = [0.0; 3];
         let mut per_layer = vec![0usize; grid.nz];
@@ -236,30 +270,25 @@ pub struct MitigationSample {
     pub shortest_km: f64,
 }
 
-/// Table 3 on one map.
+/// Table 3 on one map, every path on the move set `moves`.
 pub fn mitigation(
     grid: &GridSpec,
     cost: &[f64],
     start: Voxel,
     goal: Voxel,
+    moves: Moves,
 ) -> Result<MitigationSample, PlanError> {
     let field = CostField::new(grid, cost)?;
     let mut ws = Workspace::new();
-    let risk = ws.dijkstra(&field, &Query::new(start, goal, Objective::Vertex))?;
+    let q = |objective| Query::new(start, goal, objective).with_moves(moves);
+    let risk = ws.dijkstra(&field, &q(Objective::Vertex))?;
     let least = ws.dijkstra(
         &field,
-        &Query::new(
-            start,
-            goal,
-            Objective::Distance {
-                tie: Tie::LeastRisk,
-            },
-        ),
+        &q(Objective::Distance {
+            tie: Tie::LeastRisk,
+        }),
     )?;
-    let most = ws.dijkstra(
-        &field,
-        &Query::new(start, goal, Objective::Distance { tie: Tie::MostRisk }),
-    )?;
+    let most = ws.dijkstra(&field, &q(Objective::Distance { tie: Tie::MostRisk }))?;
     Ok(MitigationSample {
         mitigated: risk_index(grid, cost, &risk.path),
         unmitigated_least: risk_index(grid, cost, &least.path),
@@ -368,7 +397,7 @@ mod tests {
         let (start, goal) = (Voxel::new(0, 0, 0), Voxel::new(19, 19, 3));
         let (_, map) =
             super::super::patterns::build_map(&s, &grid, &sp, &s.risk, &[(0, 0), (19, 19)]);
-        let rows = table2(&map, start, goal).unwrap();
+        let rows = table2(&map, start, goal, PAPER_MOVES).unwrap();
         assert_eq!(rows.len(), 5);
         for r in &rows {
             let sum: f64 = r.parts.iter().sum();
@@ -379,7 +408,15 @@ mod tests {
             rows[4].risk_index <= rows[0].risk_index && rows[4].risk_index <= rows[1].risk_index
         );
         assert!(rows[0].risk_index <= rows[1].risk_index);
-        let m = mitigation(&grid, &map.total, start, goal).unwrap();
+        let m = mitigation(&grid, &map.total, start, goal, PAPER_MOVES).unwrap();
         assert!(m.mitigated <= m.unmitigated_least && m.unmitigated_least <= m.unmitigated_most);
+        // On the corner-safe graph: every ordering still holds, and no path is cheaper.
+        let safe = mitigation(&grid, &map.total, start, goal, Moves::Safe).unwrap();
+        assert!(
+            safe.mitigated <= safe.unmitigated_least
+                && safe.unmitigated_least <= safe.unmitigated_most
+        );
+        assert!(safe.mitigated >= m.mitigated * (1.0 - 1e-12));
+        assert!(safe.shortest_km >= m.shortest_km * (1.0 - 1e-12));
     }
 }
