@@ -29,8 +29,8 @@ use crate::mission::{cmd, AltFrame, Mission};
 use crate::planner::{self, Objective, PlanError, Query};
 use crate::risk::build::{build_risk_map, RiskParams};
 use crate::waypoints::{
-    centroid_point, flown_voxels, path_max_risk, segment_voxels, SegPoint, Simplify, Touch,
-    Vertical,
+    centroid_point, drop_collinear, flown_risk, flown_voxels, path_max_risk, segment_voxels,
+    SegPoint, Simplify, Touch, Vertical,
 };
 use geo::{Contains, LineString, Point, Polygon};
 use proptest::prelude::*;
@@ -419,8 +419,17 @@ proptest! {
         prop_assert_eq!(check_mission(&back, None), Ok(()));
         verify(&m, &air, &city.no_fly, &map.obstacle, &rep.waypoints, start, goal)?;
         if let Simplify::LineOfSight { max_risk_increase, .. } = simplify {
-            prop_assert!(rep.flown_risk <= (1.0 + max_risk_increase) * rep.voxel_path_risk * (1.0 + 1e-12),
-                "flown risk {} over (1 + {}) × {}", rep.flown_risk, max_risk_increase, rep.voxel_path_risk);
+            // The tolerance: against the voxel path, or over terrain in the AMSL frames against
+            // the collinear flight's legs (start voxel + each run's flown voxels but its first).
+            let vertical = if c.frame == AltFrame::Terrain { Vertical::AboveGround } else { Vertical::Amsl };
+            let col = drop_collinear(&plan.path);
+            let legs: f64 = map.cost(col[0]) + col.windows(2).map(|w| flown_risk(&air, &map, w, vertical) - map.cost(w[0])).sum::<f64>();
+            let bound = (1.0 + max_risk_increase) * rep.voxel_path_risk.max(legs);
+            prop_assert!(rep.flown_risk <= bound * (1.0 + 1e-12),
+                "flown risk {} over (1 + {}) × max({}, {})", rep.flown_risk, max_risk_increase, rep.voxel_path_risk, legs);
+            if c.terrain.is_none() || c.frame == AltFrame::Terrain {
+                prop_assert!(rep.flown_risk <= (1.0 + max_risk_increase) * rep.voxel_path_risk * (1.0 + 1e-12));
+            }
         }
     }
 }

@@ -418,39 +418,33 @@ const NEAR_BIT: u64 = 1 << 63;
 /// Cost word of an obstacle record (+inf; free costs are finite, with or without [`NEAR_BIT`]).
 const OBSTACLE_COST: u64 = 0x7FF0_0000_0000_0000;
 
-/// The allowed moves among `valid` from voxel `u` whose record has [`NEAR_BIT`]: the obstacle
-/// pattern of its in-grid neighbours, through [`safe_mask`]. Out of line: it runs only next to
-/// obstacles.
+/// The allowed moves among `valid` from voxel `u` next to an obstacle: the obstacle pattern of
+/// its in-grid neighbours (`blocked(v)`), through [`safe_mask`]. Out of line: it runs only next
+/// to obstacles.
 #[inline(never)]
-fn safe_moves_f64(node: &[[u64; 2]], geo: &Geometry, u: usize, valid: u32) -> u32 {
-    let mut blocked = 0u32;
+fn safe_moves(geo: &Geometry, u: usize, valid: u32, blocked: impl Fn(usize) -> bool) -> u32 {
+    let mut pattern = 0u32;
     let mut bits = valid;
     while bits != 0 {
         let d = bits.trailing_zeros() as usize;
         bits &= bits - 1;
-        let v = (u as isize + geo.off[d]) as usize;
-        if node[v][1] == OBSTACLE_COST {
-            blocked |= 1 << d;
+        if blocked((u as isize + geo.off[d]) as usize) {
+            pattern |= 1 << d;
         }
     }
-    valid & safe_mask(blocked)
+    valid & safe_mask(pattern)
 }
 
-/// As [`safe_moves_f64`], reading obstacles from the cost slice (the distance objective).
-#[inline(never)]
-pub(crate) fn safe_moves_cost(cost: &[f64], geo: &Geometry, u: usize, valid: u32) -> u32 {
-    let mut blocked = 0u32;
-    let mut bits = valid;
-    while bits != 0 {
-        let d = bits.trailing_zeros() as usize;
-        bits &= bits - 1;
-        let v = (u as isize + geo.off[d]) as usize;
-        if super::moves::is_obstacle(cost[v]) {
-            blocked |= 1 << d;
-        }
-    }
-    valid & safe_mask(blocked)
+/// [`safe_moves`] on the f64 records (obstacles carry [`OBSTACLE_COST`]).
+fn safe_moves_f64(node: &[[u64; 2]], geo: &Geometry, u: usize, valid: u32) -> u32 {
+    safe_moves(geo, u, valid, |v| node[v][1] == OBSTACLE_COST)
 }
+
+/// [`safe_moves`] reading obstacles from the cost slice (the distance objective).
+pub(crate) fn safe_moves_cost(cost: &[f64], geo: &Geometry, u: usize, valid: u32) -> u32 {
+    safe_moves(geo, u, valid, |v| super::moves::is_obstacle(cost[v]))
+}
+
 /// Label of a voxel not reached yet: a NaN bit pattern, above every finite label's bits.
 const UNREACHED_LABEL: u64 = 0x7FFF_FFFF_FFFF_FFFF;
 

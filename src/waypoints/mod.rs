@@ -13,7 +13,9 @@ pub mod report;
 pub mod simplify;
 pub mod traverse;
 
-pub use report::{flown_risk, flown_voxels, path_max_risk, voxel_path_risk, WaypointReport};
+pub use report::{
+    flown_length_m, flown_risk, flown_voxels, path_max_risk, voxel_path_risk, WaypointReport,
+};
 pub use simplify::{
     drop_collinear, shortcut_ok, simplify, Simplify, SimplifyError, DEFAULT_MAX_RISK_INCREASE,
 };

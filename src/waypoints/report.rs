@@ -45,6 +45,23 @@ pub fn flown_voxels(air: &Airspace, waypoints: &[Voxel], vertical: Vertical) -> 
     set.into_iter().collect()
 }
 
+/// Σ of the straight-line lengths of the legs between consecutive waypoints, metres.
+pub fn flown_length_m(air: &Airspace, waypoints: &[Voxel], vertical: Vertical) -> f64 {
+    waypoints
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (
+                centroid_point(air, w[0], vertical),
+                centroid_point(air, w[1], vertical),
+            );
+            ((b.east_m - a.east_m).powi(2)
+                + (b.north_m - a.north_m).powi(2)
+                + (b.z_m - a.z_m).powi(2))
+            .sqrt()
+        })
+        .sum()
+}
+
 /// What the waypoint stage reports next to the mission.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct WaypointReport {
@@ -66,6 +83,9 @@ pub struct WaypointReport {
     pub collinear_waypoints: usize,
     /// Flown risk index through the collinear waypoints.
     pub collinear_flown_risk: f64,
+    /// Length of the flown legs between the waypoints, metres (3D, local ENU; the climb and the
+    /// landing not included).
+    pub flown_length_m: f64,
 }
 
 impl WaypointReport {
@@ -89,6 +109,7 @@ impl WaypointReport {
             voxel_path_max_risk: path_max_risk(map, path),
             collinear_waypoints: collinear.len(),
             collinear_flown_risk: flown_risk(air, map, &collinear, vertical),
+            flown_length_m: flown_length_m(air, &waypoints, vertical),
             waypoints,
         }
     }
@@ -119,5 +140,8 @@ mod tests {
         assert!((r.flown_risk - r.voxel_path_risk).abs() < 1e-12);
         assert!((r.collinear_flown_risk - r.voxel_path_risk).abs() < 1e-12);
         assert_eq!(r.collinear_waypoints, 4);
+        // The voxel path's own length: two space diagonals, a face move, a space diagonal.
+        let diag = (100f64.powi(2) * 2.0 + 30f64.powi(2)).sqrt();
+        assert!((r.flown_length_m - (3.0 * diag + 100.0)).abs() < 1e-9);
     }
 }

@@ -12,13 +12,16 @@
 //! 2. **no riskier voxel**: every voxel it touches has C_total ≤ the per-voxel cap (default: the
 //!    highest C_total on the voxel path, so no leg flies through a voxel riskier than one the
 //!    planner chose);
-//! 3. **risk budget**: the risk index of the voxels whose interior the leg enters (its start
-//!    voxel excluded) is at most `(1 + max_risk_increase)` × the risk index of the voxel-path
-//!    part it replaces (the path's voxels after `p` up to `q`). Summed over the legs, the flown
-//!    risk index ([`flown_risk`](super::flown_risk)) is then at most `(1 + max_risk_increase)` ×
-//!    the voxel path's risk index: the documented tolerance (default
-//!    [`DEFAULT_MAX_RISK_INCREASE`], 10 %). A leg's own risk is counted with multiplicity where
-//!    the walk reports a voxel twice, which can only make the test stricter.
+//! 3. **risk budget**: the leg's risk (Σ C_total of the voxels whose interior it enters, its start
+//!    voxel excluded) is at most `(1 + max_risk_increase)` × the risk of the planner's straight
+//!    runs it replaces, measured the same way. On flat ground and in the terrain-following frame a
+//!    run enters exactly its own voxels, so, summed over the legs, the flown risk index
+//!    ([`flown_risk`](super::flown_risk)) is at most `(1 + max_risk_increase)` × the voxel path's
+//!    risk index: the documented tolerance (default [`DEFAULT_MAX_RISK_INCREASE`], 10 %). Over
+//!    terrain in the relative and AMSL frames the runs themselves, flown as straight AMSL lines,
+//!    can clip voxels of other layers; the bound is then against the collinear flight's legs
+//!    (start voxel plus the runs' risks). A leg's own risk is counted with multiplicity where the
+//!    walk reports a voxel twice, which can only make the test stricter.
 //!
 //! Consecutive turn points are always an edge (the planner's own straight run), so a solution
 //! always exists; among the solutions with the fewest legs the one with the lowest summed leg
@@ -286,7 +289,8 @@ struct Legs<'a> {
     turns: Vec<usize>,
     /// Their centroids.
     points: Vec<SegPoint>,
-    /// `prefix[n]` = Σ C_total of `path[..n]`.
+    /// `prefix[r]` = Σ of the risks of the planner's runs (legs between consecutive turn points)
+    /// before turn point `r`.
     prefix: Vec<f64>,
 }
 
@@ -301,10 +305,27 @@ impl<'a> Legs<'a> {
         factor: f64,
     ) -> Legs<'a> {
         let turns = turn_points(path);
-        let mut prefix = Vec::with_capacity(path.len() + 1);
+        let points: Vec<SegPoint> = turns
+            .iter()
+            .map(|&n| centroid_point(air, path[n], vertical))
+            .collect();
+        // Each run's risk as flown: its voxels on flat ground and in the terrain frame; over
+        // terrain in the AMSL frames the straight line between the centroids can clip other
+        // layers, and pays for them.
+        let mut prefix = Vec::with_capacity(turns.len());
         prefix.push(0.0f64);
-        for &v in path {
-            prefix.push(prefix[prefix.len() - 1] + map.cost(v));
+        for r in 0..turns.len().saturating_sub(1) {
+            let run = leg_risk(
+                air,
+                map,
+                points[r],
+                points[r + 1],
+                vertical,
+                path[turns[r]],
+                f64::INFINITY,
+            )
+            .unwrap_or(f64::INFINITY);
+            prefix.push(prefix[r] + run);
         }
         Legs {
             air,
@@ -314,18 +335,15 @@ impl<'a> Legs<'a> {
             vertical,
             tol,
             factor,
-            points: turns
-                .iter()
-                .map(|&n| centroid_point(air, path[n], vertical))
-                .collect(),
+            points,
             turns,
             prefix,
         }
     }
 
-    /// Risk index of the path's voxels after turn point `p` up to turn point `q`.
+    /// Risk of the planner's runs from turn point `p` to turn point `q`, as flown.
     fn replaced(&self, p: usize, q: usize) -> f64 {
-        self.prefix[self.turns[q] + 1] - self.prefix[self.turns[p] + 1]
+        self.prefix[q] - self.prefix[p]
     }
 
     /// The leg from turn point `p` to turn point `q > p`: its risk when it is an edge of the DAG,

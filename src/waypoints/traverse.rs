@@ -122,27 +122,52 @@ pub fn walk_columns(
     let at = |t: f64| (u0 + du * t, v0 + dv * t);
     // Crossing parameters, per axis, computed freshly from the boundary index (no accumulated
     // tDelta), so equal rationals give equal floats.
-    let cap = (du.abs() + dv.abs()) as usize + 3;
-    let mut ts = Vec::with_capacity(cap.min(1 << 20));
-    ts.push(0.0);
-    ts.push(1.0);
-    for (p, d) in [(u0, du), (v0, dv)] {
+    // Each axis's crossings in increasing t (ascending boundaries when moving up the axis,
+    // descending otherwise), then merged.
+    let axis = |p: f64, d: f64| -> Vec<f64> {
+        let mut out = Vec::new();
         if d == 0.0 {
-            continue;
+            return out;
         }
         let end = p + d;
         let (lo, hi) = (p.min(end), p.max(end));
-        let mut m = lo.floor() + 1.0;
-        while m < hi {
+        let (first, last) = (lo.floor() + 1.0, hi.ceil() - 1.0);
+        let count = if last >= first {
+            (last - first) as usize + 1
+        } else {
+            0
+        };
+        out.reserve(count);
+        for n in 0..count {
+            let m = if d > 0.0 {
+                first + n as f64
+            } else {
+                last - n as f64
+            };
             let t = (m - p) / d;
             if t > 0.0 && t < 1.0 {
-                ts.push(t);
+                out.push(t);
             }
-            m += 1.0;
+        }
+        out
+    };
+    let (tu, tv) = (axis(u0, du), axis(v0, dv));
+    let mut ts = Vec::with_capacity(tu.len() + tv.len() + 2);
+    ts.push(0.0);
+    let (mut x, mut y) = (0, 0);
+    while x < tu.len() || y < tv.len() {
+        let t = if y == tv.len() || (x < tu.len() && tu[x] <= tv[y]) {
+            x += 1;
+            tu[x - 1]
+        } else {
+            y += 1;
+            tv[y - 1]
+        };
+        if ts.last() != Some(&t) {
+            ts.push(t);
         }
     }
-    ts.sort_by(f64::total_cmp);
-    ts.dedup();
+    ts.push(1.0);
     let len_units = (du * du + dv * dv).sqrt();
     let (nx, ny) = (grid.nx as i64, grid.ny as i64);
     let mut emit = |u: f64, v: f64, t0: f64, t1: f64| -> ControlFlow<()> {
