@@ -3,11 +3,17 @@
 //!
 //! Run: `cargo bench --bench plan` (about a minute on 2 cores). Environment:
 //! - `PLAN_BENCH_SKIP_HUGE=1` skips the 35 M-voxel grid;
+//! - `PLAN_BENCH_PROFILE=1` (Eq. 21) or `PLAN_BENCH_PROFILE=safe` runs only interleaved rounds on
+//!   the 4.3 M-voxel grid against the textbook Dijkstra; `PLAN_BENCH_MOVES=1` only the
+//!   interleaved safe-vs-Eq. 21 rounds there;
 //! - `RISKROUTE_PYTHON=/path/to/python` picks the interpreter for the scikit-image script
 //!   (default: `./.venv/bin/python` if present, else `python3`).
 //!
-//! Every baseline runs on the same grid as riskroute and its optimum is checked against
-//! riskroute's to 1e-9 relative (the bench panics otherwise). Times are medians of repeated runs
+//! Every baseline runs on the same grid and the same move set as riskroute and its optimum is
+//! checked against riskroute's to 1e-9 relative (the bench panics otherwise). The baselines
+//! implement Eq. 21's 26 moves, so the comparison rows use `Moves::Eq21`; the textbook Dijkstra
+//! also has a safe-moves mode (its own bounding-box test), compared with riskroute's
+//! `Moves::Safe` (the default of `plan`) in the "safe moves" rows. Times are medians of repeated runs
 //! of the whole call (validation and allocation included). Peak memory is the growth of the
 //! process's peak RSS (`VmHWM`, reset through `/proc/self/clear_refs`) during one run.
 
@@ -15,7 +21,7 @@ use pathfinding::num_traits::Zero;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use riskroute::grid::{GridSpec, Voxel, MOVES};
-use riskroute::planner::{self, CostField, Objective, PlanResult, Query, Tie, Workspace};
+use riskroute::planner::{self, CostField, Moves, Objective, PlanResult, Query, Tie, Workspace};
 use std::cmp::{Ordering, Reverse};
 use std::collections::BinaryHeap;
 use std::time::{Duration, Instant};
@@ -144,12 +150,14 @@ impl Zero for F {
     }
 }
 
-/// Vertex objective (λ = 0): the cost of a move is the cost of the voxel entered.
+/// Vertex objective (λ = 0): the cost of a move is the cost of the voxel entered. Eq. 21 moves,
+/// or with `safe` only moves whose whole bounding box is free.
 fn textbook_dijkstra(
     grid: &GridSpec,
     cost: &[f64],
     s: usize,
     g: usize,
+    safe: bool,
 ) -> Option<(f64, Vec<usize>, usize)> {
     let n = grid.len();
     let mut dist = vec![f64::INFINITY; n];
@@ -188,6 +196,25 @@ fn textbook_dijkstra(
             let c = cost[v];
             if !c.is_finite() {
                 continue;
+            }
+            if safe {
+                // Every voxel p + (a, b, c), a ∈ {0, di}, b ∈ {0, dj}, c ∈ {0, dk}, is free.
+                let mut clear = true;
+                for a in [0, di] {
+                    for b in [0, dj] {
+                        for cc in [0, dk] {
+                            let w = Voxel::new(
+                                (p.i as i64 + a as i64) as usize,
+                                (p.j as i64 + b as i64) as usize,
+                                (p.k as i64 + cc as i64) as usize,
+                            );
+                            clear &= cost[grid.index(w)].is_finite();
+                        }
+                    }
+                }
+                if !clear {
+                    continue;
+                }
             }
             let nd = d + c;
             if nd < dist[v] {
@@ -325,13 +352,13 @@ fn workload(name: &str, grid: &GridSpec, cost: &[f64], reps: &Reps) -> (PlanResu
     let n = grid.len();
     let s = Voxel::new(0, 0, 0);
     let g = Voxel::new(grid.nx - 1, grid.ny - 1, grid.nz - 1);
-    let q = Query::new(s, g, Objective::Vertex);
+    let q = Query::new(s, g, Objective::Vertex).with_moves(Moves::Eq21);
     let (si, gi) = (grid.index(s), grid.index(g));
 
     let (t_text, (c_text, p_text, e_text)) = median(reps.textbook, || {
-        textbook_dijkstra(grid, cost, si, gi).expect("textbook: no path")
+        textbook_dijkstra(grid, cost, si, gi, false).expect("textbook: no path")
     });
-    let (_, m_text) = peak_growth(|| textbook_dijkstra(grid, cost, si, gi));
+    let (_, m_text) = peak_growth(|| textbook_dijkstra(grid, cost, si, gi, false));
     let mut rows = vec![Row {
         grid: name.into(),
         planner: "textbook Dijkstra (BinaryHeap)".into(),
@@ -420,9 +447,60 @@ fn workload(name: &str, grid: &GridSpec, cost: &[f64], reps: &Reps) -> (PlanResu
             reference: Some(t_text),
         });
     }
+    // Safe moves (the default of `plan`): riskroute against the textbook's own safe mode, and
+    // the time ratio against Eq. 21 in the same run.
+    let qs = q.with_moves(Moves::Safe);
+    let (t_ts, (c_ts, _, e_ts)) = median(reps.textbook, || {
+        textbook_dijkstra(grid, cost, si, gi, true).expect("textbook safe: no path")
+    });
+    let (t_ds, r_ds) = median(reps.ours, || planner::dijkstra(grid, cost, &qs).unwrap());
+    let (_, m_ds) = peak_growth(|| planner::dijkstra(grid, cost, &qs).unwrap());
+    let (t_as, r_as) = median(reps.ours, || planner::astar(grid, cost, &qs).unwrap());
+    assert!(
+        close(r_ds.cost, c_ts) && close(r_as.cost, c_ts),
+        "{name}: safe riskroute {} / {} vs textbook {}",
+        r_ds.cost,
+        r_as.cost,
+        c_ts
+    );
+    assert!(r_ds.cost >= c_text * (1.0 - 1e-12), "safe below eq21");
+    for (label, t, e, c, m) in [
+        ("textbook Dijkstra, safe moves", t_ts, e_ts, c_ts, None),
+        (
+            "riskroute dijkstra, safe moves",
+            t_ds,
+            r_ds.expanded,
+            r_ds.cost,
+            m_ds,
+        ),
+        (
+            "riskroute astar, safe moves",
+            t_as,
+            r_as.expanded,
+            r_as.cost,
+            None,
+        ),
+    ] {
+        rows.push(Row {
+            grid: name.into(),
+            planner: label.into(),
+            time: t,
+            expanded: Some(e),
+            cost: c,
+            mem: m,
+            voxels: n,
+            reference: Some(t_ts),
+        });
+    }
     for r in &rows {
         print_row(r);
     }
+    println!(
+        "| {name:<14} | safe / eq21 time: dijkstra {:.3}, astar {:.3}; cost +{:.3} % |",
+        t_ds.as_secs_f64() / t_d.as_secs_f64(),
+        t_as.as_secs_f64() / t_a.as_secs_f64(),
+        100.0 * (r_ds.cost / r_d.cost - 1.0)
+    );
     (r_d, t_d)
 }
 
@@ -452,7 +530,9 @@ fn objectives(name: &str, grid: &GridSpec, cost: &[f64], reps: usize) {
             0.0,
         ),
     ] {
-        let q = Query::new(s, g, obj).with_distance_weight(lam);
+        let q = Query::new(s, g, obj)
+            .with_distance_weight(lam)
+            .with_moves(Moves::Eq21);
         let (t_d, r_d) = median(reps, || planner::dijkstra(grid, cost, &q).unwrap());
         let (t_a, r_a) = median(reps, || planner::astar(grid, cost, &q).unwrap());
         assert!(
@@ -507,13 +587,15 @@ fn python() -> String {
 fn skimage(name: &str, grid: &GridSpec, cost: &[f64]) {
     let s = Voxel::new(0, 0, 0);
     let g = Voxel::new(grid.nx - 1, grid.ny - 1, grid.nz - 1);
+    // MCP_Geometric(fully_connected=True) is Eq. 21's graph.
     let q = Query::new(
         s,
         g,
         Objective::Exposure {
             cruise_speed_mps: 1.0,
         },
-    );
+    )
+    .with_moves(Moves::Eq21);
     let (t_ours, r) = median(5, || planner::dijkstra(grid, cost, &q).unwrap());
     let (t_astar, ra) = median(5, || planner::astar(grid, cost, &q).unwrap());
     assert!(
@@ -624,16 +706,74 @@ fn skimage(name: &str, grid: &GridSpec, cost: &[f64]) {
     );
 }
 
+/// Safe against Eq. 21 moves on one grid in interleaved rounds (so a load change hits both
+/// alike): median per-round time ratios, per call and with a reused workspace, Dijkstra and A*.
+fn moves_rounds(name: &str, grid: &GridSpec, cost: &[f64], rounds: usize) {
+    let q = Query::new(
+        Voxel::new(0, 0, 0),
+        Voxel::new(grid.nx - 1, grid.ny - 1, grid.nz - 1),
+        Objective::Vertex,
+    );
+    let (qe, qs) = (q.with_moves(Moves::Eq21), q.with_moves(Moves::Safe));
+    let field = CostField::new(grid, cost).unwrap();
+    let mut ws = Workspace::new();
+    let time = |f: &mut dyn FnMut() -> PlanResult| {
+        let t = Instant::now();
+        let r = f();
+        (t.elapsed().as_secs_f64(), r.cost)
+    };
+    let mut ratios: Vec<[f64; 3]> = Vec::new();
+    let mut last = [0.0; 6];
+    for _ in 0..rounds {
+        let (a, ce) = time(&mut || planner::dijkstra(grid, cost, &qe).unwrap());
+        let (b, cs) = time(&mut || planner::dijkstra(grid, cost, &qs).unwrap());
+        let (c, _) = time(&mut || ws.dijkstra(&field, &qe).unwrap());
+        let (d, _) = time(&mut || ws.dijkstra(&field, &qs).unwrap());
+        let (e, _) = time(&mut || ws.astar(&field, &qe).unwrap());
+        let (f, _) = time(&mut || ws.astar(&field, &qs).unwrap());
+        assert!(cs >= ce * (1.0 - 1e-12));
+        ratios.push([b / a, d / c, f / e]);
+        last = [a, b, c, d, e, f];
+    }
+    let med = |k: usize| {
+        let mut v: Vec<f64> = ratios.iter().map(|r| r[k]).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    println!(
+        "{name}: safe / eq21 time, median of {rounds} interleaved rounds: dijkstra per call {:.3}, dijkstra workspace {:.3}, astar workspace {:.3} (last round ms: {:.1} / {:.1}, {:.1} / {:.1}, {:.1} / {:.1})",
+        med(0),
+        med(1),
+        med(2),
+        last[0] * 1e3,
+        last[1] * 1e3,
+        last[2] * 1e3,
+        last[3] * 1e3,
+        last[4] * 1e3,
+        last[5] * 1e3
+    );
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; ignore arguments.
+    if std::env::var_os("PLAN_BENCH_MOVES").is_some() {
+        let (g, c) = synthetic(600, 600, 12, 10.0, 10.0, 3, 0.03);
+        moves_rounds("600×600×12", &g, &c, 9);
+        return;
+    }
     if std::env::var_os("PLAN_BENCH_PROFILE").is_some() {
         // Only riskroute's Dijkstra on the 4.3 M-voxel grid, for `perf record`.
         let (g, c) = synthetic(600, 600, 12, 10.0, 10.0, 3, 0.03);
+        let moves = match std::env::var("PLAN_BENCH_PROFILE").as_deref() {
+            Ok("safe") => Moves::Safe,
+            _ => Moves::Eq21,
+        };
         let q = Query::new(
             Voxel::new(0, 0, 0),
             Voxel::new(599, 599, 11),
             Objective::Vertex,
-        );
+        )
+        .with_moves(moves);
         // Interleaved rounds, so that a load change hits both sides alike; per-round ratios.
         let field = CostField::new(&g, &c).unwrap();
         let mut ws = Workspace::new();
@@ -659,7 +799,7 @@ fn main() {
             let ax = ws.astar(&field, &exposure).unwrap();
             let y = t.elapsed().as_secs_f64();
             let t = Instant::now();
-            let tb = textbook_dijkstra(&g, &c, 0, g.len() - 1).unwrap();
+            let tb = textbook_dijkstra(&g, &c, 0, g.len() - 1, moves == Moves::Safe).unwrap();
             let z = t.elapsed().as_secs_f64();
             assert!(close(tb.0, r.cost));
             rows.push([a, b, e, x, z, y, ax.expanded as f64]);
@@ -742,6 +882,8 @@ fn main() {
     );
     objectives("600×600×12", &g6, &c6, 1);
     skimage("600×600×12", &g6, &c6);
+    println!();
+    moves_rounds("600×600×12", &g6, &c6, 9);
     drop((g6, c6));
 
     if std::env::var_os("PLAN_BENCH_SKIP_HUGE").is_none() {
