@@ -11,7 +11,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use riskroute::city::synthetic::SyntheticParams;
 use riskroute::experiment::plot::{line_plot, Scale, Series};
 use riskroute::experiment::run::{
-    mitigation, run_all, run_planner, summarise, table2, Planner, PlannerConfig, Run,
+    mitigation, run_all, run_planner, summarise, table2, Planner, PlannerConfig, Run, PAPER_MOVES,
 };
 use riskroute::experiment::stats::{mean, mitigation_ci, variance, Z95};
 use riskroute::experiment::{paper, patterns};
@@ -19,7 +19,7 @@ use riskroute::grid::{GridSpec, Voxel};
 use riskroute::planner::aco::AcoParams;
 use riskroute::planner::eda::EdaParams;
 use riskroute::planner::fra::FraParams;
-use riskroute::planner::{Objective, Query};
+use riskroute::planner::Moves;
 use riskroute::render::{render_paths, LabelledPath, LayerView};
 use riskroute::risk::build::build_risk_map;
 use riskroute::risk::RiskMap;
@@ -73,6 +73,11 @@ pub struct ExperimentArgs {
 /// Planner parameters (defaults: the library's, see `src/experiment/README.md`).
 #[derive(Debug, Args, Clone, Default)]
 pub struct PlannerFlags {
+    /// Move set of every planner: eq21 = the paper's Eq. 21 graph (corner cutting allowed), as
+    /// the paper's experiments use it; safe = a move only when its whole bounding box is free
+    /// (the default of `plan`) [default eq21].
+    #[arg(long, value_name = "SET", value_parser = super::plan::parse_moves)]
+    pub moves: Option<Moves>,
     /// EDA-RA*: masks per generation [default 30].
     #[arg(long)]
     pub eda_population: Option<usize>,
@@ -168,6 +173,7 @@ impl PlannerFlags {
             fra,
             aco,
             seed,
+            moves: self.moves.unwrap_or(PAPER_MOVES),
         })
     }
 }
@@ -177,14 +183,18 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     let cfg = args.planner.config(args.seed)?;
     let loaded = scenario_input::load(args.scenario.as_deref(), None)?;
     let mut out = OutputSet::new();
+    let moves = match cfg.moves {
+        Moves::Eq21 => "moves: eq21 (the paper's Eq. 21 graph, corner cutting allowed; --moves safe for the corner-safe graph)",
+        Moves::Safe => "moves: safe (a move only when its whole bounding box is free; the paper's graph is --moves eq21)",
+    };
     let text = match args.name {
         ExperimentName::Table1 => table1(&loaded, &cfg, &mut out)?,
-        ExperimentName::Table2 => table2_cmd(&loaded, &mut out)?,
-        ExperimentName::Table3 => table3(&loaded, &args, &mut out)?,
+        ExperimentName::Table2 => table2_cmd(&loaded, cfg.moves, &mut out)?,
+        ExperimentName::Table3 => table3(&loaded, &args, cfg.moves, &mut out)?,
         ExperimentName::Table4 => table4(&loaded, &args, &cfg, &mut out)?,
         ExperimentName::Scaling => scaling(&loaded, &args, &cfg, &mut out)?,
     };
-    print!("{text}");
+    print!("{moves}\n{text}");
     if let Some(dir) = &args.out {
         out.commit(dir)?;
         println!(
@@ -259,7 +269,7 @@ const TABLE4_PLANNERS: [Planner; 3] = [Planner::Dijkstra, Planner::EdaRa, Planne
 fn table1(loaded: &Loaded, cfg: &PlannerConfig, out: &mut OutputSet) -> Result<String> {
     let map = build_risk_map(&loaded.airspace, &loaded.city, &loaded.scenario.risk);
     let (start, goal) = loaded.scenario.route();
-    let q = Query::new(start, goal, Objective::Vertex);
+    let q = cfg.query(start, goal);
     let pb = bar(TABLE1_PLANNERS.len(), "table1");
     let mut runs = Vec::new();
     for p in TABLE1_PLANNERS {
@@ -373,10 +383,10 @@ fn table1(loaded: &Loaded, cfg: &PlannerConfig, out: &mut OutputSet) -> Result<S
     Ok(s)
 }
 
-fn table2_cmd(loaded: &Loaded, out: &mut OutputSet) -> Result<String> {
+fn table2_cmd(loaded: &Loaded, moves: Moves, out: &mut OutputSet) -> Result<String> {
     let map = build_risk_map(&loaded.airspace, &loaded.city, &loaded.scenario.risk);
     let (start, goal) = loaded.scenario.route();
-    let rows = table2(&map, start, goal).class(ExitClass::NoPlan)?;
+    let rows = table2(&map, start, goal, moves).class(ExitClass::NoPlan)?;
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -506,7 +516,12 @@ fn check_patterns(n: usize) -> Result<()> {
     Ok(())
 }
 
-fn table3(loaded: &Loaded, args: &ExperimentArgs, out: &mut OutputSet) -> Result<String> {
+fn table3(
+    loaded: &Loaded,
+    args: &ExperimentArgs,
+    moves: Moves,
+    out: &mut OutputSet,
+) -> Result<String> {
     check_patterns(args.patterns)?;
     let base = synthetic_base(loaded)?;
     let pb = bar(args.patterns, "table3");
@@ -516,8 +531,8 @@ fn table3(loaded: &Loaded, args: &ExperimentArgs, out: &mut OutputSet) -> Result
     let mut samples = Vec::new();
     for i in 0..args.patterns {
         let pm = pattern_map(loaded, &base, args.seed, i);
-        let m =
-            mitigation(&pm.map.grid, &pm.map.total, pm.start, pm.goal).class(ExitClass::NoPlan)?;
+        let m = mitigation(&pm.map.grid, &pm.map.total, pm.start, pm.goal, moves)
+            .class(ExitClass::NoPlan)?;
         let _ = writeln!(
             csv,
             "{},{},{},{},{},{},{},{},{},{},{}",
@@ -689,7 +704,7 @@ fn table4(
     );
     for i in 0..args.patterns {
         let pm = pattern_map(loaded, &base, args.seed, i);
-        let q = Query::new(pm.start, pm.goal, Objective::Vertex);
+        let q = cfg.query(pm.start, pm.goal);
         let c = PlannerConfig {
             seed: args.seed.wrapping_add(i as u64),
             ..*cfg
@@ -855,7 +870,7 @@ fn scaling(
             &sc.risk,
             &[(start.i, start.j), (goal.i, goal.j)],
         );
-        let q = Query::new(start, goal, Objective::Vertex);
+        let q = cfg.query(start, goal);
         let runs =
             run_all(&TABLE4_PLANNERS, &grid, &map.total, &q, cfg).class(ExitClass::NoPlan)?;
         rows.push((cell, grid, runs));

@@ -9,14 +9,16 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use riskroute::grid::{GridSpec, Voxel};
 use riskroute::metrics::PathMetrics;
-use riskroute::mission::build::{build_mission, End, MissionError, MissionOptions};
-use riskroute::mission::check::CheckContext;
+use riskroute::mission::build::{
+    build_mission, End, MissionError, MissionOptions, DEFAULT_MAX_ITEMS,
+};
+use riskroute::mission::check::{CheckContext, ViolationKind};
 use riskroute::mission::{AltFrame, Mission};
-use riskroute::planner::{self, Objective, PlanError, PlanResult, Query, Tie};
+use riskroute::planner::{self, Moves, Objective, PlanError, PlanResult, Query, Tie};
 use riskroute::render::{render_paths, render_profile, LayerView};
 use riskroute::risk::build::{build_risk_map, columns_overlapping};
 use riskroute::risk::{RiskMap, Weights};
-use riskroute::waypoints::{path_max_risk, Simplify, WaypointReport};
+use riskroute::waypoints::{Simplify, WaypointReport, DEFAULT_MAX_RISK_INCREASE};
 use serde_json::json;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -76,7 +78,8 @@ pub enum SimplifyKind {
     None,
     /// Drop centroids where the direction does not change.
     Collinear,
-    /// Straight segments through free, low-risk voxels only (exact 3D traversal).
+    /// The fewest waypoints whose legs touch no obstacle voxel (edges and corners count), stay
+    /// under the ceiling and within --risk-tolerance and --max-risk-increase.
     LineOfSight,
 }
 
@@ -123,6 +126,11 @@ pub struct PlanArgs {
     /// Tie rule among the shortest paths of --objective distance.
     #[arg(long, value_enum, default_value = "least-risk")]
     pub tie: TieKind,
+    /// Move set: safe = a move only when every voxel of its bounding box is free, so no diagonal
+    /// passes an obstacle's edge or corner; eq21 = the paper's Eq. 21 graph (corner cutting
+    /// allowed; a mission whose leg touches an obstacle voxel is then refused, exit 4).
+    #[arg(long, value_name = "safe|eq21", default_value = "safe", value_parser = parse_moves)]
+    pub moves: Moves,
     /// Distance weight λ: cost added per metre flown (≥ 0), for vertex and exposure.
     #[arg(long, value_name = "PER_METRE", default_value_t = 0.0)]
     pub distance_weight: f64,
@@ -143,12 +151,21 @@ pub struct PlanArgs {
     #[arg(long, value_name = "NAME")]
     pub name: Option<String>,
     /// Waypoint simplification.
-    #[arg(long, value_enum, default_value = "collinear")]
+    #[arg(long, value_enum, default_value = "line-of-sight")]
     pub simplify: SimplifyKind,
-    /// For --simplify line-of-sight: highest C_total a shortcut may touch (default: the highest
+    /// For --simplify line-of-sight: highest C_total a leg may touch (default: the highest
     /// voxel risk on the planned path).
     #[arg(long, value_name = "C_TOTAL")]
     pub risk_tolerance: Option<f64>,
+    /// For --simplify line-of-sight: how much the flown risk index may exceed the voxel path's,
+    /// percent (each leg may cost at most this much more than the voxels it replaces).
+    #[arg(long, value_name = "PERCENT", default_value_t = DEFAULT_MAX_RISK_INCREASE * 100.0)]
+    pub max_risk_increase: f64,
+    /// Most mission items (home not counted) the vehicle can store; a longer mission is refused
+    /// (exit 4). The default fits ArduPilot boards with 8 kB of storage or more (303 commands
+    /// with home) and PX4 boards with an SD card (2000).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_ITEMS)]
+    pub max_items: usize,
     /// Altitude frame of the mission items.
     #[arg(long, value_enum, default_value = "relative")]
     pub frame: FrameKind,
@@ -158,8 +175,14 @@ pub struct PlanArgs {
     /// How the mission ends.
     #[arg(long, value_enum, default_value = "land")]
     pub end: EndKind,
-    /// Add a DO_CHANGE_SPEED to the UAV's cruise speed (m/s) right after takeoff.
+    /// Leave out the DO_CHANGE_SPEED to the UAV profile's cruise speed (m/s) that every mission
+    /// has right after takeoff (without it PX4 flies at its own MPC_XY_CRUISE, ArduPilot at
+    /// WPNAV_SPEED).
     #[arg(long)]
+    pub no_change_speed: bool,
+    /// Accepted and ignored: DO_CHANGE_SPEED is the default now (kept so that existing command
+    /// lines keep working).
+    #[arg(long, conflicts_with = "no_change_speed")]
     pub change_speed: bool,
     /// After planning, upload the mission and its geofence to the vehicle at ADDR
     /// (udpin:HOST:PORT, udpout:HOST:PORT, tcpout:HOST:PORT) with the default link settings and
@@ -171,6 +194,11 @@ pub struct PlanArgs {
     /// memory_budget_mib, else half the machine's memory).
     #[arg(long, value_name = "MIB")]
     pub memory_budget_mib: Option<u64>,
+}
+
+/// `--moves safe|eq21` (SPEC §1).
+pub fn parse_moves(s: &str) -> std::result::Result<Moves, String> {
+    s.parse()
 }
 
 fn parse_voxel(flag: &str, s: &str) -> Result<[i64; 3]> {
@@ -465,6 +493,32 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             ExitClass::BadInput,
         ));
     }
+    if args.max_items < 3 {
+        return Err(classify(
+            anyhow::anyhow!(
+                "--max-items {}: must be at least 3 (takeoff, a waypoint and the end)",
+                args.max_items
+            ),
+            ExitClass::BadInput,
+        ));
+    }
+    if let Some(t) = args.risk_tolerance {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(classify(
+                anyhow::anyhow!("--risk-tolerance {t}: must be a finite C_total ≥ 0"),
+                ExitClass::BadInput,
+            ));
+        }
+    }
+    if !(args.max_risk_increase.is_finite() && args.max_risk_increase >= 0.0) {
+        return Err(classify(
+            anyhow::anyhow!(
+                "--max-risk-increase {}: must be a finite number of percent ≥ 0",
+                args.max_risk_increase
+            ),
+            ExitClass::BadInput,
+        ));
+    }
     if !(args.acceptance_radius.is_finite() && args.acceptance_radius > 0.0) {
         return Err(classify(
             anyhow::anyhow!(
@@ -487,7 +541,9 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             },
         },
     };
-    let q = Query::new(p.start, p.goal, objective).with_distance_weight(args.distance_weight);
+    let q = Query::new(p.start, p.goal, objective)
+        .with_distance_weight(args.distance_weight)
+        .with_moves(args.moves);
     let t = Instant::now();
     let result = run_planner(args.planner, &p.map.grid, &p.map.total, &q, args.seed)
         .map_err(|e| plan_error(e, p.loaded.as_ref()))?;
@@ -503,9 +559,8 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             SimplifyKind::None => Simplify::None,
             SimplifyKind::Collinear => Simplify::Collinear,
             SimplifyKind::LineOfSight => Simplify::LineOfSight {
-                risk_tolerance: args
-                    .risk_tolerance
-                    .unwrap_or_else(|| path_max_risk(&p.map, &result.path)),
+                risk_tolerance: args.risk_tolerance,
+                max_risk_increase: args.max_risk_increase / 100.0,
             },
         };
         let opts = MissionOptions {
@@ -519,9 +574,10 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
                 EndKind::Land => End::Land,
                 EndKind::Rtl => End::Rtl,
             },
-            change_speed: args.change_speed.then_some(p.cruise_speed_mps),
+            change_speed: !args.no_change_speed,
             simplify,
             cruise_speed_mps: p.cruise_speed_mps,
+            max_items: args.max_items,
         };
         let (m, rep) = build_mission(
             &loaded.airspace,
@@ -533,7 +589,17 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
         .map_err(|e| match e {
             // One violation per line in the library; "; " between them on the command line.
             MissionError::Refused(v) => {
-                anyhow::anyhow!("mission refused: {}", v.to_string().replace('\n', "; "))
+                let eq21 = args.moves == Moves::Eq21
+                    && v.0.iter().any(|x| x.kind == ViolationKind::Obstacle);
+                anyhow::anyhow!(
+                    "mission refused: {}{}",
+                    v.to_string().replace('\n', "; "),
+                    if eq21 {
+                        " (planned with --moves eq21, whose diagonals may pass an obstacle's edge or corner: plan with --moves safe)"
+                    } else {
+                        ""
+                    }
+                )
             }
             other => anyhow::Error::new(other),
         })
@@ -577,6 +643,7 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             "objective": format!("{:?}", args.objective).to_lowercase(),
             "tie": format!("{:?}", args.tie),
             "distance_weight_per_m": args.distance_weight,
+            "moves": args.moves.name(),
             "start": [p.start.i, p.start.j, p.start.k],
             "goal": [p.goal.i, p.goal.j, p.goal.k],
             "path": result.path.iter().map(|v| [v.i, v.j, v.k]).collect::<Vec<_>>(),
@@ -587,6 +654,11 @@ pub fn execute(args: &PlanArgs) -> Result<PlanOutcome> {
             "metrics": metrics,
             "waypoints": report.as_ref().map(|r| r.waypoints.iter().map(|v| [v.i, v.j, v.k]).collect::<Vec<_>>()),
             "flown_risk_index": report.as_ref().map(|r| r.flown_risk),
+            "flown_distance_km": report.as_ref().map(|r| r.flown_length_m / 1000.0),
+            "simplify": report.as_ref().map(|r| r.simplify),
+            "waypoints_collinear": report.as_ref().map(|r| r.collinear_waypoints),
+            "flown_risk_index_collinear": report.as_ref().map(|r| r.collinear_flown_risk),
+            "max_items": args.max_items,
             "weights": p.map.weights,
         });
         out.add(
@@ -669,9 +741,10 @@ pub fn summary(args: &PlanArgs, o: &PlanOutcome) -> String {
     };
     let _ = writeln!(
         s,
-        "plan ({} planner, {:?} objective)",
+        "plan ({} planner, {:?} objective, {} moves)",
         args.planner.name(),
-        args.objective
+        args.objective,
+        args.moves
     );
     row(
         &mut s,
@@ -680,6 +753,13 @@ pub fn summary(args: &PlanArgs, o: &PlanOutcome) -> String {
     );
     row(&mut s, "objective cost", format!("{:.6}", o.result.cost));
     row(&mut s, "distance", format!("{:.3} km", m.distance_km));
+    if let Some(r) = &o.waypoints {
+        row(
+            &mut s,
+            "flown distance",
+            format!("{:.3} km between the waypoints", r.flown_length_m / 1000.0),
+        );
+    }
     row(
         &mut s,
         "flight time",
@@ -705,9 +785,16 @@ pub fn summary(args: &PlanArgs, o: &PlanOutcome) -> String {
             &mut s,
             "waypoints",
             format!(
-                "{} (flown risk index {:.4})",
+                "{} (collinear {}), flown risk index {:.4} (collinear {:.4}, {:+.1} %)",
                 r.waypoints.len(),
-                r.flown_risk
+                r.collinear_waypoints,
+                r.flown_risk,
+                r.collinear_flown_risk,
+                if r.collinear_flown_risk > 0.0 {
+                    100.0 * (r.flown_risk / r.collinear_flown_risk - 1.0)
+                } else {
+                    0.0
+                }
             ),
         );
     }
@@ -716,8 +803,9 @@ pub fn summary(args: &PlanArgs, o: &PlanOutcome) -> String {
             &mut s,
             "mission items",
             format!(
-                "{} ({:?} frame, ceiling {} m)",
+                "{} of at most {} ({:?} frame, ceiling {} m)",
                 mi.items.len(),
+                args.max_items,
                 mi.frame,
                 mi.ceiling_m
             ),
