@@ -2,7 +2,7 @@
 """Independent check of a riskroute mission: NAME.plan (QGroundControl JSON) against
 NAME.waypoints (QGC WPL 110, loaded with pymavlink's mavwp, as MAVProxy loads it).
 
-Usage: check_plan.py PLAN.plan WAYPOINTS.waypoints [--ceiling 120]
+Usage: check_plan.py PLAN.plan WAYPOINTS.waypoints [--ceiling 120] [--no-change-speed] [--map DIR]
 
 Checks:
   - the .plan schema keys QGroundControl requires (fileType "Plan", version 1, groundStation,
@@ -16,16 +16,27 @@ Checks:
   - every positional item (takeoff, waypoints, land) inside every inclusion polygon and outside
     every exclusion polygon (point in polygon in lat/lon);
   - the sequence: NAV_TAKEOFF, then NAV_WAYPOINT / DO_CHANGE_SPEED, then NAV_LAND or
-    NAV_RETURN_TO_LAUNCH last, with at least one waypoint.
+    NAV_RETURN_TO_LAUNCH last, with at least one waypoint;
+  - DO_CHANGE_SPEED right after the takeoff (riskroute's default, SPEC 7): speed type 0 or 1,
+    param2 = the plan's cruiseSpeed (> 0), param3 -1 or 0 (throttle unchanged); with
+    --no-change-speed, no DO_CHANGE_SPEED at all;
+  - with --map DIR (a `riskroute plan --out DIR` folder: risk.json and obstacles.npy, flat
+    terrain): no leg touches an obstacle voxel's closed box, edges and corners included (a
+    segment-box slab test in local ENU metres from pymap3d, 1 micrometre of tolerance; independent
+    of riskroute's voxel traversal). Legs: the climb above home, the straight lines between
+    positional items, and the landing (at the previous altitude to the landing point, then down).
 
 Prints each failure on its own line and exits 1 (2 if a file cannot be read at all); exits 0
 with a one-line OK summary.
 """
 import argparse
+import ast
 import json
 import math
+import os
 import sys
 
+import pymap3d
 from pymavlink import mavwp
 
 NAV_WAYPOINT, NAV_RTL, NAV_LAND, NAV_TAKEOFF, DO_CHANGE_SPEED = 16, 20, 21, 22, 178
@@ -149,7 +160,100 @@ def same_param(a, b):
     return abs(a - b) <= 1e-6 * max(1.0, abs(a))
 
 
-def check(plan_path, wp_path, ceiling_arg):
+def read_npy_u8(path):
+    """A C-order uint8/bool .npy as (shape, bytes): the format's header, no numpy needed."""
+    with open(path, "rb") as f:
+        data = f.read()
+    if data[:6] != b"\x93NUMPY":
+        raise ValueError(f"{path}: not a .npy file")
+    major = data[6]
+    hlen_size = 2 if major == 1 else 4
+    hlen = int.from_bytes(data[8:8 + hlen_size], "little")
+    start = 8 + hlen_size
+    header = ast.literal_eval(data[start:start + hlen].decode("latin1"))
+    if header["descr"] not in ("|u1", "|b1") or header["fortran_order"]:
+        raise ValueError(f"{path}: expected a C-order uint8 or bool array, got {header}")
+    return tuple(header["shape"]), data[start + hlen:]
+
+
+def segment_touches_box(a, b, lo, hi, eps):
+    """True when the closed segment a-b meets the closed box [lo - eps, hi + eps] (slab test)."""
+    t0, t1 = 0.0, 1.0
+    for k in range(3):
+        d = b[k] - a[k]
+        lo_k, hi_k = lo[k] - eps, hi[k] + eps
+        if d == 0.0:
+            if a[k] < lo_k or a[k] > hi_k:
+                return False
+            continue
+        ta, tb = (lo_k - a[k]) / d, (hi_k - a[k]) / d
+        if ta > tb:
+            ta, tb = tb, ta
+        t0, t1 = max(t0, ta), min(t1, tb)
+        if t0 > t1:
+            return False
+    return True
+
+
+def check_clearance(map_dir, plan, items, home, fail):
+    """Closed-box obstacle clearance of every leg (see the module docstring). Returns a summary
+    fragment for the OK line."""
+    with open(os.path.join(map_dir, "risk.json")) as f:
+        meta = json.load(f)
+    if meta.get("city", {}).get("terrain"):
+        return "obstacle clearance not checked (terrain)"
+    (nz, ny, nx), cells = read_npy_u8(os.path.join(map_dir, "obstacles.npy"))
+    lxy, lz = float(meta["l_xy_m"]), float(meta["l_z_m"])
+    o = meta["origin"]
+    lat0, lon0, g0 = o["lat_deg"], o["lon_deg"], o["ground_alt_m_amsl"]
+
+    def local(lat, lon, alt, frame):
+        e, n, _ = pymap3d.geodetic2enu(lat, lon, g0, lat0, lon0, g0)
+        z = {3: home[2] + alt - g0, 0: alt - g0, 10: alt}[frame]
+        return (e, n, z)
+
+    pos = [(n, it) for n, it in enumerate(items) if it["command"] in POSITIONAL]
+    legs = []
+    prev = None
+    for n, it in pos:
+        p = it["params"]
+        here = local(p[4], p[5], p[6], it["frame"])
+        if it["command"] == NAV_TAKEOFF:
+            # The climb from home on the ground (0 m above home) to the takeoff altitude.
+            legs.append((n, local(home[0], home[1], 0.0, 3), here))
+        elif it["command"] == NAV_LAND and prev is not None:
+            over = (here[0], here[1], prev[2])
+            legs.append((n, prev, over))
+            legs.append((n, over, here))
+        elif prev is not None:
+            legs.append((n, prev, here))
+        prev = here
+    eps = 1e-6
+    touched = 0
+    for n, a, b in legs:
+        i0 = max(0, int(math.floor(min(a[0], b[0]) / lxy)) - 1)
+        i1 = min(nx - 1, int(math.floor(max(a[0], b[0]) / lxy)) + 1)
+        j0 = max(0, int(math.floor(min(a[1], b[1]) / lxy)) - 1)
+        j1 = min(ny - 1, int(math.floor(max(a[1], b[1]) / lxy)) + 1)
+        k0 = max(0, int(math.floor(min(a[2], b[2]) / lz)) - 1)
+        k1 = min(nz - 1, int(math.floor(max(a[2], b[2]) / lz)) + 1)
+        hit = []
+        for k in range(k0, k1 + 1):
+            for j in range(j0, j1 + 1):
+                row = (k * ny + j) * nx
+                for i in range(i0, i1 + 1):
+                    if cells[row + i] and segment_touches_box(
+                        a, b, (i * lxy, j * lxy, k * lz), ((i + 1) * lxy, (j + 1) * lxy, (k + 1) * lz), eps
+                    ):
+                        hit.append((i, j, k))
+        if hit:
+            touched += 1
+            label = f"item {n + 1} ({name(items[n]['command'])})"
+            fail(f"{label}: the leg to this item touches obstacle voxel(s) {', '.join(map(str, hit[:5]))} (closed boxes)")
+    return f"{len(legs)} legs clear of {sum(cells)} obstacle voxels (closed boxes)" if not touched else ""
+
+
+def check(plan_path, wp_path, ceiling_arg, no_change_speed=False, map_dir=None):
     failures = []
     fail = failures.append
     try:
@@ -214,6 +318,24 @@ def check(plan_path, wp_path, ceiling_arg):
                 fail(f"sequence: item {n} is {name(c)}, only NAV_WAYPOINT / DO_CHANGE_SPEED may come between takeoff and the end")
         if NAV_WAYPOINT not in cmds:
             fail("sequence: no NAV_WAYPOINT")
+        # DO_CHANGE_SPEED right after takeoff (or none at all with --no-change-speed).
+        speeds = [n for n, c in enumerate(cmds) if c == DO_CHANGE_SPEED]
+        if no_change_speed:
+            for n in speeds:
+                fail(f"item {n + 1} (DO_CHANGE_SPEED): present although --no-change-speed")
+        elif len(cmds) < 2 or cmds[1] != DO_CHANGE_SPEED:
+            fail("sequence: item 2 is not DO_CHANGE_SPEED (the cruise speed right after takeoff)")
+        else:
+            p = items[1]["params"]
+            cruise = mission.get("cruiseSpeed")
+            if p[0] not in (0, 1):
+                fail(f"item 2 (DO_CHANGE_SPEED): speed type {p[0]}, expected 0 (airspeed) or 1 (ground speed)")
+            if not (is_num(p[1]) and p[1] > 0):
+                fail(f"item 2 (DO_CHANGE_SPEED): speed {p[1]} is not > 0 m/s")
+            elif is_num(cruise) and abs(p[1] - cruise) > 1e-9:
+                fail(f"item 2 (DO_CHANGE_SPEED): speed {p[1]} m/s differs from the plan's cruiseSpeed {cruise}")
+            if p[2] not in (-1, 0):
+                fail(f"item 2 (DO_CHANGE_SPEED): throttle {p[2]}, expected -1 or 0 (unchanged)")
 
     # Ceiling per frame, and the fence.
     polys = plan["geoFence"]["polygons"]
@@ -249,10 +371,17 @@ def check(plan_path, wp_path, ceiling_arg):
         for k, poly in exclusions:
             if point_in_polygon((lat, lon), poly) == "inside":
                 fail(f"{label}: ({lat:.7f}, {lon:.7f}) is inside exclusion polygon {k}")
+    clearance = ""
+    if map_dir is not None:
+        try:
+            clearance = check_clearance(map_dir, plan, items, home, fail)
+        except (OSError, ValueError, KeyError) as e:
+            return failures + [f"map: cannot read {map_dir}: {e}"], None, 2
     summary = (
         f"OK: {len(items)} items ({n_wp} waypoints) identical in both files, "
         f"max altitude {max_h:.1f} m <= {ceiling:g} m ceiling, "
         f"inside {len(inclusions)} inclusion / outside {len(exclusions)} exclusion polygon(s)"
+        + (f", {clearance}" if clearance else "")
     )
     return failures, summary, 1 if failures else 0
 
@@ -262,8 +391,10 @@ def main(argv=None):
     ap.add_argument("plan", help="NAME.plan (QGroundControl JSON)")
     ap.add_argument("waypoints", help="NAME.waypoints (QGC WPL 110)")
     ap.add_argument("--ceiling", type=float, default=120.0, help="ceiling in metres above ground/home (default 120)")
+    ap.add_argument("--no-change-speed", action="store_true", help="the mission was planned without DO_CHANGE_SPEED")
+    ap.add_argument("--map", metavar="DIR", help="the plan's output folder (risk.json, obstacles.npy): check obstacle clearance")
     a = ap.parse_args(argv)
-    failures, summary, code = check(a.plan, a.waypoints, a.ceiling)
+    failures, summary, code = check(a.plan, a.waypoints, a.ceiling, a.no_change_speed, a.map)
     for f in failures:
         print(f"FAIL {f}")
     if code == 0:

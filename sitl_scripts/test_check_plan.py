@@ -142,6 +142,62 @@ class CheckPlan(unittest.TestCase):
         code, out = self.run_check(plan, h, rows)
         self.assert_fails(code, out, "mission.items[2].params is not 7 numbers or nulls")
 
+    def test_change_speed_after_takeoff(self):
+        code, out = self.run_check(*load_good(), "--no-change-speed")
+        self.assert_fails(code, out, "item 2 (DO_CHANGE_SPEED): present although --no-change-speed")
+        plan, h, rows = load_good()
+        plan["mission"]["items"][1]["params"][1] = 7.0
+        rows[2][5] = "7.000000"
+        code, out = self.run_check(plan, h, rows)
+        self.assert_fails(code, out, "item 2 (DO_CHANGE_SPEED): speed 7.0 m/s differs from the plan's cruiseSpeed 10")
+        plan, h, rows = load_good()
+        del plan["mission"]["items"][1]
+        del rows[2]
+        for k, r in enumerate(rows):
+            r[0] = str(k)
+        code, out = self.run_check(plan, h, rows)
+        self.assert_fails(code, out, "sequence: item 2 is not DO_CHANGE_SPEED")
+        code, out = self.run_check(plan, h, rows, "--no-change-speed")
+        self.assertEqual(code, 0, out)
+
+    def write_sample_map(self, d):
+        """The obstacles of the golden plan's sample (src/export/mod.rs `sample_setup`): 8 x 6
+        columns of 100 m, 4 layers of 30 m, origin 1.27 N 103.8 E at 10 m, a full-height no-fly
+        zone over column i = 3, j = 1..4 (all obstacle voxels)."""
+        nx, ny, nz = 8, 6, 4
+        cells = bytearray(nx * ny * nz)
+        for k in range(nz):
+            for j in range(1, 5):
+                cells[(k * ny + j) * nx + 3] = 1
+        header = "{'descr': '|u1', 'fortran_order': False, 'shape': (%d, %d, %d), }" % (nz, ny, nx)
+        header += " " * (64 - (10 + len(header) + 1) % 64) + "\n"
+        with open(os.path.join(d, "obstacles.npy"), "wb") as f:
+            f.write(b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header.encode("latin1") + bytes(cells))
+        with open(os.path.join(d, "risk.json"), "w") as f:
+            json.dump({"l_xy_m": 100.0, "l_z_m": 30.0, "nx": nx, "ny": ny, "nz": nz, "city": {"terrain": False},
+                       "origin": {"lat_deg": 1.27, "lon_deg": 103.8, "ground_alt_m_amsl": 10.0}}, f)
+
+    def test_obstacle_clearance_with_closed_boxes(self):
+        import pymap3d
+        with tempfile.TemporaryDirectory() as m:
+            self.write_sample_map(m)
+            code, out = self.run_check(*load_good(), "--map", m)
+            self.assertEqual(code, 0, out)
+            self.assertIn("legs clear of 16 obstacle voxels (closed boxes)", out)
+            # The old sample path cut the zone's corner: (2, 4, 3) -> (3, 5, 3) -> (4, 4, 3) both
+            # pass exactly over an edge of obstacle voxel (3, 4, 3), zero clearance.
+            plan, h, rows = load_good()
+            def centroid(i, j):
+                lat, lon, _ = pymap3d.enu2geodetic((i + 0.5) * 100.0, (j + 0.5) * 100.0, 0.0, 1.27, 103.8, 10.0)
+                return lat, lon
+            for n, (i, j) in ((4, (3, 5)), (5, (4, 4))):
+                lat, lon = centroid(i, j)
+                set_item(plan, rows, n, lat=lat, lon=lon)
+            code, out = self.run_check(plan, h, rows, "--map", m)
+            self.assert_fails(code, out,
+                              "item 4 (NAV_WAYPOINT): the leg to this item touches obstacle voxel(s) (3, 4, 3) (closed boxes)",
+                              "item 5 (NAV_WAYPOINT): the leg to this item touches obstacle voxel(s) (3, 4, 3) (closed boxes)")
+
     def test_unreadable_waypoints(self):
         plan, _, rows = load_good()
         code, out = self.run_check(plan, "QGC WPL 999", rows)

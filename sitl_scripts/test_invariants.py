@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Safety invariants, end to end and independently of the Rust checker (issue 7, item 2):
 `riskroute plan` on small random synthetic scenarios (random grid size, seed, building count,
-origin/destination, frame, end, simplification), then the pymavlink checker `check_plan.py` and
-`riskroute check` on every mission written. A refusal is allowed, but only as a clean error:
+origin/destination, frame, end, simplification, risk increase, DO_CHANGE_SPEED or not), then the
+pymavlink checker `check_plan.py` (with the written obstacle map: no leg touches an obstacle voxel's
+closed box) and `riskroute check` on every mission written. A refusal is allowed, but only as a clean error:
 exit 3 (no path) or 4 (safety refusal), one line on stderr, and no output folder left behind.
 
 The binary comes from $RISKROUTE_BIN (set by sitl_scripts/test.sh), else target/debug/riskroute.
@@ -59,9 +60,10 @@ def random_case(rng):
     )
     flags = ["--frame", rng.choice(["relative", "terrain", "amsl"]),
              "--end", rng.choice(["land", "rtl"]),
-             "--simplify", rng.choice(["none", "collinear", "line-of-sight"])]
+             "--simplify", rng.choice(["none", "collinear", "line-of-sight"]),
+             "--max-risk-increase", rng.choice(["0", "10", "50"])]
     if rng.random() < 0.5:
-        flags.append("--change-speed")
+        flags.append("--no-change-speed")
     return SCENARIO.format(**fields), flags
 
 
@@ -84,7 +86,8 @@ class RandomMissionsAreSafe(unittest.TestCase):
                     continue
                 written += 1
                 plan, wps = os.path.join(out, "m.plan"), os.path.join(out, "m.waypoints")
-                c = run(sys.executable, CHECK, plan, wps)
+                extra = ["--no-change-speed"] if "--no-change-speed" in flags else []
+                c = run(sys.executable, CHECK, plan, wps, "--map", out, *extra)
                 self.assertEqual(c.returncode, 0, f"{text}\n{flags}\n{c.stdout}{c.stderr}")
                 k = run(BIN, "check", plan)
                 self.assertEqual(k.returncode, 0, k.stderr)

@@ -19,12 +19,13 @@ def run(*args, timeout=120):
 
 
 class PlanThenCheck(unittest.TestCase):
-    def plan_and_check(self, *flags):
+    def plan_and_check(self, *flags, check_flags=()):
         with tempfile.TemporaryDirectory() as d:
             out = os.path.join(d, "out")
             r = run(BIN, "plan", "--out", out, "--name", "m", *flags)
             self.assertEqual(r.returncode, 0, r.stderr)
-            c = run(sys.executable, CHECK, os.path.join(out, "m.plan"), os.path.join(out, "m.waypoints"))
+            c = run(sys.executable, CHECK, os.path.join(out, "m.plan"), os.path.join(out, "m.waypoints"),
+                    "--map", out, *check_flags)
             self.assertEqual(c.returncode, 0, c.stdout + c.stderr)
             self.assertIn("OK", c.stdout)
             return c.stdout
@@ -33,7 +34,12 @@ class PlanThenCheck(unittest.TestCase):
         self.plan_and_check()
 
     def test_line_of_sight_rtl_amsl_speed(self):
-        self.plan_and_check("--simplify", "line-of-sight", "--end", "rtl", "--frame", "amsl", "--change-speed")
+        # --change-speed is accepted and ignored (DO_CHANGE_SPEED is the default).
+        out = self.plan_and_check("--simplify", "line-of-sight", "--end", "rtl", "--frame", "amsl", "--change-speed")
+        self.assertIn("legs clear of", out)
+
+    def test_collinear_without_change_speed(self):
+        self.plan_and_check("--simplify", "collinear", "--no-change-speed", check_flags=["--no-change-speed"])
 
     def test_no_simplification_astar(self):
         self.plan_and_check("--simplify", "none", "--planner", "astar")

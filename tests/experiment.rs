@@ -64,8 +64,15 @@ fn all_experiments_smoke() {
     let png = std::fs::read(d.join("t1/fig11_planners.png")).unwrap();
     assert!(png.starts_with(b"\x89PNG"));
 
+    // The paper's graph by default, named on the first line (SPEC §1 revised).
+    assert!(t1.starts_with("moves: eq21 "), "{t1}");
     let t2 = run(&d, &sc, &["table2"], "t2");
     assert!(t2.contains("Path4") && t2.contains("1698.25"), "{t2}");
+    let t2s = run(&d, &sc, &["table2", "--moves", "safe"], "t2s");
+    assert!(
+        t2s.starts_with("moves: safe ") && t2s.contains("Path4"),
+        "{t2s}"
+    );
     assert!(d.join("t2/fig12_paths.png").is_file());
     assert_eq!(
         std::fs::read_to_string(d.join("t2/table2.csv"))

@@ -453,12 +453,58 @@ fn safety_refusal_at_plan_time() {
     has_all(
         &err,
         &[
-            "mission refused: item 5 (NAV_WAYPOINT)",
+            // Item 6: NAV_TAKEOFF, DO_CHANGE_SPEED, then the waypoints.
+            "mission refused: item 6 (NAV_WAYPOINT)",
             "145.0 m above",
             "exceeds the 120 m ceiling by 25.0 m",
             "; item",
         ],
     );
+}
+
+/// `--moves eq21` plans diagonals past obstacle corners; the checker refuses such legs (closed
+/// boxes) and says how to plan instead.
+#[test]
+fn corner_cutting_refused_at_plan_time() {
+    let d = Dir::new("rb-eq21");
+    let err = plan_fails_cleanly(&d, &["--moves", "eq21"], 4);
+    has_all(
+        &err,
+        &[
+            "mission refused: item 4 (NAV_WAYPOINT): the leg to this item touches obstacle voxel(s) (2, 1, 1) (edges and corners count: zero clearance)",
+            "plan with --moves safe",
+        ],
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+/// A mission with more items than `--max-items` is refused (exit 4) with the count and advice,
+/// and nothing is written; within the limit it plans.
+#[test]
+fn too_many_items_at_plan_time() {
+    let d = Dir::new("rb-items");
+    let err = plan_fails_cleanly(&d, &["--simplify", "collinear", "--max-items", "20"], 4);
+    has_all(
+        &err,
+        &[
+            "mission refused: 42 items (39 waypoints, 39 before simplification) are more than the 20 a vehicle holds (--max-items 20;",
+            "--max-risk-increase",
+            "split the route",
+        ],
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+    // The default simplification fits.
+    ok(&["plan", "--max-items", "20"]);
+    // Fewer than takeoff + waypoint + end is a bad flag value.
+    let err = fails(&["plan", "--max-items", "2"], 2);
+    assert!(
+        err.contains("--max-items 2") && err.contains("at least 3"),
+        "{err}"
+    );
+    let err = fails(&["plan", "--max-risk-increase=-5"], 2);
+    assert!(err.contains("--max-risk-increase -5"), "{err}");
+    let err = fails(&["plan", "--risk-tolerance", "NaN"], 2);
+    assert!(err.contains("--risk-tolerance NaN"), "{err}");
 }
 
 #[test]
