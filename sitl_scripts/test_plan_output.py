@@ -34,8 +34,11 @@ class PlanThenCheck(unittest.TestCase):
         self.plan_and_check()
 
     def test_line_of_sight_rtl_amsl_speed(self):
-        # --change-speed is accepted and ignored (DO_CHANGE_SPEED is the default).
-        out = self.plan_and_check("--simplify", "line-of-sight", "--end", "rtl", "--frame", "amsl", "--change-speed")
+        # --change-speed is accepted and ignored (DO_CHANGE_SPEED is the default). Out to the far
+        # corner and back is about 30 min: beyond the Phantom 4's usable 22.4 min (28 min less 20 %
+        # reserve), refused unless allowed.
+        out = self.plan_and_check("--simplify", "line-of-sight", "--end", "rtl", "--frame", "amsl", "--change-speed",
+                                  "--allow-beyond-endurance")
         self.assertIn("legs clear of", out)
 
     def test_collinear_without_change_speed(self):

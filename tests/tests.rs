@@ -3,7 +3,9 @@
 mod util;
 
 mod experiment;
+mod flight;
 mod inputs;
 mod plan;
+mod report;
 mod risk_map;
 mod robustness;

@@ -76,7 +76,7 @@ pub struct PlannerFlags {
     /// Move set of every planner: eq21 = the paper's Eq. 21 graph (corner cutting allowed), as
     /// the paper's experiments use it; safe = a move only when its whole bounding box is free
     /// (the default of `plan`) [default eq21].
-    #[arg(long, value_name = "SET", value_parser = super::plan::parse_moves)]
+    #[arg(long, value_parser = super::plan::choice::<Moves>())]
     pub moves: Option<Moves>,
     /// EDA-RA*: masks per generation [default 30].
     #[arg(long)]

@@ -23,6 +23,7 @@
 pub mod aco;
 pub mod eda;
 pub mod fra;
+pub mod kind;
 pub mod kmeans;
 mod lex;
 pub mod moves;
@@ -32,6 +33,7 @@ mod search;
 mod tests;
 
 use crate::grid::{GridSpec, Voxel};
+pub use kind::{PlannerKind, PlannerParams, PlannerRun};
 use lex::LexState;
 pub use moves::{first_disallowed_step, move_allowed, Moves};
 use queue::BucketQueue;
