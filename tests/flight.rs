@@ -47,18 +47,26 @@ fn default_plan_reports_the_flight_time_and_the_endurance_margin() {
     assert_eq!(f["autopilot"], "ardupilot");
     let est = f["estimated_s"].as_f64().unwrap();
     let cruise = f["cruise_only_s"].as_f64().unwrap();
-    // The old pure-cruise number is kept, and the estimate is longer: acceleration, corners,
-    // descent-limited legs, takeoff and landing.
+    // The old pure-cruise number is kept, and the estimate is longer: the takeoff climb (not
+    // in the voxel path), acceleration, corners and the landing.
     assert_eq!(cruise, path["metrics"]["flight_time_s"].as_f64().unwrap());
-    assert!(est > cruise * 1.1, "{est} vs {cruise}");
+    let takeoff = f["takeoff_s"].as_f64().unwrap();
+    assert!(
+        takeoff > 0.0 && est > cruise + takeoff,
+        "{est} vs {cruise} + {takeoff}"
+    );
     let items = f["items"].as_array().unwrap();
     let plan: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("paper-6km.plan")).unwrap())
             .unwrap();
-    assert_eq!(
-        items.len(),
-        plan["mission"]["items"].as_array().unwrap().len()
-    );
+    // One time per positional item: every item but the DO_CHANGE_SPEED (178).
+    let positional = plan["mission"]["items"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|i| i["command"] != 178)
+        .count();
+    assert_eq!(items.len(), positional);
     assert_eq!(items.last().unwrap()["reached_s"].as_f64().unwrap(), est);
     let e = &path["endurance"];
     assert_eq!(e["usable_s"], 1344.0);
@@ -136,12 +144,15 @@ fn px4_flight_time_model_from_the_scenario() {
         "profile = \"phantom4\"\nflight_time_autopilot = \"px4\"",
     );
     let s = d.write("px4.toml", &text);
-    // PX4 flies the mission at its 5 m/s MPC_XY_CRUISE (no DO_CHANGE_SPEED by default here):
-    // beyond the Phantom's usable 1344 s.
-    let err = fails(&["plan", "--scenario", path_str(&s)], 4);
+    // Without DO_CHANGE_SPEED PX4 flies the mission at its 5 m/s MPC_XY_CRUISE: beyond the
+    // Phantom's usable 1344 s.
+    let err = fails(
+        &["plan", "--scenario", path_str(&s), "--no-change-speed"],
+        4,
+    );
     assert!(err.contains("(PX4 model, DJI Phantom 4)"), "{err}");
-    // With DO_CHANGE_SPEED to the 10 m/s cruise speed it fits.
-    let stdout = ok(&["plan", "--scenario", path_str(&s), "--change-speed"]);
+    // With the default DO_CHANGE_SPEED to the 10 m/s cruise speed it fits.
+    let stdout = ok(&["plan", "--scenario", path_str(&s)]);
     assert!(stdout.contains("flight time (PX4)"), "{stdout}");
     assert!(stdout.contains("s to spare"), "{stdout}");
 }

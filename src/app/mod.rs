@@ -44,7 +44,8 @@ pub const EXIT_CODES: &[ExitCodeRow] = &[
     row(
         4,
         "safety refusal: the mission would break the ceiling, a fence or an obstacle, \
-         or fly beyond the UAV's endurance less its reserve (--allow-beyond-endurance)",
+         have more items than --max-items, or fly beyond the UAV's endurance less its reserve \
+         (--allow-beyond-endurance)",
     ),
     row(
         10,

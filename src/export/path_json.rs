@@ -8,7 +8,9 @@ use crate::flight::endurance::EnduranceMargin;
 use crate::flight::{Autopilot, FlightEstimate, ItemTime};
 use crate::grid::Voxel;
 use crate::metrics::PathMetrics;
+use crate::planner::Moves;
 use crate::risk::Weights;
+use crate::waypoints::Simplify;
 use serde::{Deserialize, Serialize};
 
 /// A voxel as `[i, j, k]`.
@@ -35,6 +37,9 @@ pub struct PathJson {
     pub tie: String,
     /// Distance weight λ, cost per metre flown.
     pub distance_weight_per_m: f64,
+    /// Move set of the search (`safe`, `eq21`; SPEC §1).
+    #[serde(default)]
+    pub moves: Moves,
     /// Start voxel.
     pub start: VoxelIndices,
     /// Goal voxel.
@@ -55,6 +60,21 @@ pub struct PathJson {
     pub waypoints: Option<Vec<VoxelIndices>>,
     /// Risk index of the flown path through the waypoints (null without a mission).
     pub flown_risk_index: Option<f64>,
+    /// Length of the legs between the waypoints, km (null without a mission).
+    #[serde(default)]
+    pub flown_distance_km: Option<f64>,
+    /// The simplification that chose the waypoints (null without a mission).
+    #[serde(default)]
+    pub simplify: Option<Simplify>,
+    /// Waypoints before simplification (the collinear turn points; null without a mission).
+    #[serde(default)]
+    pub waypoints_collinear: Option<usize>,
+    /// Flown risk index through the collinear waypoints (null without a mission).
+    #[serde(default)]
+    pub flown_risk_index_collinear: Option<f64>,
+    /// Most mission items the mission was allowed (home not counted).
+    #[serde(default)]
+    pub max_items: Option<usize>,
     /// The mission's flight-time estimate (null for a raw cost grid: no mission).
     #[serde(default)]
     pub flight_time: Option<FlightTimeJson>,
@@ -125,6 +145,7 @@ mod tests {
             objective: "vertex".into(),
             tie: "LeastRisk".into(),
             distance_weight_per_m: 0.0,
+            moves: Moves::Safe,
             start: [0, 0, 0],
             goal: [1, 1, 0],
             path: vec![[0, 0, 0], [1, 1, 0]],
@@ -143,6 +164,11 @@ mod tests {
             },
             waypoints: None,
             flown_risk_index: None,
+            flown_distance_km: None,
+            simplify: Some(Simplify::default()),
+            waypoints_collinear: None,
+            flown_risk_index_collinear: None,
+            max_items: Some(302),
             flight_time: None,
             endurance: None,
             weights: Weights::default(),

@@ -5,8 +5,8 @@ use super::cost_grid::CostGridError;
 use crate::geo::LatLonAlt;
 use crate::grid::Voxel;
 use crate::mission::build::MissionError;
-use crate::mission::check::Violations;
-use crate::planner::{Endpoint, PlanError};
+use crate::mission::check::{ViolationKind, Violations};
+use crate::planner::{Endpoint, Moves, PlanError};
 use crate::render::RenderError;
 use crate::risk::{RestrictError, RiskCategory};
 use std::fmt;
@@ -73,6 +73,15 @@ pub enum PipelineError {
     /// The acceptance radius is not a positive number of metres.
     #[error("acceptance radius {0}: must be a positive number of metres")]
     AcceptanceRadius(f64),
+    /// The item limit cannot hold even the shortest mission.
+    #[error("maximum mission items {0}: must be at least 3 (takeoff, a waypoint and the end)")]
+    MaxItems(usize),
+    /// The line-of-sight per-voxel tolerance is not a C_total ≥ 0.
+    #[error("risk tolerance {0}: must be a finite C_total ≥ 0")]
+    RiskTolerance(f64),
+    /// The allowed risk increase is not a fraction ≥ 0.
+    #[error("maximum risk increase {}: must be a finite number of percent ≥ 0", .0 * 100.0)]
+    MaxRiskIncrease(f64),
     /// The risk categories cannot be restricted as asked.
     #[error("risk categories {}: {error}", list(categories))]
     Risks {
@@ -93,8 +102,13 @@ pub enum PipelineError {
         location: Option<Box<EndpointLocation>>,
     },
     /// The mission builder refused the path.
-    #[error("{}", mission_message(.0))]
-    Mission(MissionError),
+    #[error("{}{}", mission_message(.error), eq21_hint(.error, *.moves))]
+    Mission {
+        /// The builder's refusal.
+        error: MissionError,
+        /// The move set the path was planned with (an Eq. 21 path may cut an obstacle's corner).
+        moves: Moves,
+    },
     /// The rendered mission failed the safety check.
     #[error("mission refused: {}", one_line(.0))]
     Refused(Violations),
@@ -159,6 +173,18 @@ fn one_line(v: &Violations) -> String {
     v.to_string().replace('\n', "; ")
 }
 
+/// After an obstacle refusal of an Eq. 21 path: why, and what to do.
+fn eq21_hint(e: &MissionError, moves: Moves) -> &'static str {
+    match e {
+        MissionError::Refused(v)
+            if moves == Moves::Eq21 && v.0.iter().any(|x| x.kind == ViolationKind::Obstacle) =>
+        {
+            " (planned with --moves eq21, whose diagonals may pass an obstacle's edge or corner: plan with --moves safe)"
+        }
+        _ => "",
+    }
+}
+
 fn mission_message(e: &MissionError) -> String {
     match e {
         MissionError::Refused(v) => format!("mission refused: {}", one_line(v)),
@@ -173,6 +199,9 @@ impl PipelineError {
             PipelineError::OutsideGrid { .. }
             | PipelineError::DistanceWeight(_)
             | PipelineError::AcceptanceRadius(_)
+            | PipelineError::MaxItems(_)
+            | PipelineError::RiskTolerance(_)
+            | PipelineError::MaxRiskIncrease(_)
             | PipelineError::Risks { .. }
             | PipelineError::RisksOnRawGrid
             | PipelineError::GridMismatch { .. }
@@ -183,7 +212,7 @@ impl PipelineError {
                 | PlanError::NoPath { .. } => ErrorKind::NoPlan,
                 _ => ErrorKind::BadInput,
             },
-            PipelineError::Mission(_)
+            PipelineError::Mission { .. }
             | PipelineError::Refused(_)
             | PipelineError::Endurance { .. } => ErrorKind::Safety,
             PipelineError::Render { .. }

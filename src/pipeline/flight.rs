@@ -16,7 +16,7 @@ use crate::planner::{self, Endpoint, PlanError, PlanResult, Query};
 use crate::report::PlanSource;
 use crate::risk::model::UavProfile;
 use crate::risk::RiskMap;
-use crate::waypoints::{path_max_risk, WaypointReport};
+use crate::waypoints::WaypointReport;
 use std::borrow::Cow;
 use std::time::Instant;
 
@@ -151,7 +151,8 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
     let goal = resolve(&g, Endpoint::Goal, req.to, route.goal)?;
     let cruise = ctx.cruise_speed_mps();
     let q = Query::new(start, goal, req.objective.objective(cruise, req.tie))
-        .with_distance_weight(req.distance_weight_per_m);
+        .with_distance_weight(req.distance_weight_per_m)
+        .with_moves(req.moves);
     let t = Instant::now();
     let result = planner::kind::run(req.planner, &g, &map.total, &q, req.seed)
         .map_err(|error| plan_error(ctx, error))?;
@@ -177,9 +178,12 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
     };
     if let Some(geo) = ctx.geography() {
         let path = &out.result.path;
-        let opts = req.mission.options(cruise, path_max_risk(&map, path));
+        let opts = req.mission.options(cruise);
         let (mission, report) = build_mission(&geo.airspace, &map, &geo.city.no_fly, path, &opts)
-            .map_err(PipelineError::Mission)?;
+            .map_err(|error| PipelineError::Mission {
+            error,
+            moves: req.moves,
+        })?;
         let (estimate, margin) = flight_time(&mission, &geo.scenario.risk.uav, req)?;
         out.flight = Some(estimate);
         out.endurance = Some(margin);
@@ -236,6 +240,7 @@ fn path_json(req: &PlanRequest, out: &PlanOutput, map: &RiskMap) -> PathJson {
         objective: Choice::name(req.objective).to_string(),
         tie: tie_label(req.tie).to_string(),
         distance_weight_per_m: req.distance_weight_per_m,
+        moves: req.moves,
         start: indices(out.start),
         goal: indices(out.goal),
         path: r.path.iter().map(|&v| indices(v)).collect(),
@@ -249,6 +254,11 @@ fn path_json(req: &PlanRequest, out: &PlanOutput, map: &RiskMap) -> PathJson {
             .as_ref()
             .map(|w| w.waypoints.iter().map(|&v| indices(v)).collect()),
         flown_risk_index: out.waypoints.as_ref().map(|w| w.flown_risk),
+        flown_distance_km: out.waypoints.as_ref().map(|w| w.flown_length_m / 1000.0),
+        simplify: out.waypoints.as_ref().map(|w| w.simplify),
+        waypoints_collinear: out.waypoints.as_ref().map(|w| w.collinear_waypoints),
+        flown_risk_index_collinear: out.waypoints.as_ref().map(|w| w.collinear_flown_risk),
+        max_items: out.mission.as_ref().map(|_| req.mission.max_items),
         flight_time: out
             .flight
             .as_ref()
