@@ -18,10 +18,11 @@
 //! process's peak RSS (`VmHWM`, reset through `/proc/self/clear_refs`) during one run.
 
 use pathfinding::num_traits::Zero;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use riskroute::grid::{GridSpec, Voxel, MOVES};
 use riskroute::planner::{self, CostField, Moves, Objective, PlanResult, Query, Tie, Workspace};
+use riskroute::seeded::StableDraws;
 use std::cmp::{Ordering, Reverse};
 use std::collections::BinaryHeap;
 use std::time::{Duration, Instant};
@@ -54,10 +55,10 @@ fn synthetic(
     let centres: Vec<(f64, f64, f64, f64)> = (0..8)
         .map(|_| {
             (
-                rng.gen_range(0.0..x_m),
-                rng.gen_range(0.0..y_m),
-                rng.gen_range(300.0..1200.0),
-                rng.gen_range(0.3..1.0),
+                rng.uniform_f64(0.0..x_m),
+                rng.uniform_f64(0.0..y_m),
+                rng.uniform_f64(300.0..1200.0),
+                rng.uniform_f64(0.3..1.0),
             )
         })
         .collect();
@@ -88,12 +89,15 @@ fn synthetic(
     let keep = |i: usize, j: usize| (i == 0 && j == 0) || (i == nx - 1 && j == ny - 1);
     while blocked < target {
         // Pick a centre, scatter around it.
-        let &(cx, cy, sd, _) = &centres[rng.gen_range(0..centres.len())];
-        let x = (cx + rng.gen_range(-2.0..2.0) * sd).clamp(0.0, x_m - 1e-6);
-        let y = (cy + rng.gen_range(-2.0..2.0) * sd).clamp(0.0, y_m - 1e-6);
-        let (w, d) = (rng.gen_range(20.0..90.0f64), rng.gen_range(20.0..90.0f64));
+        let &(cx, cy, sd, _) = &centres[rng.index(centres.len())];
+        let x = (cx + rng.uniform_f64(-2.0..2.0) * sd).clamp(0.0, x_m - 1e-6);
+        let y = (cy + rng.uniform_f64(-2.0..2.0) * sd).clamp(0.0, y_m - 1e-6);
+        let (w, d) = (
+            rng.uniform_f64(20.0..90.0f64),
+            rng.uniform_f64(20.0..90.0f64),
+        );
         // Log-normal height, μ = 3.0467, σ = 0.5 (Box-Muller).
-        let (u1, u2): (f64, f64) = (rng.gen_range(1e-12..1.0), rng.gen_range(0.0..1.0));
+        let (u1, u2): (f64, f64) = (rng.uniform_f64(1e-12..1.0), rng.uniform_f64(0.0..1.0));
         let normal = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
         let height = (3.0467 + 0.5 * normal).exp()
             * (1.0 + 2.0 * (-(((x - cx).powi(2) + (y - cy).powi(2)) / (sd * sd))).exp());

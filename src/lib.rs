@@ -24,6 +24,7 @@ pub mod render;
 pub mod report;
 pub mod risk;
 pub mod scenario;
+pub mod seeded;
 pub mod waypoints;
 
 #[cfg(test)]

@@ -6,8 +6,9 @@
 
 use super::{Amenity, Building, City, DefaultDensities, District, Road};
 use crate::grid::GridSpec;
+use crate::seeded::StableDraws;
 use geo::{LineString, MultiPolygon, Point, Rect};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
@@ -137,8 +138,8 @@ fn round_to(v: f64, step: f64) -> f64 {
 
 /// A standard normal sample (Box–Muller with libm, portable bit for bit).
 fn normal(rng: &mut ChaCha8Rng) -> f64 {
-    let u1: f64 = 1.0 - rng.gen::<f64>(); // (0, 1]
-    let u2: f64 = rng.gen::<f64>();
+    let u1: f64 = 1.0 - rng.unit_f64(); // (0, 1]
+    let u2: f64 = rng.unit_f64();
     libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * std::f64::consts::PI * u2)
 }
 
@@ -187,7 +188,7 @@ pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize
         y += p.arterial_spacing_m;
     }
     if p.highways >= 1 {
-        let (a, b) = (rng.gen_range(0.05..0.45), rng.gen_range(0.55..0.95));
+        let (a, b) = (rng.uniform_f64(0.05..0.45), rng.uniform_f64(0.55..0.95));
         roads.push(Road {
             kind: "motorway".into(),
             line: LineString::from(vec![
@@ -197,7 +198,7 @@ pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize
         });
     }
     if p.highways >= 2 {
-        let (a, b) = (rng.gen_range(0.55..0.95), rng.gen_range(0.05..0.45));
+        let (a, b) = (rng.uniform_f64(0.55..0.95), rng.uniform_f64(0.05..0.45));
         roads.push(Road {
             kind: "motorway".into(),
             line: LineString::from(vec![
@@ -210,8 +211,8 @@ pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize
     let centres: Vec<(f64, f64)> = (0..p.amenity_centres)
         .map(|_| {
             (
-                rng.gen_range(0.15..0.85) * xm,
-                rng.gen_range(0.15..0.85) * ym,
+                rng.uniform_f64(0.15..0.85) * xm,
+                rng.uniform_f64(0.15..0.85) * ym,
             )
         })
         .collect();
@@ -245,17 +246,17 @@ pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize
     let mut attempts = 0usize;
     while buildings.len() < p.buildings && attempts < p.buildings * 20 + 100 {
         attempts += 1;
-        let (x, y) = if !centres.is_empty() && rng.gen_bool(0.6) {
-            let (cx, cy) = centres[rng.gen_range(0..centres.len())];
+        let (x, y) = if !centres.is_empty() && rng.chance(0.6) {
+            let (cx, cy) = centres[rng.index(centres.len())];
             (
                 cx + cluster * normal(&mut rng),
                 cy + cluster * normal(&mut rng),
             )
         } else {
-            (rng.gen_range(0.0..xm), rng.gen_range(0.0..ym))
+            (rng.uniform_f64(0.0..xm), rng.uniform_f64(0.0..ym))
         };
-        let w = rng.gen_range(p.footprint_m[0]..=p.footprint_m[1]);
-        let h = rng.gen_range(p.footprint_m[0]..=p.footprint_m[1]);
+        let w = rng.uniform_f64_inclusive(p.footprint_m[0]..=p.footprint_m[1]);
+        let h = rng.uniform_f64_inclusive(p.footprint_m[0]..=p.footprint_m[1]);
         let (x0, y0) = (round_to(x - w / 2.0, 0.01), round_to(y - h / 2.0, 0.01));
         let (x1, y1) = (round_to(x + w / 2.0, 0.01), round_to(y + h / 2.0, 0.01));
         let z = normal(&mut rng);

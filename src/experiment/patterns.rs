@@ -13,6 +13,7 @@ use crate::grid::GridSpec;
 use crate::risk::build::{build_risk_map, RiskParams};
 use crate::risk::RiskMap;
 use crate::scenario::Scenario;
+use crate::seeded::StableDraws;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -24,10 +25,10 @@ pub fn pattern(
 ) -> synthetic::SyntheticParams {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(index as u64 + 1);
-    let west = rng.gen_range(5..=25) as f64 * 1000.0;
-    let east = rng.gen_range(5..=25) as f64 * 1000.0;
+    let west = rng.uniform_i32_inclusive(5..=25) as f64 * 1000.0;
+    let east = rng.uniform_i32_inclusive(5..=25) as f64 * 1000.0;
     synthetic::SyntheticParams {
-        seed: rng.gen(),
+        seed: rng.next_u64(),
         west_population_density: west,
         east_population_density: east,
         ..base.clone()

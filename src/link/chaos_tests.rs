@@ -21,7 +21,7 @@ use mavlink::dialects::common::{
 };
 use mavlink::Message;
 use num_traits::FromPrimitive;
-use rand::{Rng, SeedableRng};
+use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 const GCS: (u8, u8) = (255, 190);
@@ -55,15 +55,15 @@ struct Hdr {
 }
 
 fn gen_hdr(rng: &mut ChaCha8Rng) -> Hdr {
-    let from = match rng.gen_range(0..10) {
-        0 => (2, 1),                      // a second vehicle
-        1 => (1, rng.gen_range(2..=255)), // another component of the target (camera, gimbal)
-        2 => (rng.gen(), rng.gen()),
+    let from = match rng.random_range(0..10) {
+        0 => (2, 1),                         // a second vehicle
+        1 => (1, rng.random_range(2..=255)), // another component of the target (camera, gimbal)
+        2 => (rng.random(), rng.random()),
         _ => VEH,
     };
-    let to_sys = match rng.gen_range(0..10) {
+    let to_sys = match rng.random_range(0..10) {
         0 => 254, // another GCS
-        1 => rng.gen(),
+        1 => rng.random(),
         2 => 0, // broadcast
         _ => GCS.0,
     };
@@ -71,18 +71,18 @@ fn gen_hdr(rng: &mut ChaCha8Rng) -> Hdr {
 }
 
 fn gen_type(rng: &mut ChaCha8Rng, own: MissionType) -> MissionType {
-    if rng.gen_bool(0.75) {
+    if rng.random_bool(0.75) {
         own
     } else {
-        TYPES[rng.gen_range(0..TYPES.len())]
+        TYPES[rng.random_range(0..TYPES.len())]
     }
 }
 
 fn gen_seq(rng: &mut ChaCha8Rng, count: u16, natural: u16) -> u16 {
-    match rng.gen_range(0..10) {
-        0 => rng.gen_range(count..=count.saturating_add(3)), // beyond the count
+    match rng.random_range(0..10) {
+        0 => rng.random_range(count..=count.saturating_add(3)), // beyond the count
         1 => u16::MAX,
-        2 | 3 => rng.gen_range(0..count.max(1)), // any earlier / later item
+        2 | 3 => rng.random_range(0..count.max(1)), // any earlier / later item
         _ => natural,
     }
 }
@@ -121,7 +121,7 @@ fn ack(hdr: Hdr, ty: MissionType, result: u8) -> Event {
 }
 
 fn unrelated(rng: &mut ChaCha8Rng, hdr: Hdr) -> Event {
-    let msg = match rng.gen_range(0..4) {
+    let msg = match rng.random_range(0..4) {
         0 => MavMessage::HEARTBEAT(HEARTBEAT_DATA {
             custom_mode: 0,
             mavtype: MavType::MAV_TYPE_QUADROTOR,
@@ -131,16 +131,16 @@ fn unrelated(rng: &mut ChaCha8Rng, hdr: Hdr) -> Event {
             mavlink_version: 3,
         }),
         1 => MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-            count: rng.gen(),
+            count: rng.random(),
             target_system: hdr.to_sys,
             target_component: GCS.1,
             mission_type: gen_type(rng, MissionType::Mission).to_mav(),
-            opaque_id: rng.gen(),
+            opaque_id: rng.random(),
         }),
         2 => proto::item_message(&items(1, MissionType::Mission)[0], hdr.to_sys, GCS.1),
         _ => loop {
             // any message of the dialect, default content
-            if let Some(m) = MavMessage::default_message_from_id(rng.gen_range(0..500)) {
+            if let Some(m) = MavMessage::default_message_from_id(rng.random_range(0..500)) {
                 break m;
             }
         },
@@ -158,7 +158,7 @@ impl HelpfulVehicle {
     fn on_sent(&mut self, out: &[Action], rng: &mut ChaCha8Rng, loss: f64) {
         for a in out {
             if let Action::Send(MavMessage::MISSION_ITEM_INT(d)) = a {
-                if d.seq == self.next && !rng.gen_bool(loss) {
+                if d.seq == self.next && !rng.random_bool(loss) {
                     self.next += 1;
                 }
             }
@@ -172,7 +172,7 @@ fn gen_upload_event(
     ty: MissionType,
     adversity: f64,
 ) -> Option<Event> {
-    if !rng.gen_bool(adversity) {
+    if !rng.random_bool(adversity) {
         // helpful: request what is needed, or ACCEPTED once everything arrived
         if v.next >= v.count {
             return Some(ack(
@@ -188,21 +188,21 @@ fn gen_upload_event(
             from: VEH,
             to_sys: GCS.0,
         };
-        return Some(request(hdr, ty, v.next, rng.gen_bool(0.3)));
+        return Some(request(hdr, ty, v.next, rng.random_bool(0.3)));
     }
     let hdr = gen_hdr(rng);
-    Some(match rng.gen_range(0..10) {
+    Some(match rng.random_range(0..10) {
         0..=3 => request(
             hdr,
             gen_type(rng, ty),
             gen_seq(rng, v.count, v.next),
-            rng.gen_bool(0.5),
+            rng.random_bool(0.5),
         ),
         4..=6 => {
-            let result = if rng.gen_bool(0.4) {
+            let result = if rng.random_bool(0.4) {
                 0 // (early) ACCEPTED
             } else {
-                rng.gen_range(0..=15)
+                rng.random_range(0..=15)
             };
             ack(hdr, gen_type(rng, ty), result)
         }
@@ -213,30 +213,30 @@ fn gen_upload_event(
 
 fn policy(rng: &mut ChaCha8Rng) -> RetryPolicy {
     RetryPolicy {
-        timeout_ms: rng.gen_range(1..=2000),
-        item_timeout_ms: rng.gen_range(1..=500),
-        retries: rng.gen_range(0..=8),
-        no_space_retry_ms: rng.gen_range(0..=4000),
+        timeout_ms: rng.random_range(1..=2000),
+        item_timeout_ms: rng.random_range(1..=500),
+        retries: rng.random_range(0..=8),
+        no_space_retry_ms: rng.random_range(0..=4000),
     }
 }
 
 /// Runs one random upload case; returns whether it succeeded.
 fn upload_case(seed: u64) -> bool {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let ty = TYPES[rng.gen_range(0..3)];
-    let n = match rng.gen_range(0..10) {
+    let ty = TYPES[rng.random_range(0..3)];
+    let n = match rng.random_range(0..10) {
         0 => 1,
-        1 => rng.gen_range(100..=300),
-        _ => rng.gen_range(2..=30),
+        1 => rng.random_range(100..=300),
+        _ => rng.random_range(2..=30),
     };
-    let ap = if rng.gen_bool(0.5) {
+    let ap = if rng.random_bool(0.5) {
         Autopilot::ArduPilot
     } else {
         Autopilot::Px4
     };
     let pol = policy(&mut rng);
-    let adversity = [0.05, 0.3, 0.7, 1.0][rng.gen_range(0..4)];
-    let loss = rng.gen_range(0.0..0.4);
+    let adversity = [0.05, 0.3, 0.7, 1.0][rng.random_range(0..4)];
+    let loss = rng.random_range(0.0..0.4);
     let ctx = format!("upload seed {seed} ({ty}, {n} items, {ap}, {pol:?}, adversity {adversity})");
     let ok = |r: Result<Vec<Action>, String>| r.unwrap_or_else(|e| panic!("{ctx}: {e}"));
     let mut m = monitor::upload(ids(), pol, ap, ty, items(n, ty));
@@ -244,19 +244,19 @@ fn upload_case(seed: u64) -> bool {
         count: n as u16,
         next: 0,
     };
-    let mut now_ms = rng.gen_range(0..1_000_000u64);
+    let mut now_ms = rng.random_range(0..1_000_000u64);
     let out = ok(m.start(now_ms));
     v.on_sent(&out, &mut rng, loss);
-    let steps = rng.gen_range(1..=(n * 6 + 50));
+    let steps = rng.random_range(1..=(n * 6 + 50));
     for _ in 0..steps {
         if m.finished() {
             break;
         }
         // time moves by 0, a little, or past the deadline
-        now_ms += match rng.gen_range(0..4) {
+        now_ms += match rng.random_range(0..4) {
             0 => 0,
-            1 | 2 => rng.gen_range(0..=pol.item_timeout_ms),
-            _ => rng.gen_range(0..=2 * pol.timeout_ms.max(pol.item_timeout_ms)),
+            1 | 2 => rng.random_range(0..=pol.item_timeout_ms),
+            _ => rng.random_range(0..=2 * pol.timeout_ms.max(pol.item_timeout_ms)),
         };
         let ev = gen_upload_event(&mut rng, &v, ty, adversity).unwrap_or(Event::Tick);
         let out = ok(m.feed(ev, now_ms));
@@ -283,19 +283,19 @@ fn upload_invariants_under_arbitrary_traffic() {
 
 fn download_case(seed: u64) -> bool {
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xD0D0);
-    let ty = TYPES[rng.gen_range(0..3)];
-    let n: u16 = match rng.gen_range(0..10) {
+    let ty = TYPES[rng.random_range(0..3)];
+    let n: u16 = match rng.random_range(0..10) {
         0 => 0,
-        1 => rng.gen_range(100..=300),
-        _ => rng.gen_range(1..=30),
+        1 => rng.random_range(100..=300),
+        _ => rng.random_range(1..=30),
     };
     let pol = policy(&mut rng);
-    let adversity = [0.05, 0.3, 0.7, 1.0][rng.gen_range(0..4)];
+    let adversity = [0.05, 0.3, 0.7, 1.0][rng.random_range(0..4)];
     let stored = items(n as usize, ty);
     let ctx = format!("download seed {seed} ({ty}, {n} items, {pol:?}, adversity {adversity})");
     let ok = |r: Result<Vec<Action>, String>| r.unwrap_or_else(|e| panic!("{ctx}: {e}"));
     let mut m = monitor::download(ids(), pol, ty);
-    let mut now_ms = rng.gen_range(0..1_000_000u64);
+    let mut now_ms = rng.random_range(0..1_000_000u64);
     let out = ok(m.start(now_ms));
     // the seq the machine last asked for (helpful answers)
     let mut asked: Option<u16> = None;
@@ -307,13 +307,13 @@ fn download_case(seed: u64) -> bool {
         }
     };
     note(&out, &mut asked);
-    let steps = rng.gen_range(1..=(n as usize * 15 + 60));
+    let steps = rng.random_range(1..=(n as usize * 15 + 60));
     for _ in 0..steps {
         if m.finished() {
             break;
         }
-        now_ms += rng.gen_range(0..=pol.item_timeout_ms + 10);
-        let hdr = if rng.gen_bool(adversity) {
+        now_ms += rng.random_range(0..=pol.item_timeout_ms + 10);
+        let hdr = if rng.random_bool(adversity) {
             gen_hdr(&mut rng)
         } else {
             Hdr {
@@ -321,18 +321,18 @@ fn download_case(seed: u64) -> bool {
                 to_sys: GCS.0,
             }
         };
-        let t = if rng.gen_bool(adversity) {
+        let t = if rng.random_bool(adversity) {
             gen_type(&mut rng, ty)
         } else {
             ty
         };
-        let ev = match rng.gen_range(0..12) {
+        let ev = match rng.random_range(0..12) {
             0..=1 => Event::msg(
                 hdr.from.0,
                 hdr.from.1,
                 MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-                    count: if rng.gen_bool(adversity) {
-                        rng.gen()
+                    count: if rng.random_bool(adversity) {
+                        rng.random()
                     } else {
                         n
                     },
@@ -343,7 +343,7 @@ fn download_case(seed: u64) -> bool {
                 }),
             ),
             2..=6 => {
-                let seq = if rng.gen_bool(adversity) {
+                let seq = if rng.random_bool(adversity) {
                     gen_seq(&mut rng, n, asked.unwrap_or(0))
                 } else {
                     asked.unwrap_or(0)
@@ -354,7 +354,7 @@ fn download_case(seed: u64) -> bool {
                     x
                 });
                 it.mission_type = t;
-                if rng.gen_bool(adversity * 0.2) {
+                if rng.random_bool(adversity * 0.2) {
                     it.x += 1; // a bogus variant of the item
                 }
                 Event::msg(
@@ -363,7 +363,7 @@ fn download_case(seed: u64) -> bool {
                     proto::item_message(&it, hdr.to_sys, GCS.1),
                 )
             }
-            7 if rng.gen_bool(adversity * 0.3) => ack(hdr, t, rng.gen_range(0..=15)),
+            7 if rng.random_bool(adversity * 0.3) => ack(hdr, t, rng.random_range(0..=15)),
             7 | 8 => unrelated(&mut rng, hdr),
             _ => Event::Tick,
         };
@@ -395,13 +395,13 @@ fn simulated_lossy_uploads_store_exactly_what_was_sent() {
         } else {
             Autopilot::Px4
         };
-        let n = rng.gen_range(5..=120);
+        let n = rng.random_range(5..=120);
         let net = NetConfig {
-            loss_up: rng.gen_range(0..25),
-            loss_down: rng.gen_range(0..25),
-            duplicate: rng.gen_range(0..20),
-            reorder: rng.gen_range(0..20),
-            latency_ms: rng.gen_range(0..5),
+            loss_up: rng.random_range(0..25),
+            loss_down: rng.random_range(0..25),
+            duplicate: rng.random_range(0..20),
+            reorder: rng.random_range(0..20),
+            latency_ms: rng.random_range(0..5),
         };
         let mut v = FakeAutopilot::new(FakeConfig::new(ap));
         let its = items(n, MissionType::Mission);

@@ -30,11 +30,12 @@ use super::transfer::{Action, Download, Event, Ids, Outcome, RetryPolicy, Transf
 use super::types::{Autopilot, MissionType};
 use super::LinkError;
 use super::TransferError;
+use crate::seeded::StableDraws;
 use mavlink::dialects::common::{
     MavMessage, MavMissionResult, MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_REQUEST_DATA,
     MISSION_REQUEST_INT_DATA,
 };
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::{HashMap, VecDeque};
 
@@ -434,17 +435,17 @@ pub fn simulate(
                up: bool,
                msg: MavMessage| {
         let loss = if up { net.loss_up } else { net.loss_down };
-        let copies = if rng.gen_range(0..100) < net.duplicate {
+        let copies = if rng.below_u32(100) < net.duplicate {
             2
         } else {
             1
         };
         for _ in 0..copies {
-            if rng.gen_range(0..100) < loss {
+            if rng.below_u32(100) < loss {
                 continue;
             }
-            let extra = if rng.gen_range(0..100) < net.reorder {
-                rng.gen_range(1..=30)
+            let extra = if rng.below_u32(100) < net.reorder {
+                rng.uniform_u64_inclusive(1..=30)
             } else {
                 0
             };

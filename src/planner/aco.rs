@@ -20,7 +20,8 @@ use super::fra::step_cost;
 use super::moves::allowed_mask;
 use super::{check_query, path_cost, CostField, PlanError, PlanResult, Query};
 use crate::grid::{GridSpec, Voxel, MOVES};
-use rand::{Rng, SeedableRng};
+use crate::seeded::StableDraws;
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
@@ -180,7 +181,7 @@ impl Colony<'_> {
             if cand.is_empty() || !(total > 0.0) {
                 return None;
             }
-            let mut r = rng.gen::<f64>() * total;
+            let mut r = rng.unit_f64() * total;
             let mut next = cand[cand.len() - 1].0;
             for &(w, wt) in &cand {
                 if r < wt {

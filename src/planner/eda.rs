@@ -31,7 +31,8 @@
 
 use super::{CostField, PlanError, PlanResult, Query, VoxelMask, Workspace};
 use crate::grid::GridSpec;
-use rand::{Rng, SeedableRng};
+use crate::seeded::StableDraws;
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
@@ -215,7 +216,7 @@ pub fn sample_mask(
     let mut m = VoxelMask::new(p.len(), false);
     let words = m.words_mut();
     for (v, (&c, &pv)) in cost.iter().zip(p).enumerate() {
-        if c < f64::INFINITY && rng.gen::<f64>() < pv {
+        if c < f64::INFINITY && rng.unit_f64() < pv {
             words[v >> 6] |= 1 << (v & 63);
         }
     }
@@ -373,8 +374,8 @@ mod tests {
     use crate::planner::aco::{aco, AcoParams};
     use crate::planner::fra::{eda_fra, FraParams};
     use crate::planner::{dijkstra, path_cost, Objective};
+    use crate::seeded::StableDraws;
     use proptest::prelude::*;
-    use rand::Rng;
 
     fn grid(nx: usize, ny: usize, nz: usize) -> GridSpec {
         GridSpec {
@@ -418,10 +419,10 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         (0..g.len())
             .map(|_| {
-                if rng.gen::<f64>() < obstacle_share {
+                if rng.unit_f64() < obstacle_share {
                     f64::INFINITY
                 } else {
-                    rng.gen::<f64>() * rng.gen::<f64>()
+                    rng.unit_f64() * rng.unit_f64()
                 }
             })
             .collect()

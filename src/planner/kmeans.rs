@@ -5,7 +5,7 @@
 //! point to the nearest centroid (lowest index on ties) and stop when no assignment changes (or
 //! after `max_iter`). An emptied cluster keeps its previous centroid.
 
-use rand::Rng;
+use crate::seeded::StableDraws;
 use rand_chacha::ChaCha8Rng;
 
 /// A clustering: centroids, and for every point its cluster.
@@ -43,14 +43,14 @@ pub fn kmeans_pp_seeds(points: &[[f64; 3]], k: usize, rng: &mut ChaCha8Rng) -> V
     if points.is_empty() || k == 0 {
         return centres;
     }
-    centres.push(points[rng.gen_range(0..points.len())]);
+    centres.push(points[rng.index(points.len())]);
     let mut dist: Vec<f64> = points.iter().map(|p| d2(p, &centres[0])).collect();
     while centres.len() < k {
         let total: f64 = dist.iter().sum();
         if total <= 0.0 {
             break;
         }
-        let mut r = rng.gen::<f64>() * total;
+        let mut r = rng.unit_f64() * total;
         let mut pick = points.len() - 1;
         for (i, &d) in dist.iter().enumerate() {
             if r < d {
@@ -130,9 +130,9 @@ mod tests {
         for c in &centres {
             for _ in 0..50 {
                 pts.push([
-                    c[0] + rng.gen_range(-1.0..1.0),
-                    c[1] + rng.gen_range(-1.0..1.0),
-                    c[2] + rng.gen_range(-0.5..0.5),
+                    c[0] + rng.uniform_f64(-1.0..1.0),
+                    c[1] + rng.uniform_f64(-1.0..1.0),
+                    c[2] + rng.uniform_f64(-0.5..0.5),
                 ]);
             }
         }

@@ -630,15 +630,19 @@ mod tests {
 
     #[test]
     fn local_fit_matches_brute_force() {
-        use rand::{Rng, SeedableRng};
+        use crate::seeded::StableDraws;
+        use rand::SeedableRng;
         let g = grid();
         let mut city = empty_city();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         for _ in 0..300 {
-            let (x, y) = (rng.gen_range(-200.0..1200.0), rng.gen_range(-200.0..1200.0));
+            let (x, y) = (
+                rng.uniform_f64(-200.0..1200.0),
+                rng.uniform_f64(-200.0..1200.0),
+            );
             city.buildings.push(Building {
                 footprint: rect(x, y, x + 8.0, y + 12.0),
-                height_m: rng.gen_range(5.0..80.0),
+                height_m: rng.uniform_f64(5.0..80.0),
             });
         }
         let p = RiskParams::default();
