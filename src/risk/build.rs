@@ -173,7 +173,7 @@ pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFiel
                         city.defaults.sheltering,
                     ));
                 let r_km = tree
-                    .nearest_neighbor(&[x, y])
+                    .nearest_neighbor([x, y])
                     .map(|a| ((a[0] - x).hypot(a[1] - y)) / 1000.0)
                     .unwrap_or(f64::INFINITY);
                 (pop, traffic, shelter, r_km)
