@@ -107,7 +107,8 @@ mod tests {
         );
         assert_eq!(kinds.iter().filter(|k| *k == "no_fly").count(), 1);
         assert_eq!(kinds.iter().filter(|k| *k == "boundary").count(), 1);
-        let geojson::Value::LineString(ls) = &fc.features[0].geometry.as_ref().unwrap().value
+        let geojson::GeometryValue::LineString { coordinates: ls } =
+            &fc.features[0].geometry.as_ref().unwrap().value
         else {
             panic!()
         };
