@@ -528,6 +528,7 @@ pub fn read_geotiff<R: Read + Seek>(reader: R, source_name: &str) -> Result<Rast
         DecodingResult::I16(v) => v.into_iter().map(f64::from).collect(),
         DecodingResult::I32(v) => v.into_iter().map(f64::from).collect(),
         DecodingResult::I64(v) => v.into_iter().map(|x| x as f64).collect(),
+        DecodingResult::F16(v) => v.into_iter().map(f64::from).collect(), // tiff 0.11 decodes half floats
         DecodingResult::F32(v) => v.into_iter().map(f64::from).collect(),
         DecodingResult::F64(v) => v,
     };
