@@ -108,7 +108,11 @@ impl Picture {
     pub fn decode(bytes: &[u8]) -> Picture {
         let dec = png::Decoder::new(std::io::Cursor::new(bytes));
         let mut r = dec.read_info().expect("a PNG");
-        let mut rgb = vec![0; r.output_buffer_size()];
+        let mut rgb = vec![
+            0;
+            r.output_buffer_size()
+                .expect("a buffer size that fits in memory")
+        ];
         let info = r.next_frame(&mut rgb).expect("one frame");
         assert_eq!(info.color_type, png::ColorType::Rgb);
         rgb.truncate(info.buffer_size());
