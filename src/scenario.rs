@@ -3,6 +3,7 @@
 //! Unknown keys and out-of-range values are errors that name the key and the allowed range.
 //! No file I/O here: the caller passes the text (and resolves the file paths it names).
 
+use crate::city::population::PopulationUnit;
 use crate::city::synthetic::SyntheticParams;
 use crate::city::DefaultDensities;
 use crate::geo::LatLonAlt;
@@ -228,6 +229,11 @@ pub struct CityFiles {
     pub no_fly: Vec<String>,
     /// Terrain raster (`.asc` or GeoTIFF, EPSG:4326).
     pub terrain: Option<String>,
+    /// Population raster (single-band GeoTIFF or `.asc`, EPSG:4326) replacing the district and
+    /// default population densities where it has data; needs `population_unit`.
+    pub population: Option<String>,
+    /// What the population raster's values count: people per km² or per raster cell.
+    pub population_unit: Option<PopulationUnit>,
     /// Height of buildings without a height tag, metres (default 10).
     #[serde(default = "ten")]
     pub default_building_height_m: f64,
@@ -433,6 +439,17 @@ impl Scenario {
                         "city.files: give at least one of geojson = [..] or osm_pbf".into(),
                     ));
                 }
+                match (&f.population, f.population_unit) {
+                    (Some(_), None) => return Err(invalid(
+                        "city.files.population needs population_unit = \"per_km2\" (people per km², e.g. a WorldPop density grid) or \"per_cell\" (people per raster cell, e.g. WorldPop ppp or GHSL GHS-POP)".into(),
+                    )),
+                    (None, Some(_)) => {
+                        return Err(invalid(
+                            "city.files.population_unit is set but there is no population raster (population = \"pop.tif\")".into(),
+                        ))
+                    }
+                    _ => {}
+                }
                 finite_in(
                     "city.files.default_building_height_m",
                     f.default_building_height_m,
@@ -455,14 +472,14 @@ impl Scenario {
                 finite_in("city.defaults.traffic_density", d.traffic_density, 0.0, 1e6, false).map_err(invalid)?;
                 finite_in("city.defaults.sheltering", d.sheltering, 0.0, 1.0, true).map_err(invalid)?;
                 DefaultDensities {
-                    population_density_km2: d.population_density,
-                    traffic_density_km2: d.traffic_density,
+                    population_density_per_km2: d.population_density,
+                    traffic_density_per_km2: d.traffic_density,
                     sheltering: d.sheltering,
                 }
             }
             (None, CitySource::Synthetic(p)) => DefaultDensities {
-                population_density_km2: p.east_population_density.min(p.west_population_density),
-                traffic_density_km2: p.traffic_density,
+                population_density_per_km2: p.east_population_density.min(p.west_population_density),
+                traffic_density_per_km2: p.traffic_density,
                 sheltering: p.sheltering,
             },
             (None, CitySource::Files(_)) => {
@@ -655,6 +672,55 @@ mod tests {
         )
         .unwrap();
         assert_eq!(s.route().0, Voxel::new(0, 0, 1));
+    }
+
+    #[test]
+    fn population_raster_keys() {
+        let files = |extra: &str| {
+            format!(
+                "name = \"f\"\n[grid]\norigin = {{ lat = 1.27, lon = 103.8 }}\nx_m = 600.0\ny_m = 600.0\nl_xy_m = 100.0\nl_z_m = 30.0\n[route]\nfrom = {{ voxel = [0, 0, 0] }}\nto = {{ voxel = [5, 5, 0] }}\n[city]\nsource = \"files\"\n[city.defaults]\npopulation_density = 1.0\ntraffic_density = 1.0\n[city.files]\ngeojson = [\"c.geojson\"]\n{extra}\n"
+            )
+        };
+        let s = Scenario::parse(
+            &files("population = \"pop.tif\"\npopulation_unit = \"per_cell\""),
+            "t.toml",
+        )
+        .unwrap();
+        let CitySource::Files(f) = &s.city else {
+            panic!()
+        };
+        assert_eq!(
+            (f.population.as_deref(), f.population_unit),
+            (Some("pop.tif"), Some(PopulationUnit::PerCell))
+        );
+        let s = Scenario::parse(
+            &files("population = \"pop.tif\"\npopulation_unit = \"per_km2\""),
+            "t.toml",
+        )
+        .unwrap();
+        let CitySource::Files(f) = &s.city else {
+            panic!()
+        };
+        assert_eq!(f.population_unit, Some(PopulationUnit::PerKm2));
+        for (extra, want) in [
+            (
+                "population = \"pop.tif\"",
+                "city.files.population needs population_unit",
+            ),
+            ("population_unit = \"per_km2\"", "no population raster"),
+            (
+                "population = \"pop.tif\"\npopulation_unit = \"per_m2\"",
+                "unknown variant `per_m2`",
+            ),
+        ] {
+            let e = Scenario::parse(&files(extra), "t.toml")
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with("t.toml: ") && e.contains(want) && !e.contains('\n'),
+                "{extra}: {e}"
+            );
+        }
     }
 
     #[test]

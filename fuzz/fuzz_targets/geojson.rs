@@ -32,7 +32,7 @@ fuzz_target!(|data: &[u8]| {
     let mut parts = match load_geojson(text, &frame, 10.0, "fuzz.geojson") {
         Ok(p) => p,
         Err(e) => {
-            let m = e.to_string();
+            let m = e.chain_message();
             assert!(m.starts_with("fuzz.geojson"), "{m}");
             assert!(!m.contains('\n'), "{m:?}");
             return;
@@ -44,8 +44,8 @@ fuzz_target!(|data: &[u8]| {
     }
     for d in &parts.districts {
         assert!(finite(d.area.coords_iter()), "{d:?}");
-        assert!(d.population_density_km2.is_finite() && d.population_density_km2 >= 0.0);
-        assert!(d.traffic_density_km2.is_finite() && d.traffic_density_km2 >= 0.0);
+        assert!(d.population_density_per_km2.is_finite() && d.population_density_per_km2 >= 0.0);
+        assert!(d.traffic_density_per_km2.is_finite() && d.traffic_density_per_km2 >= 0.0);
         assert!(d.sheltering > 0.0 && d.sheltering <= 1.0, "{d:?}");
     }
     for a in &parts.amenities {
@@ -68,8 +68,8 @@ fuzz_target!(|data: &[u8]| {
     let grid = GridSpec::from_extent(1000.0, 1000.0, 100.0, 30.0, 120.0, 64).unwrap();
     let city = parts.into_city(
         DefaultDensities {
-            population_density_km2: 5000.0,
-            traffic_density_km2: 1000.0,
+            population_density_per_km2: 5000.0,
+            traffic_density_per_km2: 1000.0,
             sheltering: 0.5,
         },
         None,

@@ -40,7 +40,7 @@ fuzz_target!(|data: &[u8]| {
     let (parts, report) = match load_osm_pbf_bytes(data, "fuzz.osm.pbf", &frame, &opts) {
         Ok(r) => r,
         Err(e) => {
-            let m = e.to_string();
+            let m = e.chain_message();
             assert!(m.starts_with("fuzz.osm.pbf: "), "{m}");
             assert!(!m.contains('\n'), "{m:?}");
             return;

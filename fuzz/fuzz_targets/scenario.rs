@@ -76,8 +76,8 @@ fuzz_target!(|data: &[u8]| {
     }
     assert!(r.uav.cruise_speed_mps > 0.0 && r.uav.mass_kg > 0.0);
     let d = s.defaults;
-    assert!(d.population_density_km2.is_finite() && d.population_density_km2 >= 0.0);
-    assert!(d.traffic_density_km2.is_finite() && d.traffic_density_km2 >= 0.0);
+    assert!(d.population_density_per_km2.is_finite() && d.population_density_per_km2 >= 0.0);
+    assert!(d.traffic_density_per_km2.is_finite() && d.traffic_density_per_km2 >= 0.0);
     assert!(d.sheltering > 0.0 && d.sheltering <= 1.0);
     match &s.city {
         CitySource::Synthetic(p) => p.validate().expect("synthetic params validated"),

@@ -1,13 +1,13 @@
-//! Terrain rasters: the ESRI ASCII grid reader (streamed, `read_asc`) and the GeoTIFF reader
-//! (`read_geotiff`); the first byte picks which. Invariants: errors are one line naming the
-//! file; an accepted raster has ≥ 1 × 1 pixels, exactly ncols·nrows values, a finite positive
+//! Rasters (terrain, population): the ESRI ASCII grid reader (streamed, `read_asc`) and the GeoTIFF reader
+//! (`read_geotiff`); the first byte picks which. Invariants: errors (with their sources) are one
+//! line naming the file; an accepted raster has ≥ 1 × 1 pixels, exactly ncols·nrows values, a finite positive
 //! pixel size, a finite origin and a lon/lat extent; an accepted ASCII grid written back
 //! (shortest round-trip decimals) reads to the same raster. libFuzzer's `-malloc_limit_mb`
 //! turns an allocation that the input does not justify into a crash.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use riskroute::city::terrain::{read_asc, read_geotiff, Raster};
+use riskroute::city::raster::{read_asc, read_geotiff, Raster};
 
 fn check(r: &Raster) {
     assert!(r.ncols >= 1 && r.nrows >= 1);
@@ -57,7 +57,7 @@ fuzz_target!(|data: &[u8]| {
                 assert!(r.data.iter().zip(&back.data).all(|(a, b)| same(*a, *b)));
             }
             Err(e) => {
-                let m = e.to_string();
+                let m = e.chain_message();
                 assert!(!m.contains('\n') && m.starts_with("dem.asc"), "{m:?}");
             }
         }
@@ -65,7 +65,7 @@ fuzz_target!(|data: &[u8]| {
         match read_geotiff(std::io::Cursor::new(rest), "dem.tif") {
             Ok(r) => check(&r),
             Err(e) => {
-                let m = e.to_string();
+                let m = e.chain_message();
                 assert!(!m.contains('\n') && m.starts_with("dem.tif"), "{m:?}");
             }
         }

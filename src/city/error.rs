@@ -1,12 +1,16 @@
 //! The one error type of the city importers (GeoJSON, OSM PBF, terrain rasters).
 //!
 //! Every message is one line that names the file, then (when it applies) the feature, and then
-//! what is wrong, e.g. `city.geojson: feature 3 (id "b7"): height -4 is negative`.
+//! what is wrong, e.g. `city.geojson: feature 3 (id "b7"): height -4 is negative`. Where a lower
+//! layer failed (the file system, the TIFF decoder, the PBF decoder), that error is kept as the
+//! [`std::error::Error::source`] and not repeated in `Display`: print the chain (`{:#}` with
+//! anyhow, or [`ImportError::chain_message`]) for the whole line,
+//! e.g. `dem.tif: cannot read: No such file or directory (os error 2)`.
 
 use thiserror::Error;
 
-/// An import failure. `Display` gives the one-line message for the user.
-#[derive(Debug, Error, Clone, PartialEq)]
+/// An import failure. `Display` gives the one-line message for the user (without the source).
+#[derive(Debug, Error)]
 pub enum ImportError {
     /// A problem with the file as a whole (unreadable, malformed, wrong type, no coverage…).
     #[error("{file}: {msg}")]
@@ -26,6 +30,45 @@ pub enum ImportError {
         /// What is wrong.
         msg: String,
     },
+    /// The file could not be opened or read.
+    #[error("{file}: cannot read")]
+    Read {
+        /// The file.
+        file: String,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The TIFF decoder failed on a GeoTIFF (not a TIFF, a bad tag, unreadable pixels).
+    #[error("{file}: {what}")]
+    Tiff {
+        /// The file.
+        file: String,
+        /// What was being read, e.g. `tag ModelPixelScaleTag (33550)`.
+        what: String,
+        /// The decoder's error.
+        #[source]
+        source: tiff::TiffError,
+    },
+    /// The OpenStreetMap PBF decoder failed.
+    #[error("{file}: {what}")]
+    Pbf {
+        /// The file.
+        file: String,
+        /// `cannot read` (opening) or `malformed PBF` (decoding).
+        what: &'static str,
+        /// The decoder's error.
+        #[source]
+        source: osmpbf::Error,
+    },
+}
+
+/// Equal when the whole message (with its sources) is: the sources (I/O, TIFF, PBF errors) have no
+/// equality of their own.
+impl PartialEq for ImportError {
+    fn eq(&self, other: &Self) -> bool {
+        self.chain_message() == other.chain_message()
+    }
 }
 
 /// Control characters (a newline inside a quoted property or geometry type from the file)
@@ -53,6 +96,44 @@ impl ImportError {
             file: one_line(file.to_string()),
             msg: one_line(msg.into()),
         }
+    }
+
+    /// An I/O error on `file`.
+    pub fn read(file: &str, source: std::io::Error) -> Self {
+        ImportError::Read {
+            file: one_line(file.to_string()),
+            source,
+        }
+    }
+
+    /// A TIFF decoder error while reading `what` of `file`.
+    pub fn tiff(file: &str, what: &str, source: tiff::TiffError) -> Self {
+        ImportError::Tiff {
+            file: one_line(file.to_string()),
+            what: one_line(what.to_string()),
+            source,
+        }
+    }
+
+    /// A PBF decoder error; `what` is `cannot read` or `malformed PBF`.
+    pub fn pbf(file: &str, what: &'static str, source: osmpbf::Error) -> Self {
+        ImportError::Pbf {
+            file: one_line(file.to_string()),
+            what,
+            source,
+        }
+    }
+
+    /// The message with every source after it, `: `-separated, on one line (what the CLI prints).
+    pub fn chain_message(&self) -> String {
+        let mut s = self.to_string();
+        let mut cur: Option<&(dyn std::error::Error + 'static)> = std::error::Error::source(self);
+        while let Some(e) = cur {
+            s.push_str(": ");
+            s.push_str(&e.to_string());
+            cur = e.source();
+        }
+        one_line(s)
     }
 
     /// A per-feature error.

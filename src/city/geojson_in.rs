@@ -16,39 +16,25 @@
 //! - a point, or a polygon (its centroid), with `amenity`, `shop` or `riskroute:amenity` is an
 //!   **amenity** (a building can also be an amenity, as in OSM); the kind is the `amenity` or
 //!   `riskroute:amenity` value, or `shop:<value>`;
-//! - a (multi)line with `highway` of a vehicle class ([`is_vehicle_highway`]) or
+//! - a (multi)line with `highway` of a vehicle class ([`tags::is_vehicle_highway`]) or
 //!   `riskroute:road=true` is a **road**.
 //!
 //! Anything else (footways, untagged shapes, null geometries) is skipped and counted in
 //! [`CityParts::skipped`]. Multi-geometries become one item per part for amenities, roads and
 //! no-fly zones; districts and buildings keep their MultiPolygon.
 
+//!
+//! The tag rules shared with the OSM reader are in [`super::tags`], the geometry reading in
+//! [`super::geojson_geometry`], and what is read goes into [`CityParts`].
+
 use super::error::ImportError;
-use super::{Amenity, Building, City, DefaultDensities, District, NoFlyZone, Road, Terrain};
+use super::geojson_geometry::{read_geometry, Geom};
+use super::parts::CityParts;
+use super::tags::{self, is_vehicle_highway, parse_height};
+use super::{Amenity, Building, DefaultDensities, District, NoFlyZone, Road};
 use crate::geo::GeoFrame;
-use geo::{Centroid, Coord, Intersects, LineString, MultiPolygon, Point, Polygon, Rect};
+use geo::{Centroid, MultiPolygon};
 use serde_json::{Map, Value};
-use std::collections::HashSet;
-
-/// Metres per building level when only `building:levels` is known (SPEC §2).
-pub const METRES_PER_LEVEL: f64 = 3.0;
-
-/// The parts of a city read from one source file, in local metres.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct CityParts {
-    /// Districts, in file order.
-    pub districts: Vec<District>,
-    /// Amenities.
-    pub amenities: Vec<Amenity>,
-    /// Buildings.
-    pub buildings: Vec<Building>,
-    /// Roads.
-    pub roads: Vec<Road>,
-    /// No-fly zones.
-    pub no_fly: Vec<NoFlyZone>,
-    /// Features (or OSM elements) with no recognised role, skipped.
-    pub skipped: usize,
-}
 
 /// Options of [`load_geojson_with`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,131 +44,6 @@ pub struct GeoJsonOptions {
     /// Values for district properties a district feature leaves out. `None`: a district must give
     /// all three of `population_density`, `traffic_density` and `sheltering`.
     pub district_defaults: Option<DefaultDensities>,
-}
-
-impl CityParts {
-    /// Append another source's parts (file order is kept: `self` first).
-    pub fn extend(&mut self, other: CityParts) {
-        self.districts.extend(other.districts);
-        self.amenities.extend(other.amenities);
-        self.buildings.extend(other.buildings);
-        self.roads.extend(other.roads);
-        self.no_fly.extend(other.no_fly);
-        self.skipped += other.skipped;
-    }
-
-    /// Number of features held.
-    pub fn len(&self) -> usize {
-        self.districts.len()
-            + self.amenities.len()
-            + self.buildings.len()
-            + self.roads.len()
-            + self.no_fly.len()
-    }
-
-    /// True when nothing was imported.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// The city made of these parts.
-    pub fn into_city(self, defaults: DefaultDensities, terrain: Option<Terrain>) -> City {
-        City {
-            districts: self.districts,
-            defaults,
-            amenities: self.amenities,
-            buildings: self.buildings,
-            roads: self.roads,
-            no_fly: self.no_fly,
-            terrain,
-        }
-    }
-
-    /// Drop every feature wholly outside the rectangle [−margin, X + margin] × [−margin, Y + margin]
-    /// (local metres); keep those that intersect it (touching counts), whole, not cut. Returns how
-    /// many were dropped.
-    ///
-    /// `margin_m = 0` is the grid itself. Features just outside the grid still matter to the risk
-    /// model (amenities up to 1 km away through the gravity model, buildings up to
-    /// `property_radius_m` away through property damage), so importers pass a margin of at least
-    /// the larger of the two; see [`RECOMMENDED_CLIP_MARGIN_M`].
-    pub fn clip_to_grid(&mut self, x_m: f64, y_m: f64, margin_m: f64) -> usize {
-        let rect = Rect::new(
-            Coord {
-                x: -margin_m,
-                y: -margin_m,
-            },
-            Coord {
-                x: x_m + margin_m,
-                y: y_m + margin_m,
-            },
-        );
-        let r = rect.to_polygon();
-        let before = self.len();
-        self.districts.retain(|d| d.area.intersects(&r));
-        self.amenities.retain(|a| a.pos.intersects(&r));
-        self.buildings.retain(|b| b.footprint.intersects(&r));
-        self.roads.retain(|rd| rd.line.intersects(&r));
-        self.no_fly.retain(|z| z.area.intersects(&r));
-        before - self.len()
-    }
-}
-
-/// Margin (metres) around the grid within which imported features are kept: the gravity
-/// model's 1 km influence radius, which also covers the default 300 m property radius.
-pub const RECOMMENDED_CLIP_MARGIN_M: f64 = 1000.0;
-
-/// True for OSM `highway` values that carry vehicles (SPEC §2): motorway, trunk, primary,
-/// secondary, tertiary, unclassified, residential, service and their `_link` forms.
-pub fn is_vehicle_highway(v: &str) -> bool {
-    const CLASSES: [&str; 8] = [
-        "motorway",
-        "trunk",
-        "primary",
-        "secondary",
-        "tertiary",
-        "unclassified",
-        "residential",
-        "service",
-    ];
-    let base = v.strip_suffix("_link").unwrap_or(v);
-    CLASSES.contains(&base)
-}
-
-/// Parse a height such as `12`, `"12"`, `"12 m"`, `"12.5m"`, `"40 ft"`, `"40'"`, `"12,5"` into
-/// metres. `None` when it is not a height.
-pub fn parse_height(s: &str) -> Option<f64> {
-    let t = s.trim();
-    let (num, factor) = if let Some(n) = t.strip_suffix("ft").or_else(|| t.strip_suffix("feet")) {
-        (n, 0.3048)
-    } else if let Some(n) = t.strip_suffix('\'') {
-        (n, 0.3048)
-    } else if let Some(n) = t
-        .strip_suffix("metres")
-        .or_else(|| t.strip_suffix("meters"))
-    {
-        (n, 1.0)
-    } else if let Some(n) = t.strip_suffix('m') {
-        (n, 1.0)
-    } else {
-        (t, 1.0)
-    };
-    let num = num.trim().replace(',', ".");
-    if num.is_empty()
-        || num
-            .chars()
-            .any(|c| c.is_alphabetic() && c != 'e' && c != 'E')
-    {
-        // Keep "NaN"/"inf" from Rust's permissive float parsing out, except as a non-finite
-        // value reported by the caller.
-        if !matches!(
-            num.to_ascii_lowercase().as_str(),
-            "nan" | "inf" | "infinity" | "-inf"
-        ) {
-            return None;
-        }
-    }
-    num.parse::<f64>().ok().map(|v| v * factor)
 }
 
 /// Load a GeoJSON FeatureCollection; districts must carry all three density properties.
@@ -245,15 +106,7 @@ pub fn load_geojson_with(
         .get("features")
         .and_then(Value::as_array)
         .ok_or_else(|| ImportError::file(file, "FeatureCollection has no \"features\" array"))?;
-    if !opts.default_building_height_m.is_finite() || opts.default_building_height_m < 0.0 {
-        return Err(ImportError::file(
-            file,
-            format!(
-                "default building height {} m must be a finite number ≥ 0",
-                opts.default_building_height_m
-            ),
-        ));
-    }
+    tags::check_default_building_height(file, opts.default_building_height_m)?;
     let mut parts = CityParts::default();
     for (index, f) in features.iter().enumerate() {
         let label = feature_label(index, f);
@@ -298,14 +151,6 @@ enum Kind {
     Building,
     Road,
     NoFly,
-}
-
-/// Geometry in local metres.
-enum Geom {
-    Points(Vec<Point<f64>>),
-    Lines(Vec<LineString<f64>>),
-    Polys(Vec<Polygon<f64>>),
-    None,
 }
 
 fn read_feature(
@@ -359,14 +204,10 @@ fn read_feature(
                 } else {
                     let building = match props.get("building") {
                         None | Some(Value::Null) | Some(Value::Bool(false)) => false,
-                        Some(Value::String(s)) => s != "no",
+                        Some(Value::String(s)) => tags::is_building_value(s),
                         Some(_) => true,
                     };
-                    if building
-                        || ["height", "building:height", "building:levels"]
-                            .iter()
-                            .any(|k| present(props, k))
-                    {
+                    if building || tags::BUILDING_HEIGHT_KEYS.iter().any(|k| present(props, k)) {
                         roles.push(Kind::Building);
                     }
                     if amenity_kind(props)?.is_some() {
@@ -412,8 +253,11 @@ fn read_feature(
                         None => dflt.ok_or_else(|| format!("district has no \"{key}\" property")),
                     }
                 };
-                let pop = get("population_density", d.map(|d| d.population_density_km2))?;
-                let traffic = get("traffic_density", d.map(|d| d.traffic_density_km2))?;
+                let pop = get(
+                    "population_density",
+                    d.map(|d| d.population_density_per_km2),
+                )?;
+                let traffic = get("traffic_density", d.map(|d| d.traffic_density_per_km2))?;
                 let sc = get("sheltering", d.map(|d| d.sheltering))?;
                 nonneg("population_density", pop)?;
                 nonneg("traffic_density", traffic)?;
@@ -425,8 +269,8 @@ fn read_feature(
                         .clone()
                         .unwrap_or_else(|| format!("district {}", parts.districts.len())),
                     area: MultiPolygon::new(ps.clone()),
-                    population_density_km2: pop,
-                    traffic_density_km2: traffic,
+                    population_density_per_km2: pop,
+                    traffic_density_per_km2: traffic,
                     sheltering: sc,
                 });
             }
@@ -569,20 +413,12 @@ fn bool_prop(props: &Map<String, Value>, key: &str) -> Result<bool, String> {
 }
 
 fn amenity_kind(props: &Map<String, Value>) -> Result<Option<String>, String> {
-    let s = |k: &str| {
-        props
-            .get(k)
-            .and_then(Value::as_str)
-            .filter(|v| !v.is_empty() && *v != "no")
-    };
-    if let Some(v) = s("riskroute:amenity") {
+    let text = |k: &str| props.get(k).and_then(Value::as_str);
+    if let Some(v) = text("riskroute:amenity").filter(|v| !v.is_empty() && *v != "no") {
         return Ok(Some(v.to_string()));
     }
-    if let Some(v) = s("amenity") {
-        return Ok(Some(v.to_string()));
-    }
-    if let Some(v) = s("shop") {
-        return Ok(Some(format!("shop:{v}")));
+    if let Some(kind) = tags::amenity_kind(text) {
+        return Ok(Some(kind));
     }
     if props.get("riskroute:amenity") == Some(&Value::Bool(true)) {
         return Ok(Some("amenity".to_string()));
@@ -590,144 +426,18 @@ fn amenity_kind(props: &Map<String, Value>) -> Result<Option<String>, String> {
     Ok(None)
 }
 
+/// SPEC §2's height rule, strictly: a height tag that is present must be a number ≥ 0.
 fn building_height(props: &Map<String, Value>, default_m: f64) -> Result<f64, String> {
-    for key in ["height", "building:height"] {
-        if let Some(h) = num_prop(props, key)? {
-            nonneg(key, h)?;
-            return Ok(h);
-        }
-    }
-    if let Some(l) = num_prop(props, "building:levels")? {
-        nonneg("building:levels", l)?;
-        return Ok(l * METRES_PER_LEVEL);
-    }
-    Ok(default_m)
-}
-
-fn read_geometry(g: &Value, frame: &GeoFrame) -> Result<Geom, String> {
-    let go = g.as_object().ok_or("geometry is not an object")?;
-    let t = go
-        .get("type")
-        .and_then(Value::as_str)
-        .ok_or("geometry has no \"type\"")?;
-    if t == "GeometryCollection" {
-        return Err(
-            "GeometryCollection geometries are not supported; split them into features".into(),
-        );
-    }
-    let c = go
-        .get("coordinates")
-        .ok_or_else(|| format!("{t} has no \"coordinates\""))?;
-    let arr = |v: &Value, what: &str| -> Result<Vec<Value>, String> {
-        v.as_array()
-            .cloned()
-            .ok_or_else(|| format!("{t} {what} is not an array"))
-    };
-    Ok(match t {
-        "Point" => Geom::Points(vec![read_pos(c, frame)?.into()]),
-        "MultiPoint" => Geom::Points(
-            arr(c, "coordinates")?
-                .iter()
-                .map(|p| read_pos(p, frame).map(Point::from))
-                .collect::<Result<_, _>>()?,
-        ),
-        "LineString" => Geom::Lines(vec![read_line(c, frame)?]),
-        "MultiLineString" => Geom::Lines(
-            arr(c, "coordinates")?
-                .iter()
-                .map(|l| read_line(l, frame))
-                .collect::<Result<_, _>>()?,
-        ),
-        "Polygon" => Geom::Polys(vec![read_polygon(c, frame)?]),
-        "MultiPolygon" => {
-            let ps: Vec<Polygon<f64>> = arr(c, "coordinates")?
-                .iter()
-                .map(|p| read_polygon(p, frame))
-                .collect::<Result<_, _>>()?;
-            if ps.is_empty() {
-                return Err("MultiPolygon has no polygon".into());
+    tags::building_height(
+        |key| {
+            let v = num_prop(props, key)?;
+            if let Some(h) = v {
+                nonneg(key, h)?;
             }
-            Geom::Polys(ps)
-        }
-        other => return Err(format!("unknown geometry type \"{other}\"")),
-    })
-}
-
-fn read_pos(p: &Value, frame: &GeoFrame) -> Result<Coord<f64>, String> {
-    let a = p
-        .as_array()
-        .ok_or_else(|| format!("position {p} is not an array"))?;
-    if a.len() < 2 {
-        return Err(format!("position {p} has fewer than 2 numbers"));
-    }
-    let num = |v: &Value| {
-        v.as_f64()
-            .ok_or_else(|| format!("position {p} has a non-number {v}"))
-    };
-    let (lon, lat) = (num(&a[0])?, num(&a[1])?);
-    if !lon.is_finite() || !lat.is_finite() {
-        return Err(format!("position [{lon}, {lat}] is not finite"));
-    }
-    if !(-90.0..=90.0).contains(&lat) {
-        return Err(format!(
-            "position [{lon}, {lat}] has latitude {lat} outside [-90, 90] (GeoJSON is [lon, lat])"
-        ));
-    }
-    if !(-180.0..=180.0).contains(&lon) {
-        return Err(format!(
-            "position [{lon}, {lat}] has longitude {lon} outside [-180, 180]"
-        ));
-    }
-    let (x, y) = frame.lonlat_to_local(lon, lat);
-    Ok(Coord { x, y })
-}
-
-fn read_line(l: &Value, frame: &GeoFrame) -> Result<LineString<f64>, String> {
-    let a = l.as_array().ok_or("line coordinates are not an array")?;
-    let cs: Vec<Coord<f64>> = a
-        .iter()
-        .map(|p| read_pos(p, frame))
-        .collect::<Result<_, _>>()?;
-    if distinct(&cs) < 2 {
-        return Err(format!(
-            "line has {} distinct positions (need at least 2)",
-            distinct(&cs)
-        ));
-    }
-    Ok(LineString::new(cs))
-}
-
-fn read_polygon(p: &Value, frame: &GeoFrame) -> Result<Polygon<f64>, String> {
-    let rings = p.as_array().ok_or("polygon coordinates are not an array")?;
-    if rings.is_empty() {
-        return Err("polygon has no ring".into());
-    }
-    let mut out = Vec::with_capacity(rings.len());
-    for (r, ring) in rings.iter().enumerate() {
-        let a = ring
-            .as_array()
-            .ok_or_else(|| format!("polygon ring {r} is not an array"))?;
-        let cs: Vec<Coord<f64>> = a
-            .iter()
-            .map(|p| read_pos(p, frame))
-            .collect::<Result<_, _>>()?;
-        let n = distinct(&cs);
-        if n < 3 {
-            return Err(format!(
-                "polygon ring {r} has {n} distinct vertices (need at least 3)"
-            ));
-        }
-        out.push(LineString::new(cs));
-    }
-    let exterior = out.remove(0);
-    Ok(Polygon::new(exterior, out))
-}
-
-fn distinct(cs: &[Coord<f64>]) -> usize {
-    cs.iter()
-        .map(|c| (c.x.to_bits(), c.y.to_bits()))
-        .collect::<HashSet<_>>()
-        .len()
+            Ok(v)
+        },
+        default_m,
+    )
 }
 
 #[cfg(test)]
@@ -837,7 +547,7 @@ mod tests {
         assert_eq!(p.buildings[0].height_m, 15.0);
         assert_eq!(p.districts.len(), 1);
         assert_eq!(p.districts[0].name, "West");
-        assert_eq!(p.districts[0].population_density_km2, 8358.0);
+        assert_eq!(p.districts[0].population_density_per_km2, 8358.0);
         assert_eq!(p.no_fly.len(), 2);
         assert_eq!(
             (p.no_fly[0].floor_m, p.no_fly[0].ceiling_m),
@@ -847,45 +557,6 @@ mod tests {
         let roads: Vec<&str> = p.roads.iter().map(|r| r.kind.as_str()).collect();
         assert_eq!(roads, ["primary", "motorway_link", "motorway_link", "road"]);
         assert_eq!(p.skipped, 3);
-    }
-
-    #[test]
-    fn vehicle_classes() {
-        for v in [
-            "motorway",
-            "trunk_link",
-            "primary",
-            "secondary_link",
-            "tertiary",
-            "unclassified",
-            "residential",
-            "service",
-        ] {
-            assert!(is_vehicle_highway(v), "{v}");
-        }
-        for v in [
-            "footway",
-            "path",
-            "cycleway",
-            "steps",
-            "pedestrian",
-            "track",
-            "bridleway",
-        ] {
-            assert!(!is_vehicle_highway(v), "{v}");
-        }
-    }
-
-    #[test]
-    fn heights_parse() {
-        assert_eq!(parse_height("12"), Some(12.0));
-        assert_eq!(parse_height(" 12 m"), Some(12.0));
-        assert_eq!(parse_height("12.5m"), Some(12.5));
-        assert_eq!(parse_height("12,5"), Some(12.5));
-        assert!((parse_height("10 ft").unwrap() - 3.048).abs() < 1e-12);
-        assert_eq!(parse_height("tall"), None);
-        assert_eq!(parse_height(""), None);
-        assert!(parse_height("NaN").unwrap().is_nan());
     }
 
     fn err(text: &str) -> String {
@@ -983,8 +654,8 @@ mod tests {
     fn district_defaults_fill_missing_values() {
         let t = fc(&[poly_feature(r#"{"population_density":1000}"#, 103.8, 1.27)]);
         let d = DefaultDensities {
-            population_density_km2: 5.0,
-            traffic_density_km2: 7.0,
+            population_density_per_km2: 5.0,
+            traffic_density_per_km2: 7.0,
             sheltering: 0.5,
         };
         let opts = GeoJsonOptions {
@@ -992,8 +663,8 @@ mod tests {
             district_defaults: Some(d),
         };
         let p = load_geojson_with(&t, &frame(), &opts, "x").unwrap();
-        assert_eq!(p.districts[0].population_density_km2, 1000.0);
-        assert_eq!(p.districts[0].traffic_density_km2, 7.0);
+        assert_eq!(p.districts[0].population_density_per_km2, 1000.0);
+        assert_eq!(p.districts[0].traffic_density_per_km2, 7.0);
         assert_eq!(p.districts[0].sheltering, 0.5);
     }
 

@@ -23,8 +23,8 @@ pub fn city_to_geojson(city: &City, frame: &GeoFrame) -> String {
             [
                 ("kind", json!("district")),
                 ("name", json!(d.name)),
-                ("population_density", json!(d.population_density_km2)),
-                ("traffic_density", json!(d.traffic_density_km2)),
+                ("population_density", json!(d.population_density_per_km2)),
+                ("traffic_density", json!(d.traffic_density_per_km2)),
                 ("sheltering", json!(d.sheltering)),
             ],
         ));
@@ -154,23 +154,24 @@ mod tests {
                 District {
                     name: "West".into(),
                     area: MultiPolygon::new(vec![sq(0.0, 0.0, 3000.0)]),
-                    population_density_km2: 8358.0,
-                    traffic_density_km2: 7120.0,
+                    population_density_per_km2: 8358.0,
+                    traffic_density_per_km2: 7120.0,
                     sheltering: 0.5,
                 },
                 District {
                     name: "Islands".into(),
                     area: MultiPolygon::new(vec![sq(3000.0, 0.0, 1000.0), sq(5000.0, 0.0, 1000.0)]),
-                    population_density_km2: 7219.5,
-                    traffic_density_km2: 0.0,
+                    population_density_per_km2: 7219.5,
+                    traffic_density_per_km2: 0.0,
                     sheltering: 1.0,
                 },
             ],
             defaults: DefaultDensities {
-                population_density_km2: 1.0,
-                traffic_density_km2: 1.0,
+                population_density_per_km2: 1.0,
+                traffic_density_per_km2: 1.0,
                 sheltering: 0.5,
             },
+            population: None,
             amenities: vec![
                 Amenity {
                     kind: "school".into(),
@@ -219,14 +220,14 @@ mod tests {
             assert_eq!(
                 (
                     &a.name,
-                    a.population_density_km2,
-                    a.traffic_density_km2,
+                    a.population_density_per_km2,
+                    a.traffic_density_per_km2,
                     a.sheltering
                 ),
                 (
                     &b.name,
-                    b.population_density_km2,
-                    b.traffic_density_km2,
+                    b.population_density_per_km2,
+                    b.traffic_density_per_km2,
                     b.sheltering
                 )
             );

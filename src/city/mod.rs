@@ -3,14 +3,24 @@
 //! Every geometry here is in **local metres** (east, north) of the grid's ENU frame; the loaders
 //! convert lon/lat with [`crate::geo::GeoFrame::lonlat_to_local`]. No risk math, no geodesy.
 
+//!
+//! Readers: [`geojson_in`] (with [`geojson_geometry`]) and [`osm`], sharing the tag rules of
+//! [`tags`] and collecting into [`parts::CityParts`]; rasters through [`raster`], sampled per grid
+//! column by [`terrain`] and [`population`].
+
 pub mod error;
+pub mod geojson_geometry;
 pub mod geojson_in;
 pub mod geojson_out;
 pub mod osm;
+pub mod parts;
+pub mod population;
+pub mod raster;
+pub mod tags;
 pub mod terrain;
 
 pub use error::ImportError;
-pub use geojson_in::CityParts;
+pub use parts::{CityParts, RECOMMENDED_CLIP_MARGIN_M};
 
 use geo::{LineString, MultiPolygon, Point, Polygon};
 
@@ -24,9 +34,9 @@ pub struct District {
     /// Outline, local metres.
     pub area: MultiPolygon<f64>,
     /// Average population density σ_p,avg, people/km².
-    pub population_density_km2: f64,
+    pub population_density_per_km2: f64,
     /// Average traffic density σ_v,avg, vehicles/km².
-    pub traffic_density_km2: f64,
+    pub traffic_density_per_km2: f64,
     /// Sheltering coefficient S_c ∈ (0, 1].
     pub sheltering: f64,
 }
@@ -82,13 +92,21 @@ pub struct Terrain {
     pub max_amsl_m: Vec<f64>,
 }
 
+/// Population density per grid column from a raster ([`population`]), index `j * nx + i`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PopulationColumns {
+    /// People/km² where the raster has data for the column centroid; `None` elsewhere (the
+    /// district or default density applies).
+    pub density_per_km2: Vec<Option<f64>>,
+}
+
 /// Densities used where no district applies.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DefaultDensities {
     /// People/km².
-    pub population_density_km2: f64,
+    pub population_density_per_km2: f64,
     /// Vehicles/km².
-    pub traffic_density_km2: f64,
+    pub traffic_density_per_km2: f64,
     /// S_c.
     pub sheltering: f64,
 }
@@ -100,6 +118,9 @@ pub struct City {
     pub districts: Vec<District>,
     /// Densities outside every district.
     pub defaults: DefaultDensities,
+    /// Population density from a raster, replacing σ_p,avg (district or default) where it has
+    /// data; None = districts and defaults only.
+    pub population: Option<PopulationColumns>,
     /// Amenities.
     pub amenities: Vec<Amenity>,
     /// Buildings.

@@ -11,7 +11,7 @@
 //! - **amenities**: nodes, and ways (their centroid), with `amenity=*` or `shop=*` (kind
 //!   `<amenity>` or `shop:<shop>`); a building way can also be an amenity;
 //! - **roads**: ways with `highway=*` of a vehicle class
-//!   ([`crate::city::geojson_in::is_vehicle_highway`]), not `area=yes`.
+//!   ([`crate::city::tags::is_vehicle_highway`]), not `area=yes`.
 //!
 //! Clipping: only nodes inside the lon/lat bounding box of the grid rectangle grown by
 //! `margin_m` are kept (so memory follows the grid, not the extract); features are then kept when
@@ -27,7 +27,8 @@
 //! so. Ways with embedded node locations (`LocationsOnWays`) are read without the nodes.
 
 use super::error::ImportError;
-use super::geojson_in::{is_vehicle_highway, parse_height, CityParts, METRES_PER_LEVEL};
+use super::parts::{distinct, CityParts};
+use super::tags::{self, is_vehicle_highway, parse_height};
 use super::{Amenity, Building, Road};
 use crate::geo::GeoFrame;
 use geo::{Centroid, Contains, Coord, LineString, MultiPoint, MultiPolygon, Point, Polygon};
@@ -45,7 +46,7 @@ pub struct OsmOptions {
     /// Grid extent north, metres.
     pub y_m: f64,
     /// Features within this distance of the grid are kept (see
-    /// [`crate::city::geojson_in::RECOMMENDED_CLIP_MARGIN_M`]).
+    /// [`crate::city::parts::RECOMMENDED_CLIP_MARGIN_M`]).
     pub margin_m: f64,
 }
 
@@ -80,35 +81,39 @@ fn tag<'a>(tags: &'a [(&'a str, &'a str)], key: &str) -> Option<&'a str> {
 }
 
 fn is_building(tags: &[(&str, &str)]) -> bool {
-    tag(tags, "building").is_some_and(|v| v != "no")
+    tag(tags, "building").is_some_and(tags::is_building_value)
 }
 
 fn amenity_kind(tags: &[(&str, &str)]) -> Option<String> {
-    if let Some(v) = tag(tags, "amenity").filter(|v| !v.is_empty() && *v != "no") {
-        return Some(v.to_string());
-    }
-    tag(tags, "shop")
-        .filter(|v| !v.is_empty() && *v != "no")
-        .map(|v| format!("shop:{v}"))
+    tags::amenity_kind(|k| tag(tags, k))
 }
 
-/// Height by SPEC §2's rule order; unparsable or negative tags are skipped (counted).
+/// Height by SPEC §2's rule order, leniently: a tag that does not parse as a number ≥ 0 is
+/// skipped (counted in `bad`) and the next rule applies. Heights may carry units (`"12 m"`),
+/// levels are plain numbers.
 fn height(tags: &[(&str, &str)], default_m: f64, bad: &mut usize) -> f64 {
-    for key in ["height", "building:height"] {
-        if let Some(v) = tag(tags, key) {
-            match parse_height(v) {
-                Some(h) if h.is_finite() && h >= 0.0 => return h,
-                _ => *bad += 1,
+    let [_, _, levels_key] = tags::BUILDING_HEIGHT_KEYS;
+    let read = |key: &'static str| -> Result<Option<f64>, std::convert::Infallible> {
+        let Some(v) = tag(tags, key) else {
+            return Ok(None);
+        };
+        let parsed = if key == levels_key {
+            v.trim().replace(',', ".").parse::<f64>().ok()
+        } else {
+            parse_height(v)
+        };
+        match parsed {
+            Some(h) if h.is_finite() && h >= 0.0 => Ok(Some(h)),
+            _ => {
+                *bad += 1;
+                Ok(None)
             }
         }
+    };
+    match tags::building_height(read, default_m) {
+        Ok(h) => h,
+        Err(never) => match never {},
     }
-    if let Some(v) = tag(tags, "building:levels") {
-        match v.trim().replace(',', ".").parse::<f64>() {
-            Ok(l) if l.is_finite() && l >= 0.0 => return l * METRES_PER_LEVEL,
-            _ => *bad += 1,
-        }
-    }
-    default_m
 }
 
 /// Load the buildings, amenities and roads of an `.osm.pbf` file that lie on (or within
@@ -144,18 +149,8 @@ fn load_osm_pbf_from<R: std::io::Read + Send>(
     frame: &GeoFrame,
     opts: &OsmOptions,
 ) -> Result<(CityParts, OsmReport), ImportError> {
-    let open = || {
-        open_reader().map_err(|e| ImportError::file(file, format!("cannot read: {}", pbf_msg(&e))))
-    };
-    if !opts.default_building_height_m.is_finite() || opts.default_building_height_m < 0.0 {
-        return Err(ImportError::file(
-            file,
-            format!(
-                "default building height {} m must be a finite number ≥ 0",
-                opts.default_building_height_m
-            ),
-        ));
-    }
+    let open = || open_reader().map_err(|source| ImportError::pbf(file, "cannot read", source));
+    tags::check_default_building_height(file, opts.default_building_height_m)?;
     let mut report = OsmReport::default();
 
     // Pass 1: building multipolygon relations.
@@ -189,7 +184,7 @@ fn load_osm_pbf_from<R: std::io::Read + Send>(
             }
         })
     })?
-    .map_err(|e| ImportError::file(file, format!("malformed PBF: {}", pbf_msg(&e))))?;
+    .map_err(|source| ImportError::pbf(file, "malformed PBF", source))?;
     let members: HashSet<i64> = rels
         .iter()
         .flat_map(|r| r.outer.iter().chain(&r.inner).copied())
@@ -367,7 +362,7 @@ fn load_osm_pbf_from<R: std::io::Read + Send>(
             Element::Relation(_) => {}
         })
     })?
-    .map_err(|e| ImportError::file(file, format!("malformed PBF: {}", pbf_msg(&e))))?;
+    .map_err(|source| ImportError::pbf(file, "malformed PBF", source))?;
     if let Some(id) = unsorted {
         return Err(ImportError::file(
             file,
@@ -458,17 +453,6 @@ fn guarded<T>(file: &str, f: impl FnOnce() -> T) -> Result<T, ImportError> {
             .unwrap_or_else(|| "invalid data".into());
         ImportError::file(file, format!("malformed PBF: the decoder failed ({what})"))
     })
-}
-
-fn pbf_msg(e: &osmpbf::Error) -> String {
-    e.to_string().replace('\n', " ")
-}
-
-fn distinct(cs: &[Coord<f64>]) -> usize {
-    cs.iter()
-        .map(|c| (c.x.to_bits(), c.y.to_bits()))
-        .collect::<HashSet<_>>()
-        .len()
 }
 
 fn way_centroid(cs: &[Coord<f64>], closed: bool) -> Option<Point<f64>> {

@@ -154,15 +154,15 @@ pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize
         District {
             name: "west".into(),
             area: rect(0.0, 0.0, xm / 2.0, ym),
-            population_density_km2: p.west_population_density,
-            traffic_density_km2: p.traffic_density,
+            population_density_per_km2: p.west_population_density,
+            traffic_density_per_km2: p.traffic_density,
             sheltering: p.sheltering,
         },
         District {
             name: "east".into(),
             area: rect(xm / 2.0, 0.0, xm, ym),
-            population_density_km2: p.east_population_density,
-            traffic_density_km2: p.traffic_density,
+            population_density_per_km2: p.east_population_density,
+            traffic_density_per_km2: p.traffic_density,
             sheltering: p.sheltering,
         },
     ];
@@ -282,10 +282,11 @@ pub fn generate(grid: &GridSpec, p: &SyntheticParams, keep_free: &[(usize, usize
     City {
         districts,
         defaults: DefaultDensities {
-            population_density_km2: p.east_population_density.min(p.west_population_density),
-            traffic_density_km2: p.traffic_density,
+            population_density_per_km2: p.east_population_density.min(p.west_population_density),
+            traffic_density_per_km2: p.traffic_density,
             sheltering: p.sheltering,
         },
+        population: None,
         amenities,
         buildings,
         roads,

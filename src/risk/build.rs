@@ -2,9 +2,10 @@
 //!
 //! Work is organised per column (nx·ny) and then per layer, so a 4.3 M-voxel grid costs a few
 //! column passes: nearest amenity through an R-tree, road mask by rasterising each segment's
-//! neighbourhood, local building statistics through per-cell bins with row prefix sums, and
-//! obstacles by walking each footprint's bounding box.
+//! neighbourhood, local building statistics through per-cell bins with row prefix sums
+//! ([`super::property`]), and obstacles by walking each footprint's bounding box.
 
+use super::fit::SIGMA_LN_MIN;
 use super::map::{RiskMap, Weights};
 use super::model::{self, Constants, UavProfile};
 use crate::airspace::Airspace;
@@ -31,8 +32,13 @@ pub struct RiskParams {
     pub vertical_clearance_m: f64,
     /// Fallback log-normal μ when the city has fewer than 5 buildings.
     pub fallback_mu: f64,
-    /// Fallback log-normal σ.
+    /// Fallback log-normal σ_ln.
     pub fallback_sigma: f64,
+    /// Floor of every fitted σ_ln, local or city-wide (SPEC §3, Decision (revised); default
+    /// [`SIGMA_LN_MIN`] = 0.1). Not a scenario key: recorded so that `risk.json` says what was
+    /// used.
+    #[serde(default = "default_sigma_ln_min")]
+    pub sigma_ln_min: f64,
     /// Minimum buildings for a local (or city-wide) fit.
     pub min_fit_buildings: usize,
 }
@@ -48,26 +54,31 @@ impl Default for RiskParams {
             vertical_clearance_m: 0.0,
             fallback_mu: 3.0467,
             fallback_sigma: 0.5,
+            sigma_ln_min: SIGMA_LN_MIN,
             min_fit_buildings: 5,
         }
     }
+}
+
+fn default_sigma_ln_min() -> f64 {
+    SIGMA_LN_MIN
 }
 
 /// Per-column inputs of the model (everything that does not depend on altitude).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ColumnFields {
     /// Population density after the gravity model, people/km².
-    pub population_km2: Vec<f64>,
+    pub population_per_km2: Vec<f64>,
     /// Traffic density after the gravity model and road mask, vehicles/km².
-    pub traffic_km2: Vec<f64>,
+    pub traffic_per_km2: Vec<f64>,
     /// Sheltering coefficient S_c.
     pub sheltering: Vec<f64>,
     /// Distance to the nearest amenity, km (+inf with no amenities).
     pub amenity_distance_km: Vec<f64>,
-    /// Local log-normal μ.
+    /// Local log-normal μ of ln h.
     pub mu: Vec<f64>,
-    /// Local log-normal σ.
-    pub sigma: Vec<f64>,
+    /// Local log-normal σ_ln of ln h, before the floor `RiskParams::sigma_ln_min`.
+    pub sigma_ln: Vec<f64>,
     /// Local building coverage ρ_b ∈ [0, 1].
     pub coverage: Vec<f64>,
     /// True when the column is near a road (all true without roads).
@@ -104,10 +115,15 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
                     if sc != memo.0 {
                         memo = (sc, model::fatality_probability(c, e_imp, sc));
                     }
-                    fat[col] = model::people_cost(&p.uav, cols.population_km2[col], memo.1)
-                        + model::vehicle_cost(&p.uav, c, cols.traffic_km2[col]);
-                    prop[col] = cols.coverage[col]
-                        * model::property_density(h, cols.mu[col], cols.sigma[col]);
+                    fat[col] = model::people_cost(&p.uav, cols.population_per_km2[col], memo.1)
+                        + model::vehicle_cost(&p.uav, c, cols.traffic_per_km2[col]);
+                    prop[col] = model::property_cost(
+                        cols.coverage[col],
+                        h,
+                        cols.mu[col],
+                        cols.sigma_ln[col],
+                        p.sigma_ln_min,
+                    );
                     noi[col] = noise_k;
                 }
             });
@@ -126,15 +142,15 @@ pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFiel
             .collect(),
     );
     let on_road = road_mask(grid, &city.roads, p.road_buffer_m);
-    let (mu, sigma, coverage) = local_buildings(grid, city, p);
+    let fits = super::property::local_fits(grid, city, p);
     let mut f = ColumnFields {
-        population_km2: vec![0.0; nc],
-        traffic_km2: vec![0.0; nc],
+        population_per_km2: vec![0.0; nc],
+        traffic_per_km2: vec![0.0; nc],
         sheltering: vec![0.0; nc],
         amenity_distance_km: vec![f64::INFINITY; nc],
-        mu,
-        sigma,
-        coverage,
+        mu: fits.mu,
+        sigma_ln: fits.sigma_ln,
+        coverage: fits.coverage,
         on_road,
     };
     // District lookup: first district in file order containing the column centroid.
@@ -162,16 +178,22 @@ pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFiel
                     })
                     .map(|(d, _)| {
                         (
-                            d.population_density_km2,
-                            d.traffic_density_km2,
+                            d.population_density_per_km2,
+                            d.traffic_density_per_km2,
                             d.sheltering,
                         )
                     })
                     .unwrap_or((
-                        city.defaults.population_density_km2,
-                        city.defaults.traffic_density_km2,
+                        city.defaults.population_density_per_km2,
+                        city.defaults.traffic_density_per_km2,
                         city.defaults.sheltering,
                     ));
+                // A population raster replaces σ_p,avg where it has data (SPEC §2, issue 12).
+                let pop = city
+                    .population
+                    .as_ref()
+                    .and_then(|r| r.density_per_km2[col])
+                    .unwrap_or(pop);
                 let r_km = tree
                     .nearest_neighbor(&[x, y])
                     .map(|a| ((a[0] - x).hypot(a[1] - y)) / 1000.0)
@@ -183,8 +205,8 @@ pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFiel
     for (col, &(pop, traffic, shelter, r_km)) in per_column.iter().enumerate() {
         let g = model::gravity_factor(c, r_km);
         f.amenity_distance_km[col] = r_km;
-        f.population_km2[col] = pop * g;
-        f.traffic_km2[col] = if f.on_road[col] { traffic * g } else { 0.0 };
+        f.population_per_km2[col] = pop * g;
+        f.traffic_per_km2[col] = if f.on_road[col] { traffic * g } else { 0.0 };
         f.sheltering[col] = shelter;
     }
     f
@@ -232,164 +254,6 @@ fn point_segment_distance(x: f64, y: f64, a: Coord<f64>, b: Coord<f64>) -> f64 {
         0.0
     };
     (x - (a.x + t * dx)).hypot(y - (a.y + t * dy))
-}
-
-/// Per-column local log-normal fit and coverage (SPEC §3 Decision), exact "footprint centroid
-/// within radius" through per-cell bins: bins wholly inside the disc come from row prefix sums,
-/// bins on its rim are checked building by building.
-fn local_buildings(grid: &GridSpec, city: &City, p: &RiskParams) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    use geo::{Area, Centroid};
-    let nc = grid.columns();
-    let (nx, ny, l) = (grid.nx, grid.ny, grid.l_xy_m);
-    let r = p.property_radius_m;
-    // City-wide fallback.
-    let (gmu, gsigma) = match model::fit_lognormal(city.buildings.iter().map(|b| b.height_m)) {
-        Some((mu, s, n)) if n >= p.min_fit_buildings && s > 0.0 => (mu, s),
-        _ => (p.fallback_mu, p.fallback_sigma),
-    };
-    #[derive(Clone, Copy)]
-    struct B {
-        x: f64,
-        y: f64,
-        ln_h: f64,
-        area: f64,
-    }
-    // Bins by centroid cell (clamped to a one-radius margin outside the grid), stored CSR-style
-    // (one contiguous array sorted by bin + offsets) so that scanning rim bins stays in cache.
-    let margin = (r / l).ceil() as i64 + 1;
-    let bw = nx as i64 + 2 * margin;
-    let bh = ny as i64 + 2 * margin;
-    let mut keyed: Vec<(usize, B)> = Vec::with_capacity(city.buildings.len());
-    for b in &city.buildings {
-        let Some(c) = b.footprint.centroid() else {
-            continue;
-        };
-        let bi = (c.x() / l).floor() as i64 + margin;
-        let bj = (c.y() / l).floor() as i64 + margin;
-        if bi < 0 || bj < 0 || bi >= bw || bj >= bh {
-            continue;
-        }
-        keyed.push((
-            (bj * bw + bi) as usize,
-            B {
-                x: c.x(),
-                y: c.y(),
-                ln_h: b.height_m.ln(),
-                area: b.footprint.unsigned_area(),
-            },
-        ));
-    }
-    keyed.sort_by_key(|&(k, _)| k);
-    let nbins = (bw * bh) as usize;
-    let mut offsets = vec![0usize; nbins + 1];
-    for &(k, _) in &keyed {
-        offsets[k + 1] += 1;
-    }
-    for k in 0..nbins {
-        offsets[k + 1] += offsets[k];
-    }
-    let items: Vec<B> = keyed.into_iter().map(|(_, b)| b).collect();
-    let bin = |k: usize| &items[offsets[k]..offsets[k + 1]];
-    // Row prefix sums of (count, Σ ln h, Σ ln² h, Σ area) per bin row.
-    let stride = (bw + 1) as usize;
-    let mut pre = vec![[0.0f64; 4]; (bh as usize) * stride];
-    for bj in 0..bh as usize {
-        for bi in 0..bw as usize {
-            let mut acc = pre[bj * stride + bi];
-            for b in bin(bj * bw as usize + bi) {
-                acc[0] += 1.0;
-                acc[1] += b.ln_h;
-                acc[2] += b.ln_h * b.ln_h;
-                acc[3] += b.area;
-            }
-            pre[bj * stride + bi + 1] = acc;
-        }
-    }
-    let r2 = r * r;
-    let column_stats = |i: usize, j: usize| -> [f64; 4] {
-        let (cx, cy) = grid.column_centroid(i, j);
-        let mut acc = [0.0f64; 4];
-        let bj0 = (((cy - r) / l).floor() as i64 + margin).max(0);
-        let bj1 = (((cy + r) / l).floor() as i64 + margin).min(bh - 1);
-        for bj in bj0..=bj1 {
-            let y0 = (bj - margin) as f64 * l;
-            let y1 = y0 + l;
-            let dy_near = if cy < y0 {
-                y0 - cy
-            } else if cy > y1 {
-                cy - y1
-            } else {
-                0.0
-            };
-            if dy_near * dy_near > r2 {
-                continue;
-            }
-            let dy_far = (cy - y0).abs().max((cy - y1).abs());
-            // Bins of this row that meet the disc at all.
-            let half_out = (r2 - dy_near * dy_near).sqrt();
-            let bi0 = (((cx - half_out) / l).floor() as i64 + margin).max(0);
-            let bi1 = (((cx + half_out) / l).floor() as i64 + margin).min(bw - 1);
-            // Wholly-inside bins of this row form a contiguous range around cx:
-            // bin [x0, x0 + l] is inside iff cx − half_in ≤ x0 and x0 + l ≤ cx + half_in.
-            let (mut in0, mut in1) = (i64::MAX, i64::MIN);
-            if dy_far * dy_far <= r2 {
-                let half_in = (r2 - dy_far * dy_far).sqrt();
-                in0 = (((cx - half_in) / l).ceil() as i64 + margin).max(bi0);
-                in1 = (((cx + half_in) / l).floor() as i64 - 1 + margin).min(bi1);
-            }
-            let row = bj as usize * stride;
-            if in0 <= in1 {
-                let a = pre[row + in0 as usize];
-                let b = pre[row + in1 as usize + 1];
-                for q in 0..4 {
-                    acc[q] += b[q] - a[q];
-                }
-            }
-            let rim: [(i64, i64); 2] = if in0 <= in1 {
-                [(bi0, in0 - 1), (in1 + 1, bi1)]
-            } else {
-                [(bi0, bi1), (1, 0)]
-            };
-            for bi in rim.iter().flat_map(|&(a, b)| a..=b) {
-                for b in bin(bj as usize * bw as usize + bi as usize) {
-                    let (dx, dy) = (b.x - cx, b.y - cy);
-                    if dx * dx + dy * dy <= r2 {
-                        acc[0] += 1.0;
-                        acc[1] += b.ln_h;
-                        acc[2] += b.ln_h * b.ln_h;
-                        acc[3] += b.area;
-                    }
-                }
-            }
-        }
-        acc
-    };
-    let mut stats = vec![[0.0f64; 4]; nc];
-    {
-        use rayon::prelude::*;
-        stats.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
-            for (i, slot) in row.iter_mut().enumerate() {
-                *slot = column_stats(i, j);
-            }
-        });
-    }
-    let mut mu = vec![gmu; nc];
-    let mut sigma = vec![gsigma; nc];
-    let mut coverage = vec![0.0; nc];
-    let disc = std::f64::consts::PI * r * r;
-    for (col, acc) in stats.iter().enumerate() {
-        let n = acc[0];
-        if n >= p.min_fit_buildings as f64 {
-            let m = acc[1] / n;
-            let s = (acc[2] / n - m * m).max(0.0).sqrt();
-            if s > 1e-12 {
-                mu[col] = m;
-                sigma[col] = s;
-            }
-        }
-        coverage[col] = (acc[3] / disc).min(1.0);
-    }
-    (mu, sigma, coverage)
 }
 
 /// Obstacle mask (Eq. 22, SPEC §3): buildings whose footprint meets a column square with
@@ -528,10 +392,11 @@ mod tests {
         City {
             districts: vec![],
             defaults: DefaultDensities {
-                population_density_km2: 8000.0,
-                traffic_density_km2: 7120.0,
+                population_density_per_km2: 8000.0,
+                traffic_density_per_km2: 7120.0,
                 sheltering: 0.5,
             },
+            population: None,
             amenities: vec![],
             buildings: vec![],
             roads: vec![],
@@ -615,59 +480,17 @@ mod tests {
         city.districts.push(District {
             name: "west".into(),
             area: rect(0.0, 0.0, 500.0, 1000.0),
-            population_density_km2: 8358.0,
-            traffic_density_km2: 7120.0,
+            population_density_per_km2: 8358.0,
+            traffic_density_per_km2: 7120.0,
             sheltering: 0.5,
         });
         let f = column_fields(&g, &city, &RiskParams::default());
-        assert!((f.population_km2[0] - 8358.0 * std::f64::consts::E).abs() < 1e-9);
+        assert!((f.population_per_km2[0] - 8358.0 * std::f64::consts::E).abs() < 1e-9);
         // Column (9, 0): east, default density, 0.9 km away.
         let r: f64 = 0.9;
-        assert!((f.population_km2[9] - 8000.0 * (1.0 - r * r).exp()).abs() < 1e-6);
+        assert!((f.population_per_km2[9] - 8000.0 * (1.0 - r * r).exp()).abs() < 1e-6);
         // Column (0, 9): 0.9 km north, in the district.
-        assert!((f.population_km2[90] - 8358.0 * (1.0 - r * r).exp()).abs() < 1e-6);
-    }
-
-    #[test]
-    fn local_fit_matches_brute_force() {
-        use rand::{Rng, SeedableRng};
-        let g = grid();
-        let mut city = empty_city();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        for _ in 0..300 {
-            let (x, y) = (rng.gen_range(-200.0..1200.0), rng.gen_range(-200.0..1200.0));
-            city.buildings.push(Building {
-                footprint: rect(x, y, x + 8.0, y + 12.0),
-                height_m: rng.gen_range(5.0..80.0),
-            });
-        }
-        let p = RiskParams::default();
-        let (mu, sigma, cov) = local_buildings(&g, &city, &p);
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let (cx, cy) = g.column_centroid(i, j);
-                let near: Vec<f64> = city
-                    .buildings
-                    .iter()
-                    .filter(|b| {
-                        use geo::Centroid;
-                        let c = b.footprint.centroid().unwrap();
-                        (c.x() - cx).powi(2) + (c.y() - cy).powi(2) <= 300.0f64.powi(2)
-                    })
-                    .map(|b| b.height_m)
-                    .collect();
-                let col = j * g.nx + i;
-                let want_cov =
-                    (near.len() as f64 * 96.0 / (std::f64::consts::PI * 90000.0)).min(1.0);
-                assert!(
-                    (cov[col] - want_cov).abs() < 1e-9,
-                    "coverage at {i},{j}: {} vs {want_cov}",
-                    cov[col]
-                );
-                let (m, s, _) = model::fit_lognormal(near.iter().copied()).unwrap();
-                assert!((mu[col] - m).abs() < 1e-9 && (sigma[col] - s).abs() < 1e-9);
-            }
-        }
+        assert!((f.population_per_km2[90] - 8358.0 * (1.0 - r * r).exp()).abs() < 1e-6);
     }
 
     #[test]

@@ -37,10 +37,12 @@ impl UavProfile {
 /// Physical and model constants (SPEC §3).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Constants {
-    /// g, m/s².
-    pub g: f64,
-    /// Air density ρ_A, kg/m³.
-    pub air_density: f64,
+    /// Gravitational acceleration g, m/s² (serialized as `g`, the name risk.json has always used).
+    #[serde(rename = "g")]
+    pub gravity_mps2: f64,
+    /// Air density ρ_A, kg/m³ (serialized as `air_density`).
+    #[serde(rename = "air_density")]
+    pub air_density_kg_m3: f64,
     /// α, J (impact energy for a 50 % fatality probability with S_c = 0.5).
     pub alpha_j: f64,
     /// β, J (impact energy below which fatality needs a very high value).
@@ -62,8 +64,8 @@ pub struct Constants {
 impl Default for Constants {
     fn default() -> Self {
         Constants {
-            g: 9.8,
-            air_density: 1.225,
+            gravity_mps2: 9.8,
+            air_density_kg_m3: 1.225,
             alpha_j: 1e6,
             beta_j: 100.0,
             rf_vehicle: 0.27,
@@ -78,14 +80,14 @@ impl Default for Constants {
 
 /// Impact speed after falling from `h_m` with quadratic drag (Eq. 2–4).
 pub fn impact_speed(u: &UavProfile, c: &Constants, h_m: f64) -> f64 {
-    let k = u.drag_coefficient * u.impact_area_m2 * c.air_density;
-    (2.0 * u.mass_kg * c.g / k * (1.0 - (-h_m * k / u.mass_kg).exp())).sqrt()
+    let k = u.drag_coefficient * u.impact_area_m2 * c.air_density_kg_m3;
+    (2.0 * u.mass_kg * c.gravity_mps2 / k * (1.0 - (-h_m * k / u.mass_kg).exp())).sqrt()
 }
 
 /// Terminal speed (h → ∞).
 pub fn terminal_speed(u: &UavProfile, c: &Constants) -> f64 {
-    let k = u.drag_coefficient * u.impact_area_m2 * c.air_density;
-    (2.0 * u.mass_kg * c.g / k).sqrt()
+    let k = u.drag_coefficient * u.impact_area_m2 * c.air_density_kg_m3;
+    (2.0 * u.mass_kg * c.gravity_mps2 / k).sqrt()
 }
 
 /// Impact energy ½mv², J (Eq. 5).
@@ -101,13 +103,13 @@ pub fn fatality_probability(c: &Constants, e_imp_j: f64, sheltering: f64) -> f64
 }
 
 /// Fatality cost for people, C_r_p = P_crash · S_hit · σ_p · R_f^p (Eq. 7), σ_p in people/km².
-pub fn people_cost(u: &UavProfile, sigma_p_km2: f64, rf_p: f64) -> f64 {
-    u.p_crash_per_h * u.impact_area_m2 * (sigma_p_km2 * 1e-6) * rf_p
+pub fn people_cost(u: &UavProfile, sigma_p_per_km2: f64, rf_p: f64) -> f64 {
+    u.p_crash_per_h * u.impact_area_m2 * (sigma_p_per_km2 * 1e-6) * rf_p
 }
 
 /// Fatality cost for vehicles, C_r_v = P_crash · S_hit · σ_v · R_f^v (Eqs. 8–9), σ_v per km².
-pub fn vehicle_cost(u: &UavProfile, c: &Constants, sigma_v_km2: f64) -> f64 {
-    u.p_crash_per_h * u.impact_area_m2 * (sigma_v_km2 * 1e-6) * c.rf_vehicle
+pub fn vehicle_cost(u: &UavProfile, c: &Constants, sigma_v_per_km2: f64) -> f64 {
+    u.p_crash_per_h * u.impact_area_m2 * (sigma_v_per_km2 * 1e-6) * c.rf_vehicle
 }
 
 /// Gravity-model factor e^(1 − r²) for r < radius, 1 beyond (Eqs. 10–11, SPEC Decision).
@@ -133,6 +135,13 @@ pub fn property_density(h_m: f64, mu: f64, sigma: f64) -> f64 {
     lognormal_pdf(h_m.max(mu.exp()), mu, sigma)
 }
 
+/// Property-damage cost (SPEC §3, Decision (revised)):
+/// C_r_pd = ρ_b · f(max(h, e^μ); μ, max(σ_ln, σ_min)), with σ_ln the fitted value before the
+/// floor (see [`super::fit::SIGMA_LN_MIN`]).
+pub fn property_cost(coverage: f64, h_m: f64, mu: f64, sigma_ln: f64, sigma_ln_min: f64) -> f64 {
+    coverage * property_density(h_m, mu, sigma_ln.max(sigma_ln_min))
+}
+
 /// The noise weight ϖ such that the level at h_thr equals `noise_at_threshold_db`.
 pub fn noise_weight(c: &Constants) -> f64 {
     c.noise_at_threshold_db * (c.noise_threshold_m.powi(2) + c.noise_offset_m.powi(2))
@@ -146,23 +155,6 @@ pub fn noise_cost(c: &Constants, h_m: f64) -> f64 {
     } else {
         noise_weight(c) * c.noise_level_db / (h_m * h_m + c.noise_offset_m * c.noise_offset_m)
     }
-}
-
-/// Maximum-likelihood log-normal fit (mean and population standard deviation of ln h).
-pub fn fit_lognormal(heights: impl Iterator<Item = f64>) -> Option<(f64, f64, usize)> {
-    let (mut n, mut s, mut s2) = (0usize, 0.0, 0.0);
-    for h in heights {
-        let l = h.ln();
-        n += 1;
-        s += l;
-        s2 += l * l;
-    }
-    if n == 0 {
-        return None;
-    }
-    let mu = s / n as f64;
-    let var = (s2 / n as f64 - mu * mu).max(0.0);
-    Some((mu, var.sqrt(), n))
 }
 
 #[cfg(test)]
@@ -246,14 +238,5 @@ mod tests {
             .map(|i| lognormal_pdf(i as f64 * dx, mu, s) * dx)
             .sum();
         assert_relative_eq!(total, 1.0, epsilon = 1e-3);
-    }
-
-    #[test]
-    fn lognormal_fit() {
-        let hs = [10.0f64, 20.0, 40.0];
-        let (mu, s, n) = fit_lognormal(hs.iter().copied()).unwrap();
-        assert_eq!(n, 3);
-        assert_relative_eq!(mu, 20.0f64.ln(), epsilon = 1e-12);
-        assert_relative_eq!(s, (2.0f64 / 3.0).sqrt() * 2.0f64.ln(), epsilon = 1e-12);
     }
 }

@@ -1,0 +1,418 @@
+//! The local building fit of the property-damage model (SPEC §3, Decisions): per column, μ and
+//! σ_ln of ln h over the buildings whose footprint centroid lies within `property_radius_m` of
+//! the column centroid, and their coverage ρ_b = Σ footprint area / (π r²), capped at 1.
+//!
+//! Exact "centroid within radius" through per-cell bins: bins wholly inside the disc come from
+//! row prefix sums, bins on its rim are checked building by building. The moments are exact
+//! integers ([`super::fit`]), so prefix differences lose nothing and equal heights give σ_ln = 0
+//! exactly. Buildings whose height has no logarithm (0 m, which GeoJSON and OSM tags allow) take
+//! part in neither the fit nor the coverage.
+
+use super::build::RiskParams;
+use super::fit::{self, LnMoments, LnScale};
+use crate::city::City;
+use crate::grid::GridSpec;
+
+/// Per-column results of the local fit, index `j * nx + i`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LocalFits {
+    /// μ of ln h (local, else city-wide, else the fallback).
+    pub mu: Vec<f64>,
+    /// σ_ln of ln h before the floor (local, else city-wide, else the fallback).
+    pub sigma_ln: Vec<f64>,
+    /// Building coverage ρ_b ∈ [0, 1].
+    pub coverage: Vec<f64>,
+}
+
+/// A building as the column pass sees it.
+#[derive(Clone, Copy)]
+struct Binned {
+    x: f64,
+    y: f64,
+    q: i64,
+    area_m2: f64,
+    q2: i128,
+}
+
+/// The city-wide fit (≥ `min_fit_buildings` buildings), else the fallback (μ, σ_ln).
+pub fn city_wide_fit(city: &City, p: &RiskParams) -> (f64, f64) {
+    match fit::fit_lognormal(city.buildings.iter().map(|b| b.height_m)) {
+        Some(f) if f.n >= p.min_fit_buildings => (f.mu, f.sigma_ln),
+        _ => (p.fallback_mu, p.fallback_sigma),
+    }
+}
+
+/// The local fit and coverage of every column (see the module documentation).
+pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
+    use geo::{Area, Centroid};
+    let nc = grid.columns();
+    let (nx, ny, l) = (grid.nx, grid.ny, grid.l_xy_m);
+    let r = p.property_radius_m;
+    let (gmu, gsigma) = city_wide_fit(city, p);
+    let scale = LnScale::for_ln_values(
+        city.buildings
+            .iter()
+            .filter_map(|b| fit::ln_height(b.height_m)),
+    );
+    // Bins by centroid cell (clamped to a one-radius margin outside the grid), stored CSR-style
+    // (one contiguous array sorted by bin + offsets) so that scanning rim bins stays in cache.
+    let margin = (r / l).ceil() as i64 + 1;
+    let bw = nx as i64 + 2 * margin;
+    let bh = ny as i64 + 2 * margin;
+    let mut keyed: Vec<(usize, Binned)> = Vec::with_capacity(city.buildings.len());
+    for b in &city.buildings {
+        let (Some(c), Some(ln_h)) = (b.footprint.centroid(), fit::ln_height(b.height_m)) else {
+            continue;
+        };
+        let bi = (c.x() / l).floor() as i64 + margin;
+        let bj = (c.y() / l).floor() as i64 + margin;
+        if bi < 0 || bj < 0 || bi >= bw || bj >= bh {
+            continue;
+        }
+        let q = scale.quantise(ln_h);
+        keyed.push((
+            (bj * bw + bi) as usize,
+            Binned {
+                x: c.x(),
+                y: c.y(),
+                q,
+                area_m2: b.footprint.unsigned_area(),
+                q2: (q as i128) * (q as i128),
+            },
+        ));
+    }
+    keyed.sort_by_key(|&(k, _)| k);
+    let nbins = (bw * bh) as usize;
+    let mut offsets = vec![0usize; nbins + 1];
+    for &(k, _) in &keyed {
+        offsets[k + 1] += 1;
+    }
+    for k in 0..nbins {
+        offsets[k + 1] += offsets[k];
+    }
+    let items: Vec<Binned> = keyed.into_iter().map(|(_, b)| b).collect();
+    let bin = |k: usize| &items[offsets[k]..offsets[k + 1]];
+    // Row prefix sums per bin row: moments (exact) and footprint area.
+    let stride = (bw + 1) as usize;
+    let mut pre_m = vec![LnMoments::default(); (bh as usize) * stride];
+    let mut pre_area = vec![0.0f64; (bh as usize) * stride];
+    for bj in 0..bh as usize {
+        for bi in 0..bw as usize {
+            let (mut m, mut a) = (pre_m[bj * stride + bi], pre_area[bj * stride + bi]);
+            for b in bin(bj * bw as usize + bi) {
+                m.push_q(b.q, b.q2);
+                a += b.area_m2;
+            }
+            pre_m[bj * stride + bi + 1] = m;
+            pre_area[bj * stride + bi + 1] = a;
+        }
+    }
+    let r2 = r * r;
+    let column_stats = |i: usize, j: usize| -> (LnMoments, f64) {
+        let (cx, cy) = grid.column_centroid(i, j);
+        let (mut m, mut area) = (LnMoments::default(), 0.0f64);
+        let bj0 = (((cy - r) / l).floor() as i64 + margin).max(0);
+        let bj1 = (((cy + r) / l).floor() as i64 + margin).min(bh - 1);
+        for bj in bj0..=bj1 {
+            let y0 = (bj - margin) as f64 * l;
+            let y1 = y0 + l;
+            let dy_near = if cy < y0 {
+                y0 - cy
+            } else if cy > y1 {
+                cy - y1
+            } else {
+                0.0
+            };
+            if dy_near * dy_near > r2 {
+                continue;
+            }
+            let dy_far = (cy - y0).abs().max((cy - y1).abs());
+            // Bins of this row that meet the disc at all.
+            let half_out = (r2 - dy_near * dy_near).sqrt();
+            let bi0 = (((cx - half_out) / l).floor() as i64 + margin).max(0);
+            let bi1 = (((cx + half_out) / l).floor() as i64 + margin).min(bw - 1);
+            // Wholly-inside bins of this row form a contiguous range around cx:
+            // bin [x0, x0 + l] is inside iff cx − half_in ≤ x0 and x0 + l ≤ cx + half_in.
+            let (mut in0, mut in1) = (i64::MAX, i64::MIN);
+            if dy_far * dy_far <= r2 {
+                let half_in = (r2 - dy_far * dy_far).sqrt();
+                in0 = (((cx - half_in) / l).ceil() as i64 + margin).max(bi0);
+                in1 = (((cx + half_in) / l).floor() as i64 - 1 + margin).min(bi1);
+            }
+            let row = bj as usize * stride;
+            if in0 <= in1 {
+                let (a, b) = (row + in0 as usize, row + in1 as usize + 1);
+                m = m.plus(&pre_m[b].minus(&pre_m[a]));
+                area += pre_area[b] - pre_area[a];
+            }
+            let rim: [(i64, i64); 2] = if in0 <= in1 {
+                [(bi0, in0 - 1), (in1 + 1, bi1)]
+            } else {
+                [(bi0, bi1), (1, 0)]
+            };
+            for bi in rim.iter().flat_map(|&(a, b)| a..=b) {
+                for b in bin(bj as usize * bw as usize + bi as usize) {
+                    let (dx, dy) = (b.x - cx, b.y - cy);
+                    if dx * dx + dy * dy <= r2 {
+                        m.push_q(b.q, b.q2);
+                        area += b.area_m2;
+                    }
+                }
+            }
+        }
+        (m, area)
+    };
+    let mut out = LocalFits {
+        mu: vec![gmu; nc],
+        sigma_ln: vec![gsigma; nc],
+        coverage: vec![0.0; nc],
+    };
+    let disc = std::f64::consts::PI * r * r;
+    {
+        use rayon::prelude::*;
+        out.mu
+            .par_chunks_mut(nx)
+            .zip(out.sigma_ln.par_chunks_mut(nx))
+            .zip(out.coverage.par_chunks_mut(nx))
+            .enumerate()
+            .for_each(|(j, ((mu, sigma), cov))| {
+                for i in 0..nx {
+                    let (m, area) = column_stats(i, j);
+                    if m.n >= p.min_fit_buildings as u64 {
+                        let f = m.fit(scale).expect("n > 0");
+                        mu[i] = f.mu;
+                        sigma[i] = f.sigma_ln;
+                    }
+                    cov[i] = (area / disc).min(1.0);
+                }
+            });
+    }
+    debug_assert_eq!(out.mu.len(), nx * ny);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::city::{Building, DefaultDensities};
+    use crate::risk::fit::SIGMA_LN_MIN;
+    use crate::risk::model;
+    use geo::{MultiPolygon, Rect};
+    use proptest::prelude::*;
+
+    fn grid() -> GridSpec {
+        GridSpec::from_extent(1000.0, 1000.0, 100.0, 30.0, 120.0, 1024).unwrap()
+    }
+
+    fn city(buildings: Vec<Building>) -> City {
+        City {
+            districts: vec![],
+            defaults: DefaultDensities {
+                population_density_per_km2: 8000.0,
+                traffic_density_per_km2: 7120.0,
+                sheltering: 0.5,
+            },
+            population: None,
+            amenities: vec![],
+            buildings,
+            roads: vec![],
+            no_fly: vec![],
+            terrain: None,
+        }
+    }
+
+    fn building(x: f64, y: f64, w: f64, h: f64, height_m: f64) -> Building {
+        Building {
+            footprint: MultiPolygon(vec![Rect::new((x, y), (x + w, y + h)).to_polygon()]),
+            height_m,
+        }
+    }
+
+    /// Heights of the buildings whose footprint centroid is within `r` of column (i, j)'s
+    /// centroid, and their footprint area: the definition, building by building.
+    fn near(g: &GridSpec, c: &City, i: usize, j: usize, r: f64) -> (Vec<f64>, f64) {
+        use geo::{Area, Centroid};
+        let (cx, cy) = g.column_centroid(i, j);
+        let mut hs = Vec::new();
+        let mut area = 0.0;
+        for b in &c.buildings {
+            let p = b.footprint.centroid().unwrap();
+            if (p.x() - cx).powi(2) + (p.y() - cy).powi(2) <= r * r && b.height_m > 0.0 {
+                hs.push(b.height_m);
+                area += b.footprint.unsigned_area();
+            }
+        }
+        (hs, area)
+    }
+
+    fn two_pass(hs: &[f64]) -> (f64, f64) {
+        crate::risk::fit::tests::two_pass(hs)
+    }
+
+    #[test]
+    fn local_fit_matches_brute_force() {
+        use rand::{Rng, SeedableRng};
+        let g = grid();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let bs = (0..300)
+            .map(|_| {
+                let (x, y) = (rng.gen_range(-200.0..1200.0), rng.gen_range(-200.0..1200.0));
+                building(x, y, 8.0, 12.0, rng.gen_range(5.0..80.0))
+            })
+            .collect();
+        let c = city(bs);
+        let p = RiskParams::default();
+        let f = local_fits(&g, &c, &p);
+        for j in 0..g.ny {
+            for i in 0..g.nx {
+                let (hs, area) = near(&g, &c, i, j, 300.0);
+                let col = j * g.nx + i;
+                let want_cov = (area / (std::f64::consts::PI * 90000.0)).min(1.0);
+                assert!(
+                    (f.coverage[col] - want_cov).abs() < 1e-9,
+                    "coverage at {i},{j}"
+                );
+                let (m, s) = two_pass(&hs);
+                assert!((f.mu[col] - m).abs() <= 1e-12 * m, "mu at {i},{j}");
+                assert!((f.sigma_ln[col] - s).abs() <= 1e-12 * s, "sigma at {i},{j}");
+            }
+        }
+    }
+
+    /// Regression (issue 12): a column whose buildings are all 18 m had σ_ln ≈ 1e-6 and a
+    /// property density of ~10⁴. Now σ_ln = 0 exactly before the floor, and the density is the
+    /// floored formula, finite and the same as for σ_ln = σ_min.
+    #[test]
+    fn equal_heights_fit_zero_and_floored_density() {
+        let g = grid();
+        // Six 18 m buildings around (450, 450), others 2 km away (outside every disc).
+        let mut bs: Vec<Building> = (0..6)
+            .map(|k| building(420.0 + 10.0 * k as f64, 440.0, 6.0, 6.0, 18.0))
+            .collect();
+        bs.extend(
+            (0..5).map(|k| building(3000.0, 3000.0 + 20.0 * k as f64, 5.0, 5.0, 7.0 + k as f64)),
+        );
+        let c = city(bs);
+        let p = RiskParams::default();
+        let f = local_fits(&g, &c, &p);
+        let col = 4 * g.nx + 4;
+        assert_eq!(f.sigma_ln[col], 0.0);
+        assert!((f.mu[col] - 18f64.ln()).abs() < 1e-14);
+        for h in [15.0, 45.0, 75.0, 105.0] {
+            let d =
+                model::property_cost(f.coverage[col], h, f.mu[col], f.sigma_ln[col], SIGMA_LN_MIN);
+            let mu = f.mu[col];
+            let want = f.coverage[col] * model::lognormal_pdf(h.max(mu.exp()), mu, SIGMA_LN_MIN);
+            assert!(d.is_finite() && d == want, "h {h}: {d} vs {want}");
+            let by_hand =
+                f.coverage[col] * model::lognormal_pdf(h.max(18.0), 18f64.ln(), SIGMA_LN_MIN);
+            assert!(
+                (d - by_hand).abs() <= 1e-12 * by_hand,
+                "h {h}: {d} vs {by_hand}"
+            );
+        }
+        // At 15 m the density is the mode cap f(e^μ) = 1 / (e^μ σ_min √(2π)): about 0.22, not 10⁴.
+        let cap = 1.0 / (18.0 * SIGMA_LN_MIN * (2.0 * std::f64::consts::PI).sqrt());
+        let d15 = model::property_cost(1.0, 15.0, f.mu[col], f.sigma_ln[col], SIGMA_LN_MIN);
+        assert!((d15 - cap).abs() < 1e-12 * cap, "{d15} vs {cap}");
+    }
+
+    #[test]
+    fn heights_one_percent_apart_fit_exactly() {
+        let g = grid();
+        let bs = (0..8)
+            .map(|k| {
+                building(
+                    400.0 + 12.0 * k as f64,
+                    450.0,
+                    6.0,
+                    6.0,
+                    if k % 2 == 0 { 30.0 } else { 30.3 },
+                )
+            })
+            .collect();
+        let c = city(bs);
+        let f = local_fits(&g, &c, &RiskParams::default());
+        let col = 4 * g.nx + 4;
+        let want = 1.01f64.ln() / 2.0;
+        assert!(
+            (f.sigma_ln[col] - want).abs() <= 1e-12 * want,
+            "{}",
+            f.sigma_ln[col]
+        );
+        // Below the floor: the cost uses σ_min.
+        let d = model::property_cost(1.0, 45.0, f.mu[col], f.sigma_ln[col], SIGMA_LN_MIN);
+        assert_eq!(d, model::property_density(45.0, f.mu[col], SIGMA_LN_MIN));
+    }
+
+    #[test]
+    fn city_wide_fit_and_fallback() {
+        let p = RiskParams::default();
+        // Four buildings: the fallback.
+        let c = city(
+            (0..4)
+                .map(|k| building(0.0, 10.0 * k as f64, 5.0, 5.0, 12.0))
+                .collect(),
+        );
+        assert_eq!(city_wide_fit(&c, &p), (p.fallback_mu, p.fallback_sigma));
+        // Five equal heights: the city-wide fit, σ_ln 0 (floored where used), not the fallback.
+        let c = city(
+            (0..5)
+                .map(|k| building(0.0, 10.0 * k as f64, 5.0, 5.0, 12.0))
+                .collect(),
+        );
+        let (mu, s) = city_wide_fit(&c, &p);
+        assert!((mu - 12f64.ln()).abs() < 1e-14 && s == 0.0);
+        // Zero-height buildings take no part.
+        let mut bs: Vec<Building> = (0..5)
+            .map(|k| building(0.0, 10.0 * k as f64, 5.0, 5.0, 12.0))
+            .collect();
+        bs.push(building(500.0, 500.0, 5.0, 5.0, 0.0));
+        let f = local_fits(&grid(), &city(bs), &p);
+        assert!(f
+            .mu
+            .iter()
+            .chain(&f.sigma_ln)
+            .chain(&f.coverage)
+            .all(|v| v.is_finite()));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+        /// Random cities (some heights storey-quantised, so many are equal): every column's
+        /// μ and σ_ln (before the floor) agree with a direct two-pass fit of the buildings within
+        /// the radius, to 1e-12 relative; where those heights are all equal σ_ln is exactly 0.
+        #[test]
+        fn local_fit_matches_two_pass(
+            bs in prop::collection::vec(
+                (-400.0f64..1400.0, -400.0f64..1400.0, 2.0f64..60.0, prop::option::of(1u32..15), 0.0f64..200.0),
+                0..400,
+            ),
+            radius in 80.0f64..400.0,
+        ) {
+            let g = grid();
+            let c = city(bs.iter().map(|&(x, y, w, levels, h)| {
+                building(x, y, w, w * 0.7, levels.map_or(2.0 + h, |l| 3.0 * l as f64))
+            }).collect());
+            let p = RiskParams { property_radius_m: radius, ..RiskParams::default() };
+            let f = local_fits(&g, &c, &p);
+            let (gmu, gs) = city_wide_fit(&c, &p);
+            for j in 0..g.ny {
+                for i in 0..g.nx {
+                    let col = j * g.nx + i;
+                    let (hs, _) = near(&g, &c, i, j, radius);
+                    if hs.len() < p.min_fit_buildings {
+                        prop_assert_eq!((f.mu[col], f.sigma_ln[col]), (gmu, gs));
+                        continue;
+                    }
+                    let (m, s) = two_pass(&hs);
+                    prop_assert!((f.mu[col] - m).abs() <= 1e-12 * m.abs(), "mu {} vs {}", f.mu[col], m);
+                    prop_assert!((f.sigma_ln[col] - s).abs() <= 1e-12 * s + 1e-15, "sigma {} vs {}", f.sigma_ln[col], s);
+                    if hs.iter().all(|&h| h == hs[0]) {
+                        prop_assert_eq!(f.sigma_ln[col], 0.0);
+                    }
+                }
+            }
+        }
+    }
+}
