@@ -1,11 +1,13 @@
-//! Loading a city from the files a scenario names (GeoJSON, OSM PBF, no-fly zones, terrain).
+//! Loading a city from the files a scenario names (GeoJSON, OSM PBF, no-fly zones, terrain,
+//! population raster).
 //! Paths are relative to the scenario file's folder.
 
 use anyhow::Result;
-use riskroute::city::geojson_in::{load_geojson, CityParts, RECOMMENDED_CLIP_MARGIN_M};
+use riskroute::city::geojson_in::load_geojson;
 use riskroute::city::osm::{load_osm_pbf, OsmOptions};
+use riskroute::city::population::load_population;
 use riskroute::city::terrain::load_terrain;
-use riskroute::city::City;
+use riskroute::city::{City, CityParts, RECOMMENDED_CLIP_MARGIN_M};
 use riskroute::geo::GeoFrame;
 use riskroute::scenario::{CityFiles, Scenario};
 use std::path::Path;
@@ -78,5 +80,18 @@ pub fn load_city_files(
         Some(f) => Some(load_terrain(&base.join(f), frame, &s.grid)?),
         None => None,
     };
-    Ok(parts.into_city(s.defaults, terrain))
+    let mut city = parts.into_city(s.defaults, terrain);
+    if let (Some(f), Some(unit)) = (&files.population, files.population_unit) {
+        let path = base.join(f);
+        let (population, report) = load_population(&path, unit, frame, &s.grid)?;
+        tracing::info!(
+            "{}: population for {} columns; {} on NODATA, {} outside the raster keep the district values",
+            path.display(),
+            report.columns_with_data,
+            report.columns_nodata,
+            report.columns_outside
+        );
+        city.population = Some(population);
+    }
+    Ok(city)
 }

@@ -675,10 +675,11 @@ mod tests {
         let city = City {
             districts: vec![],
             defaults: DefaultDensities {
-                population_density_km2: 1.0,
-                traffic_density_km2: 1.0,
+                population_density_per_km2: 1.0,
+                traffic_density_per_km2: 1.0,
                 sheltering: 0.5,
             },
+            population: None,
             amenities: vec![],
             buildings: vec![Building {
                 footprint: MultiPolygon::new(vec![
