@@ -90,33 +90,35 @@ pub fn read_geotiff<R: Read + Seek>(reader: R, source_name: &str) -> Result<Rast
         let keys = v
             .into_u16_vec()
             .map_err(|e| terr("tag GeoKeyDirectoryTag (34735)", e))?;
+        let (mut model, mut projected, mut geographic) = (None, None, None);
         for k in keys.get(4..).unwrap_or(&[]).chunks_exact(4) {
             let (id, loc, val) = (k[0], k[1], k[3]);
             if loc != 0 {
                 continue; // value stored elsewhere (doubles/ascii): not one we check
             }
             match id {
-                GEOKEY_MODEL_TYPE if val != 2 => {
-                    return Err(ImportError::file(
-                        file,
-                        format!("tag GeoKeyDirectoryTag (34735): GTModelTypeGeoKey is {val}, not 2 (geographic); the raster must be in lon/lat (EPSG:4326)"),
-                    ))
-                }
-                GEOKEY_PROJECTED_CS => {
-                    return Err(ImportError::file(
-                        file,
-                        format!("tag GeoKeyDirectoryTag (34735): projected CRS EPSG:{val}; the raster must be in lon/lat (EPSG:4326)"),
-                    ))
-                }
-                GEOKEY_GEOGRAPHIC_TYPE if val != 4326 => {
-                    return Err(ImportError::file(
-                        file,
-                        format!("tag GeoKeyDirectoryTag (34735): geographic CRS {val} is not EPSG:4326 (WGS84)"),
-                    ))
-                }
+                GEOKEY_MODEL_TYPE => model = Some(val),
+                GEOKEY_PROJECTED_CS => projected = Some(val),
+                GEOKEY_GEOGRAPHIC_TYPE => geographic = Some(val),
                 GEOKEY_RASTER_TYPE => pixel_is_point = val == 2,
                 _ => {}
             }
+        }
+        // The most telling key first: a projected CRS names its EPSG code.
+        let wrong = |m: String| {
+            Err(ImportError::file(
+                file,
+                format!("tag GeoKeyDirectoryTag (34735): {m}"),
+            ))
+        };
+        if let Some(p) = projected {
+            return wrong(format!("projected CRS EPSG:{p}; the raster must be in lon/lat (EPSG:4326), reproject it (e.g. gdalwarp -t_srs EPSG:4326)"));
+        }
+        if let Some(m) = model.filter(|&m| m != 2) {
+            return wrong(format!("GTModelTypeGeoKey is {m}, not 2 (geographic); the raster must be in lon/lat (EPSG:4326)"));
+        }
+        if let Some(g) = geographic.filter(|&g| g != 4326) {
+            return wrong(format!("geographic CRS {g} is not EPSG:4326 (WGS84)"));
         }
     }
     let nodata = match dec
@@ -171,7 +173,7 @@ pub fn read_geotiff<R: Read + Seek>(reader: R, source_name: &str) -> Result<Rast
 
 #[cfg(test)]
 mod tests {
-    use super::super::fixtures::plane_tiff;
+    use super::super::fixtures::{plane_tiff, GeoTiff};
     use super::*;
     use std::io::Cursor;
     use tiff::encoder::{colortype, TiffEncoder};
@@ -211,5 +213,38 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("ModelPixelScaleTag (33550)"), "{e}");
+    }
+
+    #[test]
+    fn projected_and_multi_band_rasters_are_refused() {
+        let one = |t: GeoTiff| {
+            read_geotiff(Cursor::new(t.bytes()), "pop.tif")
+                .unwrap_err()
+                .chain_message()
+        };
+        let base = GeoTiff::new(2, 2, 26.93, 60.53, 0.01, vec![1.0; 4]);
+        let e = one(GeoTiff {
+            projected_epsg: Some(32635),
+            ..base.clone()
+        });
+        assert!(
+            e.starts_with("pop.tif: tag GeoKeyDirectoryTag (34735): projected CRS EPSG:32635;"),
+            "{e}"
+        );
+        let e = one(GeoTiff {
+            three_bands: true,
+            ..base.clone()
+        });
+        assert_eq!(
+            e,
+            "pop.tif: tag SamplesPerPixel (277) is 3: a single-band raster is required"
+        );
+        // No GeoKeyDirectory at all: taken as lon/lat (GDAL writes one; hand-made files may not).
+        let r = read_geotiff(
+            Cursor::new(GeoTiff { epsg: None, ..base }.bytes()),
+            "pop.tif",
+        )
+        .unwrap();
+        assert_eq!((r.ncols, r.nrows), (2, 2));
     }
 }
