@@ -117,8 +117,12 @@ fn brute_force_ratio() -> (f64, f64) {
             let col = j * g.nx + i;
             max_err = max_err.max((r - fast.amenity_distance_km[col]).abs());
             if near.len() >= 5 {
-                let m = near.iter().sum::<f64>() / near.len() as f64;
+                // Two-pass fit of ln h: the exact fixed-point fit must agree to ~1e-15.
+                let n = near.len() as f64;
+                let m = near.iter().sum::<f64>() / n;
+                let s = (near.iter().map(|l| (l - m).powi(2)).sum::<f64>() / n).sqrt();
                 max_err = max_err.max((m - fast.mu[col]).abs());
+                max_err = max_err.max((s - fast.sigma_ln[col]).abs());
             }
         }
     }
