@@ -427,7 +427,7 @@ impl Scenario {
                     return Err(invalid("city.files is set but city.source = \"synthetic\" (use source = \"files\")".into()));
                 }
                 let p = raw.city.synthetic.clone().unwrap_or_default();
-                p.validate().map_err(invalid)?;
+                p.validate().map_err(|e| invalid(e.to_string()))?;
                 CitySource::Synthetic(p)
             }
             "files" => {

@@ -50,6 +50,15 @@ pub enum ImportError {
         #[source]
         source: tiff::TiffError,
     },
+    /// A raster could not be sampled where the grid needs it (outside, NODATA).
+    #[error("{file}")]
+    Sample {
+        /// The file.
+        file: String,
+        /// Where and why.
+        #[source]
+        source: crate::city::raster::SampleError,
+    },
     /// The OpenStreetMap PBF decoder failed.
     #[error("{file}: {what}")]
     Pbf {
@@ -111,6 +120,14 @@ impl ImportError {
         ImportError::Tiff {
             file: one_line(file.to_string()),
             what: one_line(what.to_string()),
+            source,
+        }
+    }
+
+    /// A raster sampling failure on `file`.
+    pub fn sample(file: &str, source: crate::city::raster::SampleError) -> Self {
+        ImportError::Sample {
+            file: one_line(file.to_string()),
             source,
         }
     }

@@ -65,70 +65,92 @@ impl Default for SyntheticParams {
 
 impl SyntheticParams {
     /// Check ranges; the error names the key (under `city.synthetic.`) and the allowed range.
-    pub fn validate(&self) -> Result<(), String> {
-        let key = |k: &str| format!("city.synthetic.{k}");
-        let nonneg = |k: &str, v: f64| {
+    pub fn validate(&self) -> Result<(), SyntheticParamError> {
+        let err = |key: &'static str, value: Option<String>, allowed: &'static str| {
+            Err(SyntheticParamError {
+                key,
+                value,
+                allowed,
+            })
+        };
+        let nonneg = |key: &'static str, v: f64| {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(format!("{} = {v}: must be a finite number ≥ 0", key(k)))
+                err(key, Some(v.to_string()), "must be a finite number ≥ 0")
             }
         };
         nonneg("west_population_density", self.west_population_density)?;
         nonneg("east_population_density", self.east_population_density)?;
         nonneg("traffic_density", self.traffic_density)?;
         if !(self.sheltering.is_finite() && self.sheltering > 0.0 && self.sheltering <= 1.0) {
-            return Err(format!(
-                "{} = {}: must be in (0, 1]",
-                key("sheltering"),
-                self.sheltering
-            ));
+            return err(
+                "sheltering",
+                Some(self.sheltering.to_string()),
+                "must be in (0, 1]",
+            );
         }
         if !(self.arterial_spacing_m.is_finite() && self.arterial_spacing_m >= 10.0) {
-            return Err(format!(
-                "{} = {}: must be ≥ 10 m",
-                key("arterial_spacing_m"),
-                self.arterial_spacing_m
-            ));
+            return err(
+                "arterial_spacing_m",
+                Some(self.arterial_spacing_m.to_string()),
+                "must be ≥ 10 m",
+            );
         }
         if self.highways > 2 {
-            return Err(format!(
-                "{} = {}: must be 0, 1 or 2",
-                key("highways"),
-                self.highways
-            ));
+            return err(
+                "highways",
+                Some(self.highways.to_string()),
+                "must be 0, 1 or 2",
+            );
         }
         if self.amenities > 0 && self.amenity_centres == 0 {
-            return Err(format!(
-                "{} = 0: must be ≥ 1 when there are amenities",
-                key("amenity_centres")
-            ));
+            return err(
+                "amenity_centres",
+                Some("0".into()),
+                "must be ≥ 1 when there are amenities",
+            );
         }
         if !(self.height_mu.is_finite()
             && self.height_sigma.is_finite()
             && self.height_sigma > 0.0
             && self.height_sigma <= 3.0)
         {
-            return Err(format!(
-                "{}/height_sigma: μ must be finite and σ in (0, 3]",
-                key("height_mu")
-            ));
+            return err(
+                "height_mu/height_sigma",
+                None,
+                "μ must be finite and σ in (0, 3]",
+            );
         }
         let [a, b] = self.footprint_m;
         if !(a.is_finite() && b.is_finite() && a > 0.0 && a <= b && b <= 1000.0) {
-            return Err(format!(
-                "{} = [{a}, {b}]: must be 0 < min ≤ max ≤ 1000 m",
-                key("footprint_m")
-            ));
+            return err(
+                "footprint_m",
+                Some(format!("[{a}, {b}]")),
+                "must be 0 < min ≤ max ≤ 1000 m",
+            );
         }
         if self.buildings > 10_000_000 || self.amenities > 1_000_000 {
-            return Err(format!(
-                "{}/amenities: at most 10 000 000 buildings and 1 000 000 amenities",
-                key("buildings")
-            ));
+            return err(
+                "buildings/amenities",
+                None,
+                "at most 10 000 000 buildings and 1 000 000 amenities",
+            );
         }
         Ok(())
     }
+}
+
+/// A `[city.synthetic]` value out of range: `city.synthetic.KEY = VALUE: ALLOWED`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("city.synthetic.{key}{}: {allowed}", value.as_ref().map(|v| format!(" = {v}")).unwrap_or_default())]
+pub struct SyntheticParamError {
+    /// The key (or keys, `a/b`) under `city.synthetic.`.
+    pub key: &'static str,
+    /// The value as written, when one value is at fault.
+    pub value: Option<String>,
+    /// The allowed range.
+    pub allowed: &'static str,
 }
 
 fn round_to(v: f64, step: f64) -> f64 {

@@ -68,7 +68,7 @@ pub fn sample_terrain(
             }
             corners[cj * (nx + 1) + ci] = raster
                 .sample(lon, lat)
-                .map_err(|m| ImportError::file(file, m))?;
+                .map_err(|e| ImportError::sample(file, e))?;
         }
     }
     let mut centroid = vec![0.0; nx * ny];
@@ -80,7 +80,7 @@ pub fn sample_terrain(
             let (lon, lat) = frame.local_to_lonlat(e, n);
             let c = raster
                 .sample(lon, lat)
-                .map_err(|m| ImportError::file(file, m))?;
+                .map_err(|e| ImportError::sample(file, e))?;
             let col = j * nx + i;
             centroid[col] = c;
             let mut lo = c;
@@ -193,7 +193,7 @@ mod tests {
         let r = parse_asc(small, "dem.asc").unwrap();
         let e = sample_terrain(&r, &frame(), &grid(), "dem.asc")
             .unwrap_err()
-            .to_string();
+            .chain_message();
         assert!(
             e.starts_with("dem.asc: raster") && e.contains("does not cover the grid"),
             "{e}"
@@ -205,7 +205,7 @@ mod tests {
         r.data[row * r.ncols + c] = -9999.0;
         let e = sample_terrain(&r, &frame(), &grid(), "dem.asc")
             .unwrap_err()
-            .to_string();
+            .chain_message();
         assert!(e.contains("NODATA"), "{e}");
         // NODATA outside the grid is fine.
         let mut r = parse_asc(&plane_asc(false), "dem.asc").unwrap();

@@ -31,25 +31,46 @@ impl Weights {
     }
 
     /// Check SPEC §3: each in [0, 1], finite, summing to 1 (to 1e-9).
-    pub fn validate(&self) -> Result<(), String> {
-        for (name, w) in [
+    pub fn validate(&self) -> Result<(), WeightsError> {
+        for (name, value) in [
             ("fatality", self.fatality),
             ("property", self.property),
             ("noise", self.noise),
         ] {
-            if !w.is_finite() || !(0.0..=1.0).contains(&w) {
-                return Err(format!("weight {name} = {w} is outside [0, 1]"));
+            if !value.is_finite() || !(0.0..=1.0).contains(&value) {
+                return Err(WeightsError::OutOfRange { name, value });
             }
         }
-        let s = self.fatality + self.property + self.noise;
-        if (s - 1.0).abs() > 1e-9 {
-            return Err(format!(
-                "weights must sum to 1, got {} + {} + {} = {s}",
-                self.fatality, self.property, self.noise
-            ));
+        let sum = self.fatality + self.property + self.noise;
+        if (sum - 1.0).abs() > 1e-9 {
+            return Err(WeightsError::Sum {
+                weights: *self,
+                sum,
+            });
         }
         Ok(())
     }
+}
+
+/// Weights that break SPEC §3's rule.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum WeightsError {
+    /// One weight outside [0, 1] (or not finite).
+    #[error("weight {name} = {value} is outside [0, 1]")]
+    OutOfRange {
+        /// `fatality`, `property` or `noise`.
+        name: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// The weights do not sum to 1.
+    #[error("weights must sum to 1, got {} + {} + {} = {sum}", weights.fatality, weights.property, weights.noise)]
+    Sum {
+        /// The weights.
+        weights: Weights,
+        /// Their sum.
+        sum: f64,
+    },
 }
 
 /// Per-voxel risk: the normalised weighted total and the unnormalised categories.

@@ -86,16 +86,17 @@ impl Raster {
         (north - self.dlat_deg, north)
     }
 
-    /// Bilinear sample between pixel centres. `Err` describes why not (outside, NODATA).
-    pub fn sample(&self, lon: f64, lat: f64) -> Result<f64, String> {
+    /// Bilinear sample between pixel centres. `Err` says why not (outside, NODATA).
+    pub fn sample(&self, lon: f64, lat: f64) -> Result<f64, SampleError> {
         if !self.covers(lon, lat) {
-            return Err(format!(
-                "point lon {lon:.7}, lat {lat:.7} is outside the raster (lon {:.7}..{:.7}, lat {:.7}..{:.7})",
-                self.west_deg,
-                self.east_deg(),
-                self.south_deg(),
-                self.north_deg
-            ));
+            return Err(SampleError::Outside {
+                lon,
+                lat,
+                west: self.west_deg,
+                east: self.east_deg(),
+                south: self.south_deg(),
+                north: self.north_deg,
+            });
         }
         let fx = ((lon - self.west_deg) / self.dlon_deg - 0.5).clamp(0.0, (self.ncols - 1) as f64);
         let fy = ((self.north_deg - lat) / self.dlat_deg - 0.5).clamp(0.0, (self.nrows - 1) as f64);
@@ -112,9 +113,12 @@ impl Raster {
             let v = self.at(c, r);
             if self.is_nodata(v) {
                 if w > 0.0 {
-                    return Err(format!(
-                        "NODATA at pixel (col {c}, row {r}) near lon {lon:.7}, lat {lat:.7}, inside the grid"
-                    ));
+                    return Err(SampleError::Nodata {
+                        col: c,
+                        row: r,
+                        lon,
+                        lat,
+                    });
                 }
                 continue;
             }
@@ -170,6 +174,41 @@ impl Raster {
         }
         Ok(())
     }
+}
+
+/// Why a raster could not be sampled at a point.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum SampleError {
+    /// The point is outside the raster's extent.
+    #[error("point lon {lon:.7}, lat {lat:.7} is outside the raster (lon {west:.7}..{east:.7}, lat {south:.7}..{north:.7})")]
+    Outside {
+        /// Point longitude, degrees.
+        lon: f64,
+        /// Point latitude, degrees.
+        lat: f64,
+        /// Raster west edge, degrees.
+        west: f64,
+        /// Raster east edge, degrees.
+        east: f64,
+        /// Raster south edge, degrees.
+        south: f64,
+        /// Raster north edge, degrees.
+        north: f64,
+    },
+    /// A pixel the interpolation needs is NODATA.
+    #[error(
+        "NODATA at pixel (col {col}, row {row}) near lon {lon:.7}, lat {lat:.7}, inside the grid"
+    )]
+    Nodata {
+        /// Pixel column.
+        col: usize,
+        /// Pixel row.
+        row: usize,
+        /// Point longitude, degrees.
+        lon: f64,
+        /// Point latitude, degrees.
+        lat: f64,
+    },
 }
 
 /// Read a raster file by its extension: `.asc` (ESRI ASCII grid) or `.tif`/`.tiff` (GeoTIFF).
