@@ -681,27 +681,22 @@ mod tests {
                 "name = \"f\"\n[grid]\norigin = {{ lat = 1.27, lon = 103.8 }}\nx_m = 600.0\ny_m = 600.0\nl_xy_m = 100.0\nl_z_m = 30.0\n[route]\nfrom = {{ voxel = [0, 0, 0] }}\nto = {{ voxel = [5, 5, 0] }}\n[city]\nsource = \"files\"\n[city.defaults]\npopulation_density = 1.0\ntraffic_density = 1.0\n[city.files]\ngeojson = [\"c.geojson\"]\n{extra}\n"
             )
         };
-        let s = Scenario::parse(
-            &files("population = \"pop.tif\"\npopulation_unit = \"per_cell\""),
-            "t.toml",
-        )
-        .unwrap();
-        let CitySource::Files(f) = &s.city else {
-            panic!()
-        };
-        assert_eq!(
-            (f.population.as_deref(), f.population_unit),
-            (Some("pop.tif"), Some(PopulationUnit::PerCell))
-        );
-        let s = Scenario::parse(
-            &files("population = \"pop.tif\"\npopulation_unit = \"per_km2\""),
-            "t.toml",
-        )
-        .unwrap();
-        let CitySource::Files(f) = &s.city else {
-            panic!()
-        };
-        assert_eq!(f.population_unit, Some(PopulationUnit::PerKm2));
+        for (unit, want) in [
+            ("per_cell", PopulationUnit::PerCell),
+            ("per_km2", PopulationUnit::PerKm2),
+        ] {
+            let text = files(&format!(
+                "population = \"pop.tif\"\npopulation_unit = \"{unit}\""
+            ));
+            let s = Scenario::parse(&text, "t.toml").unwrap();
+            let CitySource::Files(f) = &s.city else {
+                panic!("not files")
+            };
+            assert_eq!(
+                (f.population.as_deref(), f.population_unit),
+                (Some("pop.tif"), Some(want))
+            );
+        }
         for (extra, want) in [
             (
                 "population = \"pop.tif\"",

@@ -379,7 +379,7 @@ fn ring_enters_open_rect(ring: &LineString<f64>, x0: f64, y0: f64, x1: f64, y1: 
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::city::{Amenity, Building, DefaultDensities, District, NoFlyZone};
     use geo::{polygon, Rect};
@@ -388,7 +388,8 @@ mod tests {
         GridSpec::from_extent(1000.0, 1000.0, 100.0, 30.0, 120.0, 1024).unwrap()
     }
 
-    fn empty_city() -> City {
+    /// A city with nothing in it, 8000 people and 7120 vehicles per km² everywhere.
+    pub(crate) fn empty_city() -> City {
         City {
             districts: vec![],
             defaults: DefaultDensities {

@@ -194,7 +194,7 @@ pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::city::{Building, DefaultDensities};
+    use crate::city::Building;
     use crate::risk::fit::SIGMA_LN_MIN;
     use crate::risk::model;
     use geo::{MultiPolygon, Rect};
@@ -206,18 +206,8 @@ mod tests {
 
     fn city(buildings: Vec<Building>) -> City {
         City {
-            districts: vec![],
-            defaults: DefaultDensities {
-                population_density_per_km2: 8000.0,
-                traffic_density_per_km2: 7120.0,
-                sheltering: 0.5,
-            },
-            population: None,
-            amenities: vec![],
             buildings,
-            roads: vec![],
-            no_fly: vec![],
-            terrain: None,
+            ..crate::risk::build::tests::empty_city()
         }
     }
 

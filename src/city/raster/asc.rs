@@ -215,7 +215,7 @@ pub fn read_asc<R: std::io::BufRead>(reader: R, source_name: &str) -> Result<Ras
             ),
         ));
     }
-    let r = Raster {
+    Raster {
         ncols,
         nrows,
         west_deg: west,
@@ -224,9 +224,8 @@ pub fn read_asc<R: std::io::BufRead>(reader: R, source_name: &str) -> Result<Ras
         dlat_deg: dlat,
         data,
         nodata,
-    };
-    r.check(file)?;
-    Ok(r)
+    }
+    .checked(file)
 }
 
 #[cfg(test)]

@@ -157,7 +157,7 @@ pub fn read_geotiff<R: Read + Seek>(reader: R, source_name: &str) -> Result<Rast
     let (sx, sy) = (scale[0], scale[1]);
     let (ti, tj, tx, ty) = (tie[0], tie[1], tie[3], tie[4]);
     let half = if pixel_is_point { 0.5 } else { 0.0 };
-    let r = Raster {
+    Raster {
         ncols: w as usize,
         nrows: h as usize,
         west_deg: tx - (ti + half) * sx,
@@ -166,9 +166,8 @@ pub fn read_geotiff<R: Read + Seek>(reader: R, source_name: &str) -> Result<Rast
         dlat_deg: sy,
         data,
         nodata,
-    };
-    r.check(file)?;
-    Ok(r)
+    }
+    .checked(file)
 }
 
 #[cfg(test)]

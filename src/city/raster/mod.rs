@@ -127,6 +127,12 @@ impl Raster {
         Ok(acc)
     }
 
+    /// The raster, once [`Raster::check`] accepts it (what every reader returns).
+    pub(crate) fn checked(self, file: &str) -> Result<Raster, ImportError> {
+        self.check(file)?;
+        Ok(self)
+    }
+
     /// Check the shape and georeference: pixels, positive pixel size, an extent in degrees.
     pub(crate) fn check(&self, file: &str) -> Result<(), ImportError> {
         let ok = |v: f64| v.is_finite();
