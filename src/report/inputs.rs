@@ -8,7 +8,8 @@
 //! `obstacles.npy`.
 
 use super::ReportError;
-use crate::city::geojson_in::{load_geojson_with, CityParts, GeoJsonOptions};
+use crate::city::geojson_in::{load_geojson_with, GeoJsonOptions};
+use crate::city::CityParts;
 use crate::export::plan_file::read_plan;
 use crate::geo::{GeoFrame, LatLonAlt};
 use crate::grid::{GridSpec, Voxel};
