@@ -28,6 +28,9 @@ pub enum Command {
     /// Rebuild a plan folder's offline HTML report (NAME.html): the route on the city's risk
     /// map, the layers, each waypoint's numbers, the altitude profile and the safety check.
     Report(app::report::ReportArgs),
+    /// Write a scenario file (TOML, on stdout) for a route over an .osm.pbf extract: the grid
+    /// and city values `plan --osm-pbf` would choose, to edit and plan with --scenario.
+    Scenario(app::extract::ScenarioArgs),
     /// Read a QGroundControl .plan back and check it: structure, ceiling, fence.
     Check(app::check::CheckArgs),
     /// Upload a mission (and optionally fence/rally) over MAVLink and verify it by read-back.

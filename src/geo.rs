@@ -51,6 +51,68 @@ pub struct Enu {
     pub up_m: f64,
 }
 
+/// A lon/lat box, degrees WGS84.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LatLonBox {
+    /// Southern edge, degrees north.
+    pub south_deg: f64,
+    /// Western edge, degrees east.
+    pub west_deg: f64,
+    /// Northern edge, degrees north.
+    pub north_deg: f64,
+    /// Eastern edge, degrees east.
+    pub east_deg: f64,
+}
+
+impl LatLonBox {
+    /// The empty box ([`LatLonBox::add`] grows it; not valid until it holds an area).
+    pub const EMPTY: LatLonBox = LatLonBox {
+        south_deg: f64::INFINITY,
+        west_deg: f64::INFINITY,
+        north_deg: f64::NEG_INFINITY,
+        east_deg: f64::NEG_INFINITY,
+    };
+
+    /// Grow the box to hold (lat, lon); non-finite coordinates are ignored.
+    pub fn add(&mut self, lat_deg: f64, lon_deg: f64) {
+        if !(lat_deg.is_finite() && lon_deg.is_finite()) {
+            return;
+        }
+        self.south_deg = self.south_deg.min(lat_deg);
+        self.north_deg = self.north_deg.max(lat_deg);
+        self.west_deg = self.west_deg.min(lon_deg);
+        self.east_deg = self.east_deg.max(lon_deg);
+    }
+
+    /// True when the box has a positive, finite extent inside [-90, 90] × [-180, 180].
+    pub fn is_valid(&self) -> bool {
+        let all = [self.south_deg, self.west_deg, self.north_deg, self.east_deg];
+        all.iter().all(|v| v.is_finite())
+            && self.south_deg >= -90.0
+            && self.north_deg <= 90.0
+            && self.west_deg >= -180.0
+            && self.east_deg <= 180.0
+            && self.south_deg < self.north_deg
+            && self.west_deg < self.east_deg
+    }
+
+    /// True when (lat, lon) lies inside the box or on its edge.
+    pub fn contains(&self, lat_deg: f64, lon_deg: f64) -> bool {
+        (self.south_deg..=self.north_deg).contains(&lat_deg)
+            && (self.west_deg..=self.east_deg).contains(&lon_deg)
+    }
+}
+
+impl std::fmt::Display for LatLonBox {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "lat {:.5}–{:.5}, lon {:.5}–{:.5}",
+            self.south_deg, self.north_deg, self.west_deg, self.east_deg
+        )
+    }
+}
+
 /// Geodetic → ECEF (metres).
 pub fn geodetic_to_ecef(p: LatLonAlt, ell: Ellipsoid) -> Vector3<f64> {
     let lat = p.lat_deg.to_radians();
@@ -208,6 +270,25 @@ impl GeoFrame {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_box_needs_an_area() {
+        let mut b = LatLonBox::EMPTY;
+        assert!(!b.is_valid());
+        b.add(1.0, 2.0);
+        assert!(!b.is_valid(), "one point has no area");
+        b.add(f64::NAN, 3.0);
+        b.add(1.5, 2.5);
+        let want = LatLonBox {
+            south_deg: 1.0,
+            west_deg: 2.0,
+            north_deg: 1.5,
+            east_deg: 2.5,
+        };
+        assert_eq!(b, want);
+        assert!(b.is_valid() && b.contains(1.0, 2.5) && !b.contains(1.6, 2.2));
+        assert_eq!(b.to_string(), "lat 1.00000–1.50000, lon 2.00000–2.50000");
+    }
 
     #[test]
     fn ecef_reference() {

@@ -542,16 +542,14 @@ impl Scenario {
                 finite_in(&format!("{key}.lon"), lon, -180.0, 180.0, false)?;
                 let frame = crate::geo::GeoFrame::new(self.origin);
                 let (x, y) = frame.lonlat_to_local(lon, lat);
-                let (i, j) = ((x / g.l_xy_m).floor(), (y / g.l_xy_m).floor());
-                let k = e.layer.unwrap_or(0);
-                if !(i >= 0.0 && j >= 0.0 && (i as usize) < g.nx && (j as usize) < g.ny) {
-                    return Err(format!(
-                        "{key}: lat {lat}, lon {lon} is outside the grid ({x:.0} m east, {y:.0} m north of the origin; the grid spans {} × {} m)",
+                let (i, j) = crate::airspace::column_at(g, x, y).map_err(|by| {
+                    format!(
+                        "{key}: lat {lat}, lon {lon} is {by} of the grid (the grid spans {} × {} m east and north of the origin)",
                         g.x_m(),
                         g.y_m()
-                    ));
-                }
-                check(i as i64, j as i64, k)
+                    )
+                })?;
+                check(i as i64, j as i64, e.layer.unwrap_or(0))
             }
             _ => Err(format!("{key}: give either voxel = [i, j, k] or lat = …, lon = … (and optionally layer = k)")),
         }

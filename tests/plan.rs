@@ -115,7 +115,7 @@ fn blocked_and_bad_endpoints_fail_cleanly() {
     assert!(!out.exists());
     let err = fails(&["plan", "--to", "60,0,0"], 2);
     assert!(err.contains("outside the grid"), "{err}");
-    let err = fails(&["plan", "--to", "1,2"], 2);
+    let err = fails(&["plan", "--to", "1,2,x"], 2);
     assert!(err.contains("three integers"), "{err}");
     let err = fails(&["plan", "--risks", "fatality,weather"], 2);
     assert!(err.contains("weather"), "{err}");

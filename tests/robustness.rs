@@ -301,9 +301,9 @@ fn start_in_a_building() {
     has_all(
         &err,
         &[
-            "start voxel (0, 0, 0) is an obstacle",
-            "building",
-            "lat 1.27",
+            "start voxel (0, 0, 0) at lat 1.27",
+            "is an obstacle: a building",
+            "nearest free column: 1.27",
         ],
     );
 }
@@ -336,7 +336,7 @@ fn unreachable_goal() {
 fn bad_flag_values() {
     let d = Dir::new("rb-flags");
     let err = plan_fails_cleanly(&d, &["--from", "1,x,0"], 2);
-    has_all(&err, &["--from", "three integers"]);
+    has_all(&err, &["--from", "three integers I,J,K", "LAT,LON"]);
     let err = plan_fails_cleanly(&d, &["--to", "60,0,0"], 2);
     has_all(&err, &["--to (60, 0, 0) is outside the grid"]);
     let err = plan_fails_cleanly(&d, &["--acceptance-radius=0"], 2);
@@ -479,8 +479,9 @@ fn goal_in_a_building() {
     has_all(
         &err,
         &[
-            "goal voxel (9, 9, 3) is an obstacle",
-            "(goal (9, 9, 3) at lat 1.27",
+            "goal voxel (9, 9, 3) at lat 1.27",
+            "is an obstacle",
+            "m away (--snap-m ",
         ],
     );
 }

@@ -5,6 +5,7 @@ mod util;
 mod experiment;
 mod inputs;
 mod plan;
+mod real_city;
 mod report;
 mod risk_map;
 mod robustness;

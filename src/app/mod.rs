@@ -8,6 +8,7 @@
 pub mod check;
 pub mod city_files;
 pub mod experiment;
+pub mod extract;
 pub mod io;
 pub mod plan;
 pub mod report;
@@ -188,6 +189,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::RiskMap(args) => risk_map::run(args),
         Command::Plan(args) => plan::run(args),
         Command::Report(args) => report::run(args),
+        Command::Scenario(args) => extract::run(args),
         Command::Check(args) => check::run(args),
         Command::Upload(args) => upload::run_upload(args),
         Command::Download(args) => upload::run_download(args),

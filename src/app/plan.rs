@@ -1,6 +1,7 @@
 //! `riskroute plan`: flags → [`PlanRequest`] → [`pipeline::plan`] → files, summary, optional
 //! upload. Everything between the flags and the files is the library's.
 
+use super::extract::{generate, place, ExtractArgs, Generated};
 use super::io::OutputSet;
 use super::scenario_input;
 use super::upload::{LinkArgs, UploadArgs};
@@ -13,8 +14,8 @@ use riskroute::link::transfer::RetryPolicy;
 use riskroute::mission::build::End;
 use riskroute::mission::AltFrame;
 use riskroute::pipeline::{
-    self, load_cost_grid, Choice, FileSet, MapContext, MissionRequest, ObjectiveKind,
-    PipelineError, Place, PlanOutput, PlanRequest, SidecarText, SimplifyKind, DEFAULT_SEED,
+    self, load_cost_grid, Choice, EndpointInfo, FileSet, MapContext, MissionRequest, ObjectiveKind,
+    PipelineError, PlanOutput, PlanRequest, SidecarText, SimplifyKind, DEFAULT_SEED,
 };
 use riskroute::planner::{Endpoint, PlannerKind, Tie};
 use riskroute::risk::RiskCategory;
@@ -45,13 +46,13 @@ fn defaults() -> PlanRequest {
 #[derive(Debug, Args)]
 pub struct PlanArgs {
     /// Scenario file (TOML; see missions/README.md). Default: the embedded paper case.
-    #[arg(long, value_name = "FILE", conflicts_with = "cost_grid")]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["cost_grid", "osm_pbf"])]
     pub scenario: Option<PathBuf>,
     /// Plan on a raw cost grid instead: a .npy of shape (nz, ny, nx), float64 or float32,
     /// +inf or NaN = obstacle; optional sidecar FILE.json with l_xy_m and l_z_m (metres,
     /// default 1) and, if it states them, nx, ny, nz matching the array (a risk-map's risk.json
     /// is one). Writes path.json only (no mission: a raw grid has no place on Earth).
-    #[arg(long, value_name = "FILE.npy")]
+    #[arg(long, value_name = "FILE.npy", conflicts_with = "osm_pbf")]
     pub cost_grid: Option<PathBuf>,
     /// Planner.
     #[arg(long, value_parser = choice::<PlannerKind>(), default_value = defaults().planner.name())]
@@ -72,12 +73,28 @@ pub struct PlanArgs {
     /// scenario weights are renormalised to sum to 1 (the paper's Table 2 ablation).
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub risks: Option<Vec<String>>,
-    /// Start voxel i,j,k (overrides the scenario's route.from).
-    #[arg(long, value_name = "I,J,K")]
+    /// Start: a voxel I,J,K, or LAT,LON (degrees WGS84: the column containing the point, layer
+    /// 0 or --from-layer); overrides the scenario's route.from.
+    #[arg(long, value_name = "I,J,K|LAT,LON")]
     pub from: Option<String>,
-    /// Goal voxel i,j,k (overrides the scenario's route.to).
-    #[arg(long, value_name = "I,J,K")]
+    /// Goal: a voxel I,J,K, or LAT,LON (layer 0 or --to-layer); overrides the scenario's
+    /// route.to.
+    #[arg(long, value_name = "I,J,K|LAT,LON")]
     pub to: Option<String>,
+    /// Layer of a LAT,LON --from (0 = the lowest layer).
+    #[arg(long, value_name = "K")]
+    pub from_layer: Option<i64>,
+    /// Layer of a LAT,LON --to.
+    #[arg(long, value_name = "K")]
+    pub to_layer: Option<i64>,
+    /// When the start column (or, with --end land, the goal column) is not free down to the
+    /// ground, move it to the nearest free column within this many metres (same layer) and say
+    /// so; without it such an endpoint is refused (exit 3) naming the nearest free column.
+    #[arg(long, value_name = "METRES")]
+    pub snap_m: Option<f64>,
+    /// A route over an OpenStreetMap extract, without a scenario file.
+    #[command(flatten)]
+    pub extract: ExtractArgs,
     /// Output folder for the mission files, path.json, pictures, risk map and the offline HTML
     /// report NAME.html.
     #[arg(long, value_name = "DIR")]
@@ -116,18 +133,6 @@ pub struct PlanArgs {
     pub memory_budget_mib: Option<u64>,
 }
 
-fn parse_voxel(flag: &str, s: Option<&str>) -> Result<Option<Place>> {
-    let Some(s) = s else { return Ok(None) };
-    let nums: Option<Vec<i64>> = s.split(',').map(|p| p.trim().parse().ok()).collect();
-    match nums.as_deref() {
-        Some(&[i, j, k]) => Ok(Some(Place::Voxel { i, j, k })),
-        _ => Err(classify(
-            anyhow::anyhow!("{flag} {s:?}: expected three integers i,j,k"),
-            ExitClass::BadInput,
-        )),
-    }
-}
-
 fn parse_risks(risks: &Option<Vec<String>>) -> Result<Option<Vec<RiskCategory>>> {
     risks
         .as_ref()
@@ -143,8 +148,8 @@ fn parse_risks(risks: &Option<Vec<String>>) -> Result<Option<Vec<RiskCategory>>>
 /// The flags as a library request.
 pub fn request(args: &PlanArgs) -> Result<PlanRequest> {
     Ok(PlanRequest {
-        from: parse_voxel("--from", args.from.as_deref())?,
-        to: parse_voxel("--to", args.to.as_deref())?,
+        from: place("--from", args.from.as_deref(), args.from_layer)?,
+        to: place("--to", args.to.as_deref(), args.to_layer)?,
         planner: args.planner,
         seed: args.seed,
         objective: args.objective,
@@ -159,6 +164,7 @@ pub fn request(args: &PlanArgs) -> Result<PlanRequest> {
             end: args.end,
             change_speed: args.change_speed,
         },
+        snap_m: args.snap_m,
         name: args.name.clone(),
         files: if args.out.is_some() {
             FileSet::ALL
@@ -196,13 +202,32 @@ fn cli_error(e: PipelineError) -> anyhow::Error {
             format!("--risks {}: {error}", names.join(","))
         }
         PipelineError::RisksOnRawGrid => format!("--risks: {e}"),
+        PipelineError::SnapRadius(v) => {
+            format!("--snap-m {v}: must be a finite number of metres ≥ 0")
+        }
+        PipelineError::PlaceOutsideGrid { which, .. }
+        | PipelineError::LayerOutside { which, .. }
+        | PipelineError::PlaceOnRawGrid { which, .. } => format!("{}: {e}", flag(which)),
+        PipelineError::NotFree(nf) => {
+            let msg = nf.message(Some("--snap-m"));
+            return classify(anyhow::anyhow!(msg), ExitClass::NoPlan);
+        }
         _ => return anyhow::Error::new(e),
     };
     classify(anyhow::anyhow!(msg), ExitClass::BadInput)
 }
 
 /// The map `args` plan on: the scenario's, built here, or the raw cost grid's.
-fn context(args: &PlanArgs) -> Result<MapContext> {
+fn context(args: &PlanArgs, generated: Option<&Generated>) -> Result<MapContext> {
+    if let Some(g) = generated {
+        let geo = scenario_input::load_text(
+            &g.text,
+            g.name.clone(),
+            Path::new("."),
+            args.memory_budget_mib,
+        )?;
+        return Ok(pipeline::prepare(geo));
+    }
     let Some(path) = &args.cost_grid else {
         let geo = scenario_input::load(args.scenario.as_deref(), args.memory_budget_mib)?;
         return Ok(pipeline::prepare(geo));
@@ -248,13 +273,29 @@ pub fn run(args: PlanArgs) -> Result<()> {
     let req = request(&args)?;
     // Refuse bad flag values before anything is loaded.
     req.check().map_err(cli_error)?;
-    let ctx = context(&args)?;
+    let generated = match &args.extract.osm_pbf {
+        Some(_) => Some(generate(
+            &args.extract,
+            req.from,
+            req.to,
+            args.memory_budget_mib,
+        )?),
+        None => None,
+    };
+    if let Some(g) = &generated {
+        println!("grid chosen around the route: {}", g.choice.describe());
+    }
+    let ctx = context(&args, generated.as_ref())?;
     let mut outcome = pipeline::plan(&ctx, &req).map_err(cli_error)?;
     let mut written = Vec::new();
     if let Some(dir) = &args.out {
         let mut out = OutputSet::new();
         for f in outcome.take_files() {
             out.add(f.name, f.bytes);
+        }
+        if let Some(g) = &generated {
+            // The scenario planned on, to edit and plan again with --scenario.
+            out.add("scenario.toml", g.text.clone());
         }
         // An output folder that cannot be written is a bad --out (exit 2), not a bug.
         out.commit(dir).class(ExitClass::BadInput)?;
@@ -290,6 +331,29 @@ fn upload_args(addr: &str) -> UploadArgs {
     }
 }
 
+/// An endpoint on one line: its voxel, where that is on Earth, what was asked and any move.
+fn endpoint(v: riskroute::grid::Voxel, info: &EndpointInfo) -> String {
+    let mut s = format!("voxel {v}");
+    if let Some(p) = info.position {
+        let _ = write!(
+            s,
+            " at {:.6},{:.6}, {:.1} m AMSL",
+            p.lat_deg, p.lon_deg, p.alt_m
+        );
+    }
+    if let Some((lat, lon)) = info.asked_latlon {
+        let _ = write!(s, " (asked {lat},{lon})");
+    }
+    if let Some(m) = info.snap {
+        let _ = write!(
+            s,
+            "; moved {:.1} m from {} to the nearest column free down to the ground (--snap-m {})",
+            m.moved_m, m.from, m.radius_m
+        );
+    }
+    s
+}
+
 /// The one-screen summary.
 pub fn summary(req: &PlanRequest, o: &PlanOutput, out: Option<&Path>, files: &[String]) -> String {
     let m = &o.metrics;
@@ -303,6 +367,12 @@ pub fn summary(req: &PlanRequest, o: &PlanOutput, out: Option<&Path>, files: &[S
         req.planner.name(),
         req.objective.label()
     );
+    for (k, v, info) in [
+        ("start", o.start, &o.start_info),
+        ("goal", o.goal, &o.goal_info),
+    ] {
+        row(&mut s, k, endpoint(v, info));
+    }
     row(
         &mut s,
         "risk index (Σ C_total)",

@@ -25,15 +25,26 @@ pub fn load(path: Option<&Path>, memory_budget_mib: Option<u64>) -> Result<Loade
             PathBuf::from("."),
         ),
     };
+    load_text(&text, name, &base, memory_budget_mib)
+}
+
+/// Load a scenario from its `text` (named `name` in messages; its file paths relative to
+/// `base`), then its city.
+pub fn load_text(
+    text: &str,
+    name: String,
+    base: &Path,
+    memory_budget_mib: Option<u64>,
+) -> Result<Loaded> {
     let scenario =
-        Scenario::parse_with_budget(&text, &name, memory_budget_mib).class(ExitClass::BadInput)?;
+        Scenario::parse_with_budget(text, &name, memory_budget_mib).class(ExitClass::BadInput)?;
     let city = match &scenario.city {
         CitySource::Synthetic(_) => {
             return Ok(Loaded::synthetic(scenario, name).expect("a synthetic scenario"))
         }
         CitySource::Files(files) => {
             let frame = GeoFrame::new(scenario.origin);
-            super::city_files::load_city_files(files, &base, &frame, &scenario)
+            super::city_files::load_city_files(files, base, &frame, &scenario)
                 .class(ExitClass::BadInput)?
         }
     };

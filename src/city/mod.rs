@@ -13,6 +13,7 @@ pub mod geojson_geometry;
 pub mod geojson_in;
 pub mod geojson_out;
 pub mod osm;
+pub mod osm_bounds;
 pub mod parts;
 pub mod population;
 pub mod raster;

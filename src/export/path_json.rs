@@ -4,6 +4,7 @@
 //! Written with its keys in alphabetical order at every level (through `serde_json::Value`), the
 //! order the file always had, so its bytes do not depend on the order of the fields here.
 
+use crate::geo::LatLonAlt;
 use crate::grid::Voxel;
 use crate::metrics::PathMetrics;
 use crate::risk::Weights;
@@ -15,6 +16,38 @@ pub type VoxelIndices = [usize; 3];
 /// `[i, j, k]` of a voxel.
 pub fn indices(v: Voxel) -> VoxelIndices {
     [v.i, v.j, v.k]
+}
+
+/// A latitude and longitude, degrees WGS84.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LatLonJson {
+    /// Degrees north.
+    pub lat_deg: f64,
+    /// Degrees east.
+    pub lon_deg: f64,
+}
+
+/// An endpoint moved to the nearest free column (`--snap-m`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SnapJson {
+    /// The voxel asked for, whose column is not free down to the ground.
+    pub from: VoxelIndices,
+    /// Horizontal distance between the two column centroids, metres.
+    pub moved_m: f64,
+    /// The snap radius allowed, metres.
+    pub radius_m: f64,
+}
+
+/// Where an endpoint is on Earth.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlaceJson {
+    /// The voxel centroid: lat/lon of its column centroid, altitude AMSL.
+    pub position: LatLonAlt,
+    /// The point asked for (`--from` / `--to` LAT,LON, or a scenario's lat/lon); null for a
+    /// voxel.
+    pub asked: Option<LatLonJson>,
+    /// Set when the endpoint was moved to a free column.
+    pub snapped: Option<SnapJson>,
 }
 
 /// The whole `path.json`.
@@ -37,6 +70,12 @@ pub struct PathJson {
     pub start: VoxelIndices,
     /// Goal voxel.
     pub goal: VoxelIndices,
+    /// The start on Earth (null for a raw cost grid).
+    #[serde(default)]
+    pub start_place: Option<PlaceJson>,
+    /// The goal on Earth (null for a raw cost grid).
+    #[serde(default)]
+    pub goal_place: Option<PlaceJson>,
     /// The voxel path, start and goal included.
     pub path: Vec<VoxelIndices>,
     /// The objective value of the path.
@@ -84,6 +123,23 @@ mod tests {
             distance_weight_per_m: 0.0,
             start: [0, 0, 0],
             goal: [1, 1, 0],
+            start_place: None,
+            goal_place: Some(PlaceJson {
+                position: LatLonAlt {
+                    lat_deg: 60.5,
+                    lon_deg: 26.9,
+                    alt_m: 15.0,
+                },
+                asked: Some(LatLonJson {
+                    lat_deg: 60.50001,
+                    lon_deg: 26.9,
+                }),
+                snapped: Some(SnapJson {
+                    from: [2, 1, 0],
+                    moved_m: 10.0,
+                    radius_m: 20.0,
+                }),
+            }),
             path: vec![[0, 0, 0], [1, 1, 0]],
             cost: 0.5,
             optimal: true,
@@ -107,6 +163,19 @@ mod tests {
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
         assert_eq!(serde_json::to_string_pretty(&v).unwrap() + "\n", text);
         assert!(v["waypoints"].is_null() && v["flown_risk_index"].is_null());
+        assert!(v["start_place"].is_null());
+        assert_eq!(
+            v["goal_place"]["snapped"]["from"],
+            serde_json::json!([2, 1, 0])
+        );
+        assert_eq!(v["goal_place"]["position"]["lat_deg"], 60.5);
+        // A path.json written before the places were recorded still reads.
+        let mut old = v.clone();
+        let o = old.as_object_mut().unwrap();
+        o.remove("start_place");
+        o.remove("goal_place");
+        let back = PathJson::from_json(&old.to_string()).unwrap();
+        assert!(back.start_place.is_none() && back.goal_place.is_none());
         assert!(text.find("\"cost\"").unwrap() < text.find("\"distance_weight_per_m\"").unwrap());
     }
 }

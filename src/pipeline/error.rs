@@ -1,8 +1,12 @@
 //! Why the pipeline refused a request, with the class of failure the command line turns into its
 //! exit code.
 
+use super::area::AreaError;
 use super::cost_grid::CostGridError;
-use crate::geo::LatLonAlt;
+use super::endpoints::NotFree;
+use super::request::Place;
+use crate::airspace::OutsideBy;
+use crate::geo::{LatLonAlt, LatLonBox};
 use crate::grid::Voxel;
 use crate::mission::build::MissionError;
 use crate::mission::check::Violations;
@@ -67,6 +71,44 @@ pub enum PipelineError {
         /// Layers.
         nz: usize,
     },
+    /// A LAT,LON endpoint outside the grid rectangle.
+    #[error("{which} {place} is {by} of the grid (grid spans {span})")]
+    PlaceOutsideGrid {
+        /// Start or goal.
+        which: Endpoint,
+        /// The place asked for.
+        place: Place,
+        /// How far outside, and in which direction.
+        by: OutsideBy,
+        /// The grid's lat/lon span.
+        span: LatLonBox,
+    },
+    /// A LAT,LON endpoint's layer is not in the grid.
+    #[error("{which} layer {layer} does not exist: the grid has layers 0..{nz}")]
+    LayerOutside {
+        /// Start or goal.
+        which: Endpoint,
+        /// The layer asked for.
+        layer: i64,
+        /// Layers.
+        nz: usize,
+    },
+    /// A LAT,LON endpoint on a map with no place on Earth.
+    #[error(
+        "{which} {place}: a raw cost grid has no place on Earth; give the {which} as a voxel I,J,K"
+    )]
+    PlaceOnRawGrid {
+        /// Start or goal.
+        which: Endpoint,
+        /// The place asked for.
+        place: Place,
+    },
+    /// The takeoff or landing column is not free down to the ground.
+    #[error("{0}")]
+    NotFree(Box<NotFree>),
+    /// The snap radius is not a number of metres ≥ 0.
+    #[error("snap radius {0}: must be a finite number of metres ≥ 0")]
+    SnapRadius(f64),
     /// λ is negative or not finite.
     #[error("distance weight {0}: must be a finite number ≥ 0")]
     DistanceWeight(f64),
@@ -130,6 +172,9 @@ pub enum PipelineError {
     /// The HTML report could not be built from the plan's own files (a bug).
     #[error("building the HTML report")]
     Report(#[source] crate::report::ReportError),
+    /// No grid could be chosen around a route over an extract.
+    #[error(transparent)]
+    Area(#[from] AreaError),
 }
 
 fn list(c: &[RiskCategory]) -> String {
@@ -157,12 +202,19 @@ impl PipelineError {
     pub fn kind(&self) -> ErrorKind {
         match self {
             PipelineError::OutsideGrid { .. }
+            | PipelineError::PlaceOutsideGrid { .. }
+            | PipelineError::LayerOutside { .. }
+            | PipelineError::PlaceOnRawGrid { .. }
+            | PipelineError::SnapRadius(_)
             | PipelineError::DistanceWeight(_)
             | PipelineError::AcceptanceRadius(_)
             | PipelineError::Risks { .. }
             | PipelineError::RisksOnRawGrid
             | PipelineError::GridMismatch { .. }
             | PipelineError::CostGrid(_) => ErrorKind::BadInput,
+            PipelineError::NotFree(_) => ErrorKind::NoPlan,
+            PipelineError::Area(AreaError::Unstable(_)) => ErrorKind::Internal,
+            PipelineError::Area(_) => ErrorKind::BadInput,
             PipelineError::Plan { error, .. } => match error {
                 PlanError::StartBlocked { .. }
                 | PlanError::GoalBlocked { .. }

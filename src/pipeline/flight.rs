@@ -1,13 +1,16 @@
 //! One flight on a prepared map: route → planner → metrics → checked mission → files.
 
 use super::context::{reweight, MapContext};
+use super::endpoints::{resolve, vertical_leg, Resolved, Snap};
 use super::files::{local_polyline, plan_pictures, risk_map_files, NamedFile};
-use super::request::{tie_label, Choice, Place, PlanRequest};
+use super::request::{tie_label, Choice, PlanRequest};
 use super::{EndpointLocation, PipelineError};
-use crate::export::path_json::{indices, PathJson};
-use crate::grid::{GridSpec, Voxel};
+use crate::export::path_json::{indices, LatLonJson, PathJson, PlaceJson, SnapJson};
+use crate::geo::LatLonAlt;
+use crate::grid::Voxel;
 use crate::metrics::PathMetrics;
 use crate::mission::build::build_mission;
+use crate::mission::build::End;
 use crate::mission::check::CheckContext;
 use crate::mission::Mission;
 use crate::planner::{self, Endpoint, PlanError, PlanResult, Query};
@@ -26,6 +29,10 @@ pub struct PlanOutput {
     pub start: Voxel,
     /// Goal voxel.
     pub goal: Voxel,
+    /// The start on Earth: where it is, what was asked, whether it moved.
+    pub start_info: EndpointInfo,
+    /// The goal on Earth.
+    pub goal_info: EndpointInfo,
     /// The planner's result.
     pub result: PlanResult,
     /// Metrics of the voxel path.
@@ -70,6 +77,43 @@ impl PlanOutput {
     }
 }
 
+/// An endpoint of a planned flight on Earth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndpointInfo {
+    /// The voxel centroid: lat/lon of its column centroid, altitude AMSL (None for a raw cost
+    /// grid).
+    pub position: Option<LatLonAlt>,
+    /// The point asked for as LAT,LON (degrees).
+    pub asked_latlon: Option<(f64, f64)>,
+    /// The move to the nearest free column, if there was one.
+    pub snap: Option<Snap>,
+}
+
+impl EndpointInfo {
+    fn new(ctx: &MapContext, r: &Resolved) -> EndpointInfo {
+        EndpointInfo {
+            position: ctx.geography().map(|g| g.airspace.voxel_position(r.voxel)),
+            asked_latlon: r.asked_latlon,
+            snap: r.snap,
+        }
+    }
+
+    /// The endpoint in `path.json` (None without a place on Earth).
+    pub fn to_json(&self) -> Option<PlaceJson> {
+        Some(PlaceJson {
+            position: self.position?,
+            asked: self
+                .asked_latlon
+                .map(|(lat_deg, lon_deg)| LatLonJson { lat_deg, lon_deg }),
+            snapped: self.snap.map(|s| SnapJson {
+                from: indices(s.from),
+                moved_m: s.moved_m,
+                radius_m: s.radius_m,
+            }),
+        })
+    }
+}
+
 /// The files of one flight, as a [`PlanSource`] for the report (borrowed, nothing copied).
 struct Produced<'a>(&'a PlanOutput);
 
@@ -80,30 +124,6 @@ impl PlanSource for Produced<'_> {
             .files()
             .find(|f| f.name == name)
             .map(|f| Cow::Borrowed(f.bytes.as_slice())))
-    }
-}
-
-fn resolve(
-    g: &GridSpec,
-    which: Endpoint,
-    place: Option<Place>,
-    default: Voxel,
-) -> Result<Voxel, PipelineError> {
-    match place {
-        None => Ok(default),
-        Some(Place::Voxel { i, j, k }) => {
-            if g.contains(i, j, k) {
-                Ok(Voxel::new(i as usize, j as usize, k as usize))
-            } else {
-                Err(PipelineError::OutsideGrid {
-                    which,
-                    at: [i, j, k],
-                    nx: g.nx,
-                    ny: g.ny,
-                    nz: g.nz,
-                })
-            }
-        }
     }
 }
 
@@ -140,8 +160,20 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
     let map = map_for(ctx, req)?;
     let g = map.grid;
     let route = ctx.route();
-    let start = resolve(&g, Endpoint::Start, req.from, route.start)?;
-    let goal = resolve(&g, Endpoint::Goal, req.to, route.goal)?;
+    let mut start = resolve(ctx, &g, Endpoint::Start, req.from, route.start)?;
+    let mut goal = resolve(ctx, &g, Endpoint::Goal, req.to, route.goal)?;
+    // The mission's vertical legs: takeoff from the start column, landing in the goal column.
+    if let Some(geo) = ctx.geography() {
+        start = vertical_leg(&geo.airspace, &map, Endpoint::Start, start, req.snap_m)?;
+        if req.mission.end == End::Land {
+            goal = vertical_leg(&geo.airspace, &map, Endpoint::Goal, goal, req.snap_m)?;
+        }
+    }
+    let (start_info, goal_info) = (
+        EndpointInfo::new(ctx, &start),
+        EndpointInfo::new(ctx, &goal),
+    );
+    let (start, goal) = (start.voxel, goal.voxel);
     let cruise = ctx.cruise_speed_mps();
     let q = Query::new(start, goal, req.objective.objective(cruise, req.tie))
         .with_distance_weight(req.distance_weight_per_m);
@@ -156,6 +188,8 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
         name,
         start,
         goal,
+        start_info,
+        goal_info,
         metrics,
         plan_seconds,
         mission: None,
@@ -226,6 +260,8 @@ fn path_json(req: &PlanRequest, out: &PlanOutput, map: &RiskMap) -> PathJson {
         distance_weight_per_m: req.distance_weight_per_m,
         start: indices(out.start),
         goal: indices(out.goal),
+        start_place: out.start_info.to_json(),
+        goal_place: out.goal_info.to_json(),
         path: r.path.iter().map(|&v| indices(v)).collect(),
         cost: r.cost,
         optimal: r.optimal,
@@ -262,8 +298,9 @@ fn plan_error(ctx: &MapContext, error: PlanError) -> PipelineError {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::grid::GridSpec;
     use crate::pipeline::context::tests::paper;
-    use crate::pipeline::{prepare, ErrorKind, FileSet, ObjectiveKind};
+    use crate::pipeline::{prepare, ErrorKind, FileSet, ObjectiveKind, Place};
     use crate::planner::PlannerKind;
 
     /// What two runs of one request share (everything but the planner's wall-clock time).

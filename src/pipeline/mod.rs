@@ -16,21 +16,33 @@
 //! A raw cost grid ([`load_cost_grid`], [`MapContext::from_cost_grid`]) goes through the same
 //! [`plan`]; with no place on Earth it gets no mission and writes `path.json` only.
 
+mod area;
 mod context;
 mod cost_grid;
+mod endpoints;
 mod error;
+mod extract;
 mod files;
 mod flight;
 mod request;
 mod stats;
 
+pub use area::{
+    choose_grid, default_margin_m, AreaError, AreaRequest, Clipped, GridChoice, DEFAULT_CELL_M,
+    DEFAULT_LAYER_M, MARGIN_FRACTION, MIN_MARGIN_M,
+};
 pub use context::{prepare, Geography, MapContext, Route};
 pub use cost_grid::{load_cost_grid, CostGridError, SidecarText};
+pub use endpoints::{first_obstacle, nearest_free_column, FreeColumn, NotFree, Resolved, Snap};
 pub use error::{EndpointLocation, ErrorKind, PipelineError};
+pub use extract::{
+    scenario_toml, CityValues, ExtractScenario, RoutePoint, DEFAULT_POPULATION_DENSITY_PER_KM2,
+    DEFAULT_SHELTERING, DEFAULT_TRAFFIC_DENSITY_PER_KM2,
+};
 pub use files::{local_polyline, risk_map_files, side_profile, NamedFile, SideProfile};
-pub use flight::{plan, PlanOutput};
+pub use flight::{plan, EndpointInfo, PlanOutput};
 pub use request::{
-    tie_label, Choice, FileSet, MissionRequest, ObjectiveKind, Place, PlanRequest, SimplifyKind,
-    DEFAULT_SEED,
+    tie_label, Choice, FileSet, MissionRequest, ObjectiveKind, Place, PlaceError, PlanRequest,
+    SimplifyKind, DEFAULT_SEED,
 };
 pub use stats::{layer_stats, LayerStats, MeanMax};

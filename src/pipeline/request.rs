@@ -7,6 +7,7 @@ use crate::mission::AltFrame;
 use crate::planner::{Objective, PlannerKind, Tie};
 use crate::risk::RiskCategory;
 use crate::waypoints::Simplify;
+use thiserror::Error;
 
 /// Seed of the stochastic planners when none is given.
 pub const DEFAULT_SEED: u64 = 1;
@@ -188,7 +189,7 @@ impl Choice for End {
 }
 
 /// A place a route starts or ends.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Place {
     /// Voxel indices (east, north, up), checked against the grid.
     Voxel {
@@ -199,6 +200,102 @@ pub enum Place {
         /// Layer.
         k: i64,
     },
+    /// The column containing a WGS84 point, at a layer (needs a map with a place on Earth).
+    LatLon {
+        /// Latitude, degrees north.
+        lat_deg: f64,
+        /// Longitude, degrees east.
+        lon_deg: f64,
+        /// Layer index k (0 = the lowest layer).
+        layer: i64,
+    },
+}
+
+/// Why a place could not be read (`--from` / `--to` text).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlaceError {
+    /// Neither two numbers nor three integers.
+    #[error("{0:?}: give a voxel as three integers I,J,K (e.g. 12,30,0) or a place on Earth as LAT,LON in degrees (e.g. 60.53,26.95)")]
+    Form(String),
+    /// A latitude or longitude out of range.
+    #[error(
+        "{text:?}: latitude must be in [-90, 90] and longitude in [-180, 180] (degrees, LAT,LON)"
+    )]
+    Range {
+        /// The text.
+        text: String,
+    },
+    /// A layer given for a voxel, which has its own.
+    #[error("a layer applies to a LAT,LON place; the voxel {0} gives its own layer K")]
+    LayerOnVoxel(Place),
+}
+
+impl std::fmt::Display for Place {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Place::Voxel { i, j, k } => write!(f, "{i},{j},{k}"),
+            Place::LatLon {
+                lat_deg, lon_deg, ..
+            } => write!(f, "{lat_deg},{lon_deg}"),
+        }
+    }
+}
+
+/// `I,J,K` (three integers: a voxel) or `LAT,LON` (two numbers, degrees: the column containing
+/// that point, layer 0). Anything else, a voxel index with a decimal point among them, is an
+/// error naming both forms.
+impl std::str::FromStr for Place {
+    type Err = PlaceError;
+    fn from_str(s: &str) -> Result<Place, PlaceError> {
+        let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+        let form = || PlaceError::Form(s.to_string());
+        match parts[..] {
+            [i, j, k] => {
+                let int = |p: &str| p.parse::<i64>().map_err(|_| form());
+                Ok(Place::Voxel {
+                    i: int(i)?,
+                    j: int(j)?,
+                    k: int(k)?,
+                })
+            }
+            [lat, lon] => {
+                let num = |p: &str| {
+                    p.parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite())
+                        .ok_or_else(form)
+                };
+                let (lat_deg, lon_deg) = (num(lat)?, num(lon)?);
+                if !((-90.0..=90.0).contains(&lat_deg) && (-180.0..=180.0).contains(&lon_deg)) {
+                    return Err(PlaceError::Range {
+                        text: s.to_string(),
+                    });
+                }
+                Ok(Place::LatLon {
+                    lat_deg,
+                    lon_deg,
+                    layer: 0,
+                })
+            }
+            _ => Err(form()),
+        }
+    }
+}
+
+impl Place {
+    /// The same place at layer `layer` (`--from-layer`); refused for a voxel, which has its own.
+    pub fn at_layer(self, layer: i64) -> Result<Place, PlaceError> {
+        match self {
+            Place::LatLon {
+                lat_deg, lon_deg, ..
+            } => Ok(Place::LatLon {
+                lat_deg,
+                lon_deg,
+                layer,
+            }),
+            v @ Place::Voxel { .. } => Err(PlaceError::LayerOnVoxel(v)),
+        }
+    }
 }
 
 /// How the mission is built from the path (scenario input only). `Default` is
@@ -306,6 +403,9 @@ pub struct PlanRequest {
     pub risks: Option<Vec<RiskCategory>>,
     /// How the mission is built.
     pub mission: MissionRequest,
+    /// Move a start (or, ending with a landing, a goal) whose column is not free down to the
+    /// ground to the nearest free column within this many metres (None: refuse instead).
+    pub snap_m: Option<f64>,
     /// Base name of the mission files (None: the map's name).
     pub name: Option<String>,
     /// Which files to render.
@@ -324,6 +424,7 @@ impl Default for PlanRequest {
             distance_weight_per_m: 0.0,
             risks: None,
             mission: MissionRequest::default(),
+            snap_m: None,
             name: None,
             files: FileSet::NONE,
         }
@@ -342,6 +443,86 @@ impl PlanRequest {
         if !(r.is_finite() && r > 0.0) {
             return Err(PipelineError::AcceptanceRadius(r));
         }
+        if let Some(m) = self.snap_m {
+            if !(m.is_finite() && m >= 0.0) {
+                return Err(PipelineError::SnapRadius(m));
+            }
+        }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn places_are_voxels_or_coordinates() {
+        let p = |s: &str| s.parse::<Place>();
+        assert_eq!(p("12,30,0"), Ok(Place::Voxel { i: 12, j: 30, k: 0 }));
+        assert_eq!(p(" -1, 2 ,3"), Ok(Place::Voxel { i: -1, j: 2, k: 3 }));
+        assert_eq!(
+            p("60.53,26.95"),
+            Ok(Place::LatLon {
+                lat_deg: 60.53,
+                lon_deg: 26.95,
+                layer: 0
+            })
+        );
+        assert_eq!(
+            p("1,2"),
+            Ok(Place::LatLon {
+                lat_deg: 1.0,
+                lon_deg: 2.0,
+                layer: 0
+            }),
+            "two numbers are always a place on Earth"
+        );
+        for bad in [
+            "1.5,2,3", "1,2,3,4", "60.5", "", "a,b", "1,2,x", "nan,3", "inf,1",
+        ] {
+            let e = p(bad).unwrap_err();
+            assert!(matches!(e, PlaceError::Form(_)), "{bad}: {e}");
+            let m = e.to_string();
+            assert!(m.contains("I,J,K") && m.contains("LAT,LON"), "{m}");
+        }
+        assert!(matches!(p("91,0"), Err(PlaceError::Range { .. })));
+        assert!(matches!(p("0,-180.5"), Err(PlaceError::Range { .. })));
+        assert_eq!(p("60.53,26.95").unwrap().to_string(), "60.53,26.95");
+        assert_eq!(p("1,2,3").unwrap().to_string(), "1,2,3");
+    }
+
+    #[test]
+    fn only_coordinates_take_a_layer() {
+        let ll: Place = "60.5,26.9".parse().unwrap();
+        assert_eq!(
+            ll.at_layer(3),
+            Ok(Place::LatLon {
+                lat_deg: 60.5,
+                lon_deg: 26.9,
+                layer: 3
+            })
+        );
+        let v: Place = "1,2,3".parse().unwrap();
+        assert_eq!(
+            v.at_layer(3).unwrap_err().to_string(),
+            "a layer applies to a LAT,LON place; the voxel 1,2,3 gives its own layer K"
+        );
+    }
+
+    #[test]
+    fn a_snap_radius_is_metres_at_least_zero() {
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            let r = PlanRequest {
+                snap_m: Some(bad),
+                ..PlanRequest::default()
+            };
+            assert!(matches!(r.check(), Err(PipelineError::SnapRadius(_))));
+        }
+        let r = PlanRequest {
+            snap_m: Some(0.0),
+            ..PlanRequest::default()
+        };
+        assert!(r.check().is_ok());
     }
 }
