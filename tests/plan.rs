@@ -216,10 +216,29 @@ fn help_lists_every_flag_with_units() {
         "--end",
         "--change-speed",
         "--upload",
+        "--from-layer",
+        "--to-layer",
+        "--snap-m",
+        "--osm-pbf",
+        "--cell-m",
+        "--layer-m",
+        "--margin-m",
+        "--population-density",
+        "--traffic-density",
+        "--sheltering",
+        "--building-height-m",
     ] {
         assert!(h.contains(flag), "plan --help lacks {flag}");
     }
-    for unit in ["<PER_METRE>", "<METRES>", "m/s", "metres"] {
+    for unit in [
+        "<PER_METRE>",
+        "<METRES>",
+        "m/s",
+        "metres",
+        "<PER_KM2>",
+        "people per km²",
+        "<I,J,K|LAT,LON>",
+    ] {
         assert!(h.contains(unit), "plan --help lacks the unit {unit}");
     }
     let h = ok(&["--help"]);

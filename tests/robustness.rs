@@ -484,6 +484,15 @@ fn goal_in_a_building() {
             "m away (--snap-m ",
         ],
     );
+    // Ending with RTL there is no landing: the planner refuses the goal voxel itself.
+    let err = plan_fails_cleanly(&d, &["--scenario", &s, "--end", "rtl"], 3);
+    has_all(
+        &err,
+        &[
+            "goal voxel (9, 9, 3) is an obstacle",
+            "(goal (9, 9, 3) at lat 1.27",
+        ],
+    );
 }
 
 #[test]
