@@ -221,16 +221,9 @@ pub fn scenario_toml(x: &ExtractScenario) -> String {
 mod tests {
     use super::*;
     use crate::city::osm_bounds::BoundsSource;
-    use crate::geo::LatLonBox;
-    use crate::pipeline::area::{choose_grid, AreaRequest};
+    use crate::pipeline::area::choose_grid;
+    use crate::pipeline::area::tests::{req, FIXTURE};
     use crate::scenario::{CitySource, Scenario};
-
-    const FIXTURE: LatLonBox = LatLonBox {
-        south_deg: 60.52,
-        west_deg: 26.93,
-        north_deg: 60.54,
-        east_deg: 26.97,
-    };
 
     /// The text parses back into the scenario it describes: the grid chosen, the route's two
     /// columns containing the points, the extract and the city values.
@@ -238,18 +231,7 @@ mod tests {
     fn the_scenario_text_is_the_choice() {
         let from = (60.5225, 26.9351);
         let to = (60.5371, 26.9633);
-        let choice = choose_grid(
-            &AreaRequest {
-                from,
-                to,
-                cell_m: 10.0,
-                layer_m: 10.0,
-                margin_m: None,
-                memory_budget_mib: 4096,
-            },
-            &FIXTURE,
-        )
-        .unwrap();
+        let choice = choose_grid(&req(from, to), &FIXTURE).unwrap();
         let bounds = ExtractBounds {
             bounds: FIXTURE,
             source: BoundsSource::Header,
