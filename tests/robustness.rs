@@ -453,12 +453,58 @@ fn safety_refusal_at_plan_time() {
     has_all(
         &err,
         &[
-            "mission refused: item 5 (NAV_WAYPOINT)",
+            // Item 6: NAV_TAKEOFF, DO_CHANGE_SPEED, then the waypoints.
+            "mission refused: item 6 (NAV_WAYPOINT)",
             "145.0 m above",
             "exceeds the 120 m ceiling by 25.0 m",
             "; item",
         ],
     );
+}
+
+/// `--moves eq21` plans diagonals past obstacle corners; the checker refuses such legs (closed
+/// boxes) and says how to plan instead.
+#[test]
+fn corner_cutting_refused_at_plan_time() {
+    let d = Dir::new("rb-eq21");
+    let err = plan_fails_cleanly(&d, &["--moves", "eq21"], 4);
+    has_all(
+        &err,
+        &[
+            "mission refused: item 4 (NAV_WAYPOINT): the leg to this item touches obstacle voxel(s) (2, 1, 1) (edges and corners count: zero clearance)",
+            "plan with --moves safe",
+        ],
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+/// A mission with more items than `--max-items` is refused (exit 4) with the count and advice,
+/// and nothing is written; within the limit it plans.
+#[test]
+fn too_many_items_at_plan_time() {
+    let d = Dir::new("rb-items");
+    let err = plan_fails_cleanly(&d, &["--simplify", "collinear", "--max-items", "20"], 4);
+    has_all(
+        &err,
+        &[
+            "mission refused: 42 items (39 waypoints, 39 before simplification) are more than the 20 a vehicle holds (--max-items 20;",
+            "--max-risk-increase",
+            "split the route",
+        ],
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+    // The default simplification fits.
+    ok(&["plan", "--max-items", "20"]);
+    // Fewer than takeoff + waypoint + end is a bad flag value.
+    let err = fails(&["plan", "--max-items", "2"], 2);
+    assert!(
+        err.contains("--max-items 2") && err.contains("at least 3"),
+        "{err}"
+    );
+    let err = fails(&["plan", "--max-risk-increase=-5"], 2);
+    assert!(err.contains("--max-risk-increase -5"), "{err}");
+    let err = fails(&["plan", "--risk-tolerance", "NaN"], 2);
+    assert!(err.contains("--risk-tolerance NaN"), "{err}");
 }
 
 #[test]
@@ -652,4 +698,108 @@ fn staging_folders_of_killed_runs_are_removed() {
     std::fs::write(&tmp, "half a plan").unwrap();
     ok(&["plan", "--out", path_str(&d.join("out"))]);
     assert!(!tmp.exists());
+}
+
+#[test]
+fn beyond_endurance_at_plan_time() {
+    let d = Dir::new("rb-endurance");
+    let s = crate::flight::corridor_scenario(&d);
+    let err = plan_fails_cleanly(&d, &["--scenario", &s], 4);
+    has_all(
+        &err,
+        &[
+            "mission refused: estimated flight time",
+            "exceeds the usable endurance of 1344 s",
+            "m shorter at the 10 m/s cruise speed",
+            "--allow-beyond-endurance",
+        ],
+    );
+}
+
+/// `upload --plan tests/data/good.plan` against the library's fake vehicle `v`; the one-line
+/// error, after checking the exit code (warnings about fields the vehicle drops are allowed
+/// before it).
+fn upload_fails(v: &crate::fake_udp::UdpVehicle, extra: &[&str], code: i32) -> String {
+    let good = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/good.plan");
+    let mut args = vec!["upload", "--plan", path_str(&good), "--connect"];
+    let addr = v.addr();
+    args.push(&addr);
+    args.extend_from_slice(&["--timeout-ms", "300", "--item-timeout-ms", "60"]);
+    args.extend_from_slice(extra);
+    let out = riskroute(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(code), "{args:?}: {stderr}");
+    let errors: Vec<&str> = stderr
+        .lines()
+        .filter(|l| !l.starts_with("warning: "))
+        .collect();
+    assert_eq!(errors.len(), 1, "expected a one-line error, got:\n{stderr}");
+    errors[0].to_string()
+}
+
+#[test]
+fn upload_read_back_failure_after_accepted() {
+    use riskroute::link::fake::FakeConfig;
+    let mut cfg = FakeConfig::new(riskroute::link::Autopilot::Px4);
+    cfg.silent_after_accept = true;
+    let v = crate::fake_udp::UdpVehicle::start(cfg);
+    let err = upload_fails(&v, &[], 16);
+    has_all(
+        &err,
+        &[
+            "mission read-back failed",
+            "on the vehicle, ACCEPTED, but unverified",
+            "timeout: MISSION_COUNT after MISSION_REQUEST_LIST",
+        ],
+    );
+}
+
+#[test]
+fn upload_probably_stored_not_verified() {
+    use riskroute::link::fake::FakeConfig;
+    let mut cfg = FakeConfig::new(riskroute::link::Autopilot::ArduPilot);
+    cfg.lose_final_acks = 1;
+    let v = crate::fake_udp::UdpVehicle::start(cfg);
+    let err = upload_fails(&v, &["--no-verify"], 17);
+    has_all(
+        &err,
+        &[
+            "mission probably stored, not verified",
+            "answered MAV_MISSION_ERROR instead of ACCEPTED",
+            "riskroute download",
+        ],
+    );
+}
+
+#[test]
+fn upload_timeout_when_the_vehicle_signs_and_we_do_not() {
+    use riskroute::link::fake::FakeConfig;
+    let mut cfg = FakeConfig::new(riskroute::link::Autopilot::ArduPilot);
+    cfg.silent = true; // it drops our unsigned messages
+    let v = crate::fake_udp::UdpVehicle::start_signing(cfg, Some([7; 32]));
+    let err = upload_fails(&v, &["--retries", "1"], 11);
+    has_all(
+        &err,
+        &[
+            "timeout: first MISSION_REQUEST after MISSION_COUNT",
+            "the vehicle signs its messages",
+            "probably requires --signing-key",
+        ],
+    );
+}
+
+#[test]
+fn upload_no_space_after_the_retry_window() {
+    use riskroute::link::fake::FakeConfig;
+    let mut cfg = FakeConfig::new(riskroute::link::Autopilot::ArduPilot);
+    cfg.boot_no_space_until_ms = 600_000;
+    let v = crate::fake_udp::UdpVehicle::start(cfg);
+    let err = upload_fails(&v, &["--no-space-retry-ms", "500"], 12);
+    has_all(
+        &err,
+        &[
+            "vehicle refused mission: MAV_MISSION_NO_SPACE",
+            "still after",
+        ],
+    );
 }

@@ -44,7 +44,9 @@ pub const EXIT_CODES: &[ExitCodeRow] = &[
     row(3, "no plan: start/goal blocked or unreachable"),
     row(
         4,
-        "safety refusal: the mission would break the ceiling, a fence or an obstacle",
+        "safety refusal: the mission would break the ceiling, a fence or an obstacle, \
+         have more items than --max-items, or fly beyond the UAV's endurance less its reserve \
+         (--allow-beyond-endurance)",
     ),
     row(
         10,
@@ -69,6 +71,15 @@ pub const EXIT_CODES: &[ExitCodeRow] = &[
     row(
         15,
         "upload/download: I/O error (socket, a send that sent nothing)",
+    ),
+    row(
+        16,
+        "upload: uploaded and ACCEPTED, but the read-back failed (on the vehicle, unverified)",
+    ),
+    row(
+        17,
+        "upload: the vehicle answered ERROR instead of ACCEPTED after the last item and no \
+         read-back settled it: probably stored, not verified",
     ),
 ];
 

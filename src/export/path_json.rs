@@ -4,10 +4,14 @@
 //! Written with its keys in alphabetical order at every level (through `serde_json::Value`), the
 //! order the file always had, so its bytes do not depend on the order of the fields here.
 
+use crate::flight::endurance::EnduranceMargin;
+use crate::flight::{Autopilot, FlightEstimate, ItemTime};
 use crate::geo::LatLonAlt;
 use crate::grid::Voxel;
 use crate::metrics::PathMetrics;
+use crate::planner::Moves;
 use crate::risk::Weights;
+use crate::waypoints::Simplify;
 use serde::{Deserialize, Serialize};
 
 /// A voxel as `[i, j, k]`.
@@ -66,6 +70,9 @@ pub struct PathJson {
     pub tie: String,
     /// Distance weight λ, cost per metre flown.
     pub distance_weight_per_m: f64,
+    /// Move set of the search (`safe`, `eq21`; SPEC §1).
+    #[serde(default)]
+    pub moves: Moves,
     /// Start voxel.
     pub start: VoxelIndices,
     /// Goal voxel.
@@ -92,8 +99,64 @@ pub struct PathJson {
     pub waypoints: Option<Vec<VoxelIndices>>,
     /// Risk index of the flown path through the waypoints (null without a mission).
     pub flown_risk_index: Option<f64>,
+    /// Length of the legs between the waypoints, km (null without a mission).
+    #[serde(default)]
+    pub flown_distance_km: Option<f64>,
+    /// The simplification that chose the waypoints (null without a mission).
+    #[serde(default)]
+    pub simplify: Option<Simplify>,
+    /// Waypoints before simplification (the collinear turn points; null without a mission).
+    #[serde(default)]
+    pub waypoints_collinear: Option<usize>,
+    /// Flown risk index through the collinear waypoints (null without a mission).
+    #[serde(default)]
+    pub flown_risk_index_collinear: Option<f64>,
+    /// Most mission items the mission was allowed (home not counted).
+    #[serde(default)]
+    pub max_items: Option<usize>,
+    /// The mission's flight-time estimate (null for a raw cost grid: no mission).
+    #[serde(default)]
+    pub flight_time: Option<FlightTimeJson>,
+    /// The estimate against the UAV's endurance (null without a mission).
+    #[serde(default)]
+    pub endurance: Option<EnduranceMargin>,
     /// The category weights of the cost.
     pub weights: Weights,
+}
+
+/// `path.json`'s `flight_time`: the autopilot model's estimate (`crate::flight`) beside the plain
+/// distance / cruise speed number.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FlightTimeJson {
+    /// Autopilot modelled.
+    pub autopilot: Autopilot,
+    /// Estimated airborne time, lift-off to touchdown, s.
+    pub estimated_s: f64,
+    /// The voxel path's length over the cruise speed, s (no takeoff, landing or turns).
+    pub cruise_only_s: f64,
+    /// Lift-off to the takeoff altitude, s.
+    pub takeoff_s: f64,
+    /// Start of the final descent to touchdown, s.
+    pub landing_s: f64,
+    /// Length of the flown legs (takeoff and landing included), m.
+    pub distance_m: f64,
+    /// Per positional mission item: when it is reached, s after lift-off.
+    pub items: Vec<ItemTime>,
+}
+
+impl FlightTimeJson {
+    /// From an estimate and the cruise-only time of the same path.
+    pub fn new(f: &FlightEstimate, cruise_only_s: f64) -> FlightTimeJson {
+        FlightTimeJson {
+            autopilot: f.autopilot,
+            estimated_s: f.airborne_s,
+            cruise_only_s,
+            takeoff_s: f.takeoff_s,
+            landing_s: f.landing_s,
+            distance_m: f.distance_m,
+            items: f.items.clone(),
+        }
+    }
 }
 
 impl PathJson {
@@ -121,6 +184,7 @@ mod tests {
             objective: "vertex".into(),
             tie: "LeastRisk".into(),
             distance_weight_per_m: 0.0,
+            moves: Moves::Safe,
             start: [0, 0, 0],
             goal: [1, 1, 0],
             start_place: None,
@@ -156,6 +220,13 @@ mod tests {
             },
             waypoints: None,
             flown_risk_index: None,
+            flown_distance_km: None,
+            simplify: Some(Simplify::default()),
+            waypoints_collinear: None,
+            flown_risk_index_collinear: None,
+            max_items: Some(302),
+            flight_time: None,
+            endurance: None,
             weights: Weights::default(),
         };
         let text = p.to_json().unwrap();

@@ -103,11 +103,11 @@ fn request(hdr: Hdr, ty: MissionType, seq: u16, legacy: bool) -> Event {
             mission_type: ty.to_mav(),
         })
     };
-    Event::Msg(hdr.from.0, hdr.from.1, msg)
+    Event::msg(hdr.from.0, hdr.from.1, msg)
 }
 
 fn ack(hdr: Hdr, ty: MissionType, result: u8) -> Event {
-    Event::Msg(
+    Event::msg(
         hdr.from.0,
         hdr.from.1,
         MavMessage::MISSION_ACK(MISSION_ACK_DATA {
@@ -145,7 +145,7 @@ fn unrelated(rng: &mut ChaCha8Rng, hdr: Hdr) -> Event {
             }
         },
     };
-    Event::Msg(hdr.from.0, hdr.from.1, msg)
+    Event::msg(hdr.from.0, hdr.from.1, msg)
 }
 
 /// A vehicle model that mostly asks for what it needs, so that success is reachable.
@@ -216,6 +216,7 @@ fn policy(rng: &mut ChaCha8Rng) -> RetryPolicy {
         timeout_ms: rng.gen_range(1..=2000),
         item_timeout_ms: rng.gen_range(1..=500),
         retries: rng.gen_range(0..=8),
+        no_space_retry_ms: rng.gen_range(0..=4000),
     }
 }
 
@@ -243,8 +244,8 @@ fn upload_case(seed: u64) -> bool {
         count: n as u16,
         next: 0,
     };
-    let mut now = rng.gen_range(0..1_000_000u64);
-    let out = ok(m.start(now));
+    let mut now_ms = rng.gen_range(0..1_000_000u64);
+    let out = ok(m.start(now_ms));
     v.on_sent(&out, &mut rng, loss);
     let steps = rng.gen_range(1..=(n * 6 + 50));
     for _ in 0..steps {
@@ -252,13 +253,13 @@ fn upload_case(seed: u64) -> bool {
             break;
         }
         // time moves by 0, a little, or past the deadline
-        now += match rng.gen_range(0..4) {
+        now_ms += match rng.gen_range(0..4) {
             0 => 0,
             1 | 2 => rng.gen_range(0..=pol.item_timeout_ms),
             _ => rng.gen_range(0..=2 * pol.timeout_ms.max(pol.item_timeout_ms)),
         };
         let ev = gen_upload_event(&mut rng, &v, ty, adversity).unwrap_or(Event::Tick);
-        let out = ok(m.feed(ev, now));
+        let out = ok(m.feed(ev, now_ms));
         v.on_sent(&out, &mut rng, loss);
     }
     // Traffic stops: it must finish within retries + 2 deadline ticks, then stay silent.
@@ -294,8 +295,8 @@ fn download_case(seed: u64) -> bool {
     let ctx = format!("download seed {seed} ({ty}, {n} items, {pol:?}, adversity {adversity})");
     let ok = |r: Result<Vec<Action>, String>| r.unwrap_or_else(|e| panic!("{ctx}: {e}"));
     let mut m = monitor::download(ids(), pol, ty);
-    let mut now = rng.gen_range(0..1_000_000u64);
-    let out = ok(m.start(now));
+    let mut now_ms = rng.gen_range(0..1_000_000u64);
+    let out = ok(m.start(now_ms));
     // the seq the machine last asked for (helpful answers)
     let mut asked: Option<u16> = None;
     let note = |out: &[Action], asked: &mut Option<u16>| {
@@ -311,7 +312,7 @@ fn download_case(seed: u64) -> bool {
         if m.finished() {
             break;
         }
-        now += rng.gen_range(0..=pol.item_timeout_ms + 10);
+        now_ms += rng.gen_range(0..=pol.item_timeout_ms + 10);
         let hdr = if rng.gen_bool(adversity) {
             gen_hdr(&mut rng)
         } else {
@@ -326,7 +327,7 @@ fn download_case(seed: u64) -> bool {
             ty
         };
         let ev = match rng.gen_range(0..12) {
-            0..=1 => Event::Msg(
+            0..=1 => Event::msg(
                 hdr.from.0,
                 hdr.from.1,
                 MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
@@ -356,7 +357,7 @@ fn download_case(seed: u64) -> bool {
                 if rng.gen_bool(adversity * 0.2) {
                     it.x += 1; // a bogus variant of the item
                 }
-                Event::Msg(
+                Event::msg(
                     hdr.from.0,
                     hdr.from.1,
                     proto::item_message(&it, hdr.to_sys, GCS.1),
@@ -366,7 +367,7 @@ fn download_case(seed: u64) -> bool {
             7 | 8 => unrelated(&mut rng, hdr),
             _ => Event::Tick,
         };
-        let out = ok(m.feed(ev, now));
+        let out = ok(m.feed(ev, now_ms));
         note(&out, &mut asked);
     }
     m.finish().unwrap_or_else(|e| panic!("{ctx}: {e}"));
@@ -418,10 +419,9 @@ fn simulated_lossy_uploads_store_exactly_what_was_sent() {
                 .zip(got)
                 .skip((ap == Autopilot::ArduPilot) as usize)
             {
-                assert_eq!(a.x, b.x, "seed {seed}");
                 assert!(
-                    proto::compare(&[*a], &[*b], Autopilot::Px4).is_ok(),
-                    "seed {seed}"
+                    monitor::same_item(a, b),
+                    "seed {seed}: sent {a:?}, stored {b:?}"
                 );
             }
         }

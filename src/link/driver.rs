@@ -15,7 +15,9 @@
 //! is what tells the vehicle where we are.
 
 use super::error::LinkError;
+use super::outcome::{self, Ack, UploadReport};
 use super::proto::{self, Autopilot, ItemInt, MissionType};
+use super::storage;
 use super::transfer::{
     Action, Clear, Download, Event, Ids, Outcome, RetryPolicy, Transfer, Upload,
 };
@@ -118,6 +120,11 @@ pub trait MavTransport: Send + Sync + 'static {
     /// Receives the next message with its sender (system, component). May wait forever; the
     /// driver always bounds it with a timeout.
     fn recv(&self) -> impl Future<Output = Result<(u8, u8, MavMessage), LinkError>> + Send;
+    /// How many signed frames arrived while this end does not sign (0 where the transport
+    /// cannot tell).
+    fn signed_frames_seen(&self) -> u64 {
+        0
+    }
 }
 
 /// A `mavlink` crate async connection with our header (used for TCP and serial).
@@ -136,7 +143,7 @@ impl MavConn {
     ) -> Result<Self, LinkError> {
         let mut conn = mavlink::connect_async::<MavMessage>(address)
             .await
-            .map_err(|e| LinkError::Io(format!("connect {address}: {e}")))?;
+            .map_err(|e| LinkError::io_from(format!("connect {address}"), e))?;
         conn.set_protocol_version(mavlink::MavlinkVersion::V2);
         if let Some(k) = key {
             conn.setup_signing(Some(mavlink::SigningConfig::new(k, 0, true, false)));
@@ -155,8 +162,8 @@ impl MavConn {
 impl MavTransport for MavConn {
     async fn send(&self, msg: &MavMessage) -> Result<(), LinkError> {
         match self.conn.send(&self.header, msg).await? {
-            0 => Err(LinkError::Io(
-                "send wrote 0 bytes (no peer address yet on udpin)".into(),
+            0 => Err(LinkError::io(
+                "send wrote 0 bytes (no peer address yet on udpin)",
             )),
             _ => Ok(()),
         }
@@ -184,6 +191,10 @@ impl MavTransport for UdpConn {
 
     async fn recv(&self) -> Result<(u8, u8, MavMessage), LinkError> {
         UdpConn::recv(self).await
+    }
+
+    fn signed_frames_seen(&self) -> u64 {
+        UdpConn::signed_frames_seen(self)
     }
 }
 
@@ -229,10 +240,18 @@ impl MavTransport for Conn {
             Conn::Mav(c) => MavTransport::recv(c).await,
         }
     }
+
+    fn signed_frames_seen(&self) -> u64 {
+        match self {
+            Conn::Udp(c) => c.signed_frames_seen(),
+            Conn::Mav(_) => 0,
+        }
+    }
 }
 
 /// `t + ms`, or about 30 years from now if that does not fit an `Instant` (`Instant + Duration`
-/// panics on overflow, and every timeout flag takes any u64). Fuzz finding, docs/FUZZING.md.
+/// panics on overflow, and [`LinkConfig`] takes any u64; the CLI bounds its flags to one hour).
+/// Fuzz finding, docs/FUZZING.md.
 fn instant_after(t: Instant, ms: u64) -> Instant {
     t.checked_add(Duration::from_millis(ms))
         .unwrap_or_else(|| Instant::now() + Duration::from_secs(30 * 365 * 86_400))
@@ -255,6 +274,8 @@ pub struct Link<T: MavTransport> {
     ids: Ids,
     vehicle: Vehicle,
     policy: RetryPolicy,
+    /// Whether we sign (for the "the vehicle probably requires --signing-key" hint).
+    signing: bool,
     clock0: Instant,
     heartbeat: tokio::task::JoinHandle<()>,
 }
@@ -343,6 +364,7 @@ impl<T: MavTransport> Link<T> {
             },
             vehicle,
             policy: cfg.policy,
+            signing: cfg.signing_key.is_some(),
             clock0,
             heartbeat,
         })
@@ -353,7 +375,7 @@ impl<T: MavTransport> Link<T> {
         self.vehicle
     }
 
-    fn now(&self) -> u64 {
+    fn now_ms(&self) -> u64 {
         self.clock0.elapsed().as_millis() as u64
     }
 
@@ -363,40 +385,53 @@ impl<T: MavTransport> Link<T> {
         m: &mut dyn Transfer,
         progress: &mut dyn FnMut(u16, u16),
     ) -> Result<Outcome, LinkError> {
-        let mut actions = m.start(self.now());
+        let mut actions = m.start(self.now_ms());
         loop {
             for a in std::mem::take(&mut actions) {
                 match a {
                     Action::Send(msg) => self.t.send(&msg).await?,
                     Action::Progress { done, total } => progress(done, total),
                     Action::Done(o) => return Ok(o),
-                    Action::Failed(e) => return Err(e.into()),
+                    Action::Failed(e) => return Err(self.explain(e.into())),
                 }
             }
-            let due = m.deadline().unwrap_or(self.now() + 100);
+            let due = m.deadline_ms().unwrap_or(self.now_ms() + 100);
             let at = instant_after(self.clock0, due);
             match tokio::time::timeout_at(at, self.t.recv()).await {
                 Ok(Ok((s, c, msg))) => {
-                    actions = m.handle(Event::Msg(s, c, msg), self.now());
+                    actions = m.handle(Event::msg(s, c, msg), self.now_ms());
                     // A steady stream of unrelated messages must not starve the timers.
-                    if actions.is_empty() && m.deadline().is_some_and(|d| d <= self.now()) {
-                        actions = m.handle(Event::Tick, self.now());
+                    if actions.is_empty() && m.deadline_ms().is_some_and(|d| d <= self.now_ms()) {
+                        actions = m.handle(Event::Tick, self.now_ms());
                     }
                 }
                 Ok(Err(e)) => return Err(e),
-                Err(_) => actions = m.handle(Event::Tick, self.now()),
+                Err(_) => actions = m.handle(Event::Tick, self.now_ms()),
             }
         }
     }
 
-    /// Uploads `items` (already converted and validated) as mission type `ty`.
+    /// A timeout while the vehicle's own messages arrive signed and ours are not: say so.
+    fn explain(&self, e: LinkError) -> LinkError {
+        match e {
+            LinkError::Timeout { error, .. } if !self.signing => LinkError::Timeout {
+                error,
+                signed_frames: self.t.signed_frames_seen(),
+            },
+            e => e,
+        }
+    }
+
+    /// Uploads `items` (already converted and validated) as mission type `ty`; how the
+    /// vehicle ended it ([`Ack::Unconfirmed`]: every item sent, then ERROR instead of ACCEPTED).
     pub async fn upload(
         &self,
         ty: MissionType,
         items: &[ItemInt],
         progress: &mut dyn FnMut(u16, u16),
-    ) -> Result<(), LinkError> {
+    ) -> Result<Ack, LinkError> {
         proto::validate(items, ty, self.vehicle.autopilot)?;
+        storage::check(items, self.vehicle.autopilot)?;
         let mut m = Upload::new(
             self.ids,
             self.policy,
@@ -404,7 +439,8 @@ impl<T: MavTransport> Link<T> {
             ty,
             items.to_vec(),
         );
-        self.run(&mut m, progress).await.map(|_| ())
+        let o = self.run(&mut m, progress).await?;
+        Ack::from_outcome(&o).ok_or_else(|| LinkError::io(format!("unexpected outcome {o:?}")))
     }
 
     /// Reads the list of mission type `ty` from the vehicle.
@@ -416,7 +452,7 @@ impl<T: MavTransport> Link<T> {
         let mut m = Download::new(self.ids, self.policy, ty);
         match self.run(&mut m, progress).await? {
             Outcome::Downloaded(v) => Ok(v),
-            o => Err(LinkError::Io(format!("unexpected outcome {o:?}"))),
+            o => Err(LinkError::io(format!("unexpected outcome {o:?}"))),
         }
     }
 
@@ -430,366 +466,27 @@ impl<T: MavTransport> Link<T> {
         Ok(())
     }
 
-    /// Uploads, then (unless `verify` is false) downloads and compares item by item.
-    /// Returns whether the upload was verified.
+    /// Uploads, then (unless `verify` is false) reads the list back and compares it with what
+    /// the vehicle's autopilot keeps ([`storage::compare`]); [`outcome::settle`] says what that
+    /// proves. A read-back failure after ACCEPTED is [`LinkError::ReadbackFailed`] (exit 16), an
+    /// unclear end without a matching read-back [`LinkError::Unconfirmed`] (exit 17).
     pub async fn upload_verified(
         &self,
         ty: MissionType,
         items: &[ItemInt],
         verify: bool,
         progress: &mut dyn FnMut(u16, u16),
-    ) -> Result<bool, LinkError> {
-        self.upload(ty, items, progress).await?;
-        if !verify {
-            return Ok(false);
-        }
-        let back = self.download(ty, &mut |_, _| {}).await?;
-        proto::compare(items, &back, self.vehicle.autopilot).map_err(LinkError::VerifyMismatch)?;
-        Ok(true)
+    ) -> Result<UploadReport, LinkError> {
+        let ack = self.upload(ty, items, progress).await?;
+        let back = if verify {
+            Some(self.download(ty, &mut |_, _| {}).await)
+        } else {
+            None
+        };
+        outcome::settle(ty, items, ack, back, self.vehicle.autopilot)
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::link::fake::{FakeAutopilot, FakeConfig};
-    use crate::link::proto::tests::sample_mission;
-    use tokio::sync::{mpsc, Mutex};
-
-    /// In-memory transport to an in-process [`FakeAutopilot`] task.
-    struct ChanTransport {
-        to_vehicle: mpsc::UnboundedSender<MavMessage>,
-        from_vehicle: Mutex<mpsc::UnboundedReceiver<(u8, u8, MavMessage)>>,
-    }
-
-    impl MavTransport for ChanTransport {
-        async fn send(&self, msg: &MavMessage) -> Result<(), LinkError> {
-            self.to_vehicle
-                .send(msg.clone())
-                .map_err(|_| LinkError::Io("vehicle gone".into()))
-        }
-        async fn recv(&self) -> Result<(u8, u8, MavMessage), LinkError> {
-            self.from_vehicle
-                .lock()
-                .await
-                .recv()
-                .await
-                .ok_or_else(|| LinkError::Io("vehicle gone".into()))
-        }
-    }
-
-    /// Spawns a fake vehicle task (heartbeat at 1 Hz unless `heartbeat` is false).
-    fn spawn_vehicle(
-        cfg: FakeConfig,
-        heartbeat: bool,
-    ) -> (ChanTransport, tokio::sync::oneshot::Receiver<FakeAutopilot>) {
-        let (up_tx, mut up_rx) = mpsc::unbounded_channel::<MavMessage>();
-        let (down_tx, down_rx) = mpsc::unbounded_channel();
-        let (done_tx, done_rx) = tokio::sync::oneshot::channel();
-        tokio::spawn(async move {
-            let mut v = FakeAutopilot::new(cfg.clone());
-            let t0 = Instant::now();
-            let mut hb = tokio::time::interval(Duration::from_secs(1));
-            let mut tick = tokio::time::interval(Duration::from_millis(10));
-            let autopilot = match cfg.autopilot {
-                Autopilot::ArduPilot => MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA,
-                Autopilot::Px4 => MavAutopilot::MAV_AUTOPILOT_PX4,
-                Autopilot::Generic => MavAutopilot::MAV_AUTOPILOT_GENERIC,
-            };
-            loop {
-                let now = t0.elapsed().as_millis() as u64;
-                tokio::select! {
-                    m = up_rx.recv() => match m {
-                        Some(m) => for r in v.handle(255, 190, &m, now) {
-                            let _ = down_tx.send((cfg.system, cfg.component, r));
-                        },
-                        None => break,
-                    },
-                    _ = hb.tick(), if heartbeat => {
-                        let _ = down_tx.send((cfg.system, cfg.component, MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-                            custom_mode: 0,
-                            mavtype: MavType::MAV_TYPE_QUADROTOR,
-                            autopilot,
-                            base_mode: MavModeFlag::empty(),
-                            system_status: MavState::MAV_STATE_STANDBY,
-                            mavlink_version: 3,
-                        })));
-                    }
-                    _ = tick.tick() => for r in v.tick(now) {
-                        let _ = down_tx.send((cfg.system, cfg.component, r));
-                    },
-                }
-            }
-            let _ = done_tx.send(v);
-        });
-        (
-            ChanTransport {
-                to_vehicle: up_tx,
-                from_vehicle: Mutex::new(down_rx),
-            },
-            done_rx,
-        )
-    }
-
-    #[tokio::test(start_paused = true)]
-    async fn upload_and_verify_over_driver_ardupilot() {
-        let (t, _done) = spawn_vehicle(FakeConfig::new(Autopilot::ArduPilot), true);
-        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
-        assert_eq!(link.vehicle().autopilot, Autopilot::ArduPilot);
-        let m = sample_mission(30);
-        let items = proto::mission_items(&m, Autopilot::ArduPilot).unwrap();
-        let mut last = (0, 0);
-        let ok = link
-            .upload_verified(MissionType::Mission, &items, true, &mut |d, t| {
-                last = (d, t)
-            })
-            .await
-            .unwrap();
-        assert!(ok);
-        assert_eq!(last, (31, 31));
-        let fence = proto::fence_items(&m, Autopilot::ArduPilot).unwrap();
-        link.clear(MissionType::Fence, 100).await.unwrap();
-        assert!(link
-            .upload_verified(MissionType::Fence, &fence, true, &mut |_, _| {})
-            .await
-            .unwrap());
-    }
-
-    #[tokio::test(start_paused = true)]
-    async fn huge_timeouts_do_not_overflow_the_clock() {
-        // Fuzz finding (docs/FUZZING.md): `clock0 + Duration::from_millis(u64::MAX)` panicked
-        // (also in release builds) for --heartbeat-timeout-ms / --timeout-ms near u64::MAX.
-        let (t, _done) = spawn_vehicle(FakeConfig::new(Autopilot::Px4), true);
-        let mut cfg = LinkConfig::new("mem");
-        cfg.heartbeat_timeout_ms = u64::MAX;
-        cfg.policy = RetryPolicy {
-            timeout_ms: u64::MAX,
-            item_timeout_ms: u64::MAX - 1,
-            retries: 5,
-        };
-        let link = Link::over(t, &cfg).await.unwrap();
-        let items = proto::mission_items(&sample_mission(3), Autopilot::Px4).unwrap();
-        assert!(link
-            .upload_verified(MissionType::Mission, &items, true, &mut |_, _| {})
-            .await
-            .unwrap());
-        let far = instant_after(Instant::now(), u64::MAX);
-        assert!(far > Instant::now() + Duration::from_secs(86_400 * 365));
-    }
-
-    #[tokio::test(start_paused = true)]
-    async fn no_heartbeat_is_reported_after_the_timeout() {
-        let (t, _done) = spawn_vehicle(FakeConfig::new(Autopilot::Px4), false);
-        let mut cfg = LinkConfig::new("mem");
-        cfg.heartbeat_timeout_ms = 3000;
-        let t0 = Instant::now();
-        let e = Link::over(t, &cfg).await.err().unwrap();
-        assert_eq!(e.exit_code(), 10);
-        assert_eq!(t0.elapsed(), Duration::from_millis(3000));
-    }
-
-    #[tokio::test(start_paused = true)]
-    async fn silent_vehicle_times_out_within_the_bound() {
-        let mut fc = FakeConfig::new(Autopilot::Px4);
-        fc.silent = true;
-        let (t, _done) = spawn_vehicle(fc, true);
-        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
-        let items = proto::mission_items(&sample_mission(5), Autopilot::Px4).unwrap();
-        let t0 = Instant::now();
-        let e = link
-            .upload(MissionType::Mission, &items, &mut |_, _| {})
-            .await
-            .unwrap_err();
-        assert_eq!(e.exit_code(), 11, "{e}");
-        // (retries + 1) * timeout_ms
-        assert_eq!(t0.elapsed(), Duration::from_millis(6 * 1500));
-    }
-
-    #[tokio::test(start_paused = true)]
-    async fn target_system_filter_waits_for_the_right_vehicle() {
-        let mut fc = FakeConfig::new(Autopilot::Px4);
-        fc.system = 7;
-        let (t, _done) = spawn_vehicle(fc, true);
-        let mut cfg = LinkConfig::new("mem");
-        cfg.target_system = Some(3);
-        cfg.heartbeat_timeout_ms = 2500;
-        assert_eq!(Link::over(t, &cfg).await.err().unwrap().exit_code(), 10);
-    }
-
-    #[test]
-    fn signing_key_hex_and_passphrase() {
-        let hex = "00112233445566778899aabbccddeeff00112233445566778899AABBCCDDEEFF\n";
-        let k = signing_key_from_text(hex).unwrap();
-        assert_eq!(k[1], 0x11);
-        assert_eq!(k[31], 0xff);
-        // hashlib.sha256(b"riskroute").hexdigest()
-        let p = signing_key_from_text("riskroute\n").unwrap();
-        let want = Sha256::digest(b"riskroute");
-        assert_eq!(&p[..], &want[..]);
-        assert!(signing_key_from_text("  \n").is_err());
-    }
-
-    /// CRC-16/MCRF4XX (MAVLink's X.25) over `bytes` then the message's CRC_EXTRA.
-    fn mav_crc(bytes: &[u8], extra: u8) -> u16 {
-        let mut crc: u16 = 0xFFFF;
-        for &b in bytes.iter().chain(std::iter::once(&extra)) {
-            let mut t = b ^ (crc & 0xFF) as u8;
-            t ^= t << 4;
-            crc = (crc >> 8) ^ ((t as u16) << 8) ^ ((t as u16) << 3) ^ ((t as u16) >> 4);
-        }
-        crc
-    }
-
-    #[tokio::test]
-    async fn tcp_frame_with_unparsable_payload_is_skipped() {
-        // Regression (chaos soak review): over TCP the crate returns a parse error for a
-        // CRC-valid frame with an unknown enum value, which ended the transfer with exit 15.
-        use mavlink::dialects::common::{MavMissionResult, MavMissionType, MISSION_ACK_DATA};
-        use mavlink::Message;
-        use tokio::io::AsyncWriteExt;
-        let hdr = MavHeader {
-            system_id: 1,
-            component_id: 1,
-            sequence: 0,
-        };
-        let ack = MavMessage::MISSION_ACK(MISSION_ACK_DATA {
-            target_system: 255,
-            target_component: 190,
-            mavtype: MavMissionResult::MAV_MISSION_ERROR,
-            mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-            opaque_id: 0,
-        });
-        let mut bad = Vec::new();
-        mavlink::write_v2_msg(&mut bad, hdr, &ack).unwrap();
-        bad[12] = 200; // MISSION_ACK.type: no such MAV_MISSION_RESULT
-        let end = bad.len() - 2;
-        let crc = mav_crc(&bad[1..end], MavMessage::extra_crc(47));
-        bad[end..].copy_from_slice(&crc.to_le_bytes());
-        let mut good = Vec::new();
-        mavlink::write_v2_msg(&mut good, hdr, &gcs_heartbeat()).unwrap();
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let port = listener.local_addr().unwrap().port();
-        let server = tokio::spawn(async move {
-            let (mut s, _) = listener.accept().await.unwrap();
-            s.write_all(&bad).await.unwrap();
-            s.write_all(&good).await.unwrap();
-            tokio::time::sleep(Duration::from_secs(5)).await;
-        });
-        let c = MavConn::open(&format!("tcpout:127.0.0.1:{port}"), 255, 190, None)
-            .await
-            .unwrap();
-        let got = tokio::time::timeout(Duration::from_secs(5), c.recv())
-            .await
-            .expect("no message within 5 s");
-        server.abort();
-        assert!(
-            matches!(got, Ok((1, 1, MavMessage::HEARTBEAT(_)))),
-            "{got:?}"
-        );
-    }
-
-    /// A udpin [`Conn`] on a free loopback port, and a socket to send raw datagrams to it.
-    async fn udpin_pair() -> (Conn, std::net::UdpSocket, u16) {
-        let c = Conn::open("udpin:127.0.0.1:0", 255, 190, None)
-            .await
-            .unwrap();
-        let Conn::Udp(u) = &c else {
-            panic!("udpin must use the datagram transport")
-        };
-        let port = u.local_addr().unwrap().port();
-        (c, std::net::UdpSocket::bind("127.0.0.1:0").unwrap(), port)
-    }
-
-    fn frame_from(sys: u8, msg: &MavMessage) -> Vec<u8> {
-        let hdr = MavHeader {
-            system_id: sys as u32,
-            component_id: 1,
-            sequence: 0,
-        };
-        let mut v = Vec::new();
-        mavlink::write_v2_msg(&mut v, hdr, msg).unwrap();
-        v
-    }
-
-    async fn recv_within(c: &Conn, ms: u64) -> Option<(u8, u8, MavMessage)> {
-        tokio::time::timeout(Duration::from_millis(ms), c.recv())
-            .await
-            .ok()
-            .map(|r| r.unwrap())
-    }
-
-    /// Regression (chaos soak): the mavlink 0.21 crate decodes UDP as a byte stream, so a
-    /// datagram ending in what looks like the start of a long frame (0xFD, length 255) held back
-    /// every following datagram until ~280 bytes had arrived, stalling a quiet link for several
-    /// re-request periods (1 % exit-11 timeouts in the soak). [`UdpConn`] parses each datagram
-    /// on its own.
-    #[tokio::test]
-    async fn udp_garbage_tail_does_not_hold_back_the_next_datagram() {
-        let (c, tx, port) = udpin_pair().await;
-        tx.send_to(&[0x11, 0x22, 0xFD, 0xFF, 0x00], ("127.0.0.1", port))
-            .unwrap();
-        tx.send_to(&frame_from(1, &gcs_heartbeat()), ("127.0.0.1", port))
-            .unwrap();
-        let got = recv_within(&c, 500).await;
-        assert!(
-            matches!(got, Some((1, 1, MavMessage::HEARTBEAT(_)))),
-            "the heartbeat after a garbage datagram was held back: {got:?}"
-        );
-    }
-
-    #[tokio::test]
-    async fn udp_several_frames_in_one_datagram_are_all_delivered() {
-        let (c, tx, port) = udpin_pair().await;
-        let dgram = [1u8, 2, 3]
-            .iter()
-            .flat_map(|&s| frame_from(s, &gcs_heartbeat()))
-            .collect::<Vec<_>>();
-        tx.send_to(&dgram, ("127.0.0.1", port)).unwrap();
-        for want in [1u8, 2, 3] {
-            let got = recv_within(&c, 500).await;
-            assert!(
-                matches!(got, Some((s, 1, MavMessage::HEARTBEAT(_))) if s == want),
-                "{got:?}"
-            );
-        }
-        // and the peer was learnt from that datagram: replies reach the sender
-        c.send(&gcs_heartbeat()).await.unwrap();
-        let mut buf = [0u8; 300];
-        tx.set_read_timeout(Some(std::time::Duration::from_secs(2)))
-            .unwrap();
-        let (n, _) = tx.recv_from(&mut buf).unwrap();
-        let got = crate::link::udp::parse_datagram(&buf[..n], None);
-        assert!(matches!(&got[..], [(h, MavMessage::HEARTBEAT(_))] if h.system_id == 255));
-    }
-
-    #[tokio::test]
-    async fn udp_corrupted_frame_then_a_good_one() {
-        let (c, tx, port) = udpin_pair().await;
-        let mut bad = frame_from(1, &gcs_heartbeat());
-        bad[12] ^= 0x01; // payload bit: the CRC fails
-        let good = frame_from(2, &gcs_heartbeat());
-        // in one datagram, and in two
-        tx.send_to(&[bad.clone(), good.clone()].concat(), ("127.0.0.1", port))
-            .unwrap();
-        tx.send_to(&bad, ("127.0.0.1", port)).unwrap();
-        tx.send_to(&good, ("127.0.0.1", port)).unwrap();
-        for _ in 0..2 {
-            let got = recv_within(&c, 500).await;
-            assert!(
-                matches!(got, Some((2, 1, MavMessage::HEARTBEAT(_)))),
-                "{got:?}"
-            );
-        }
-        assert!(recv_within(&c, 100).await.is_none());
-    }
-
-    #[tokio::test]
-    async fn udp_loopback_send_before_peer_is_an_error() {
-        // udpin with no peer yet: nowhere to send to; we must report it.
-        let c = Conn::open("udpin:127.0.0.1:0", 255, 190, None)
-            .await
-            .unwrap();
-        let e = c.send(&gcs_heartbeat()).await.unwrap_err();
-        assert_eq!(e.exit_code(), 15);
-    }
-}
+#[path = "driver_tests.rs"]
+mod tests;

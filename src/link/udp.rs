@@ -32,7 +32,7 @@ use mavlink::{
 };
 use std::collections::VecDeque;
 use std::net::{SocketAddr, ToSocketAddrs};
-use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
 use std::sync::Mutex;
 use tokio::net::UdpSocket;
 
@@ -104,14 +104,37 @@ fn check_frame(bytes: &[u8], signing: Option<&SigningData>) -> Candidate {
 /// Every frame in one datagram, in order (see the module doc). With `signing`, only correctly
 /// signed frames (unsigned ones only if the config allows them).
 pub fn parse_datagram(buf: &[u8], signing: Option<&SigningData>) -> Vec<(MavHeader, MavMessage)> {
+    parse_frames(buf, signing)
+        .into_iter()
+        .map(|f| (f.header, f.message))
+        .collect()
+}
+
+/// One frame of a datagram.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// Its header.
+    pub header: MavHeader,
+    /// Its message.
+    pub message: MavMessage,
+    /// Whether it carried a signature (checked against our key if we sign).
+    pub signed: bool,
+}
+
+/// [`parse_datagram`], telling which frames were signed.
+pub fn parse_frames(buf: &[u8], signing: Option<&SigningData>) -> Vec<Frame> {
     let mut out = Vec::new();
     let mut i = 0;
     while let Some(k) = buf[i..].iter().position(|&b| b == STX_V2) {
         i += k;
         let step = match frame_len(&buf[i..]) {
             Some(len) => match check_frame(&buf[i..i + len], signing) {
-                Candidate::Good(h, m) => {
-                    out.push((h, m));
+                Candidate::Good(header, message) => {
+                    out.push(Frame {
+                        header,
+                        message,
+                        signed: buf[i + 2] & IFLAG_SIGNED != 0,
+                    });
                     len
                 }
                 Candidate::Skip => len,
@@ -143,13 +166,15 @@ pub struct UdpConn {
     sequence: AtomicU8,
     /// Frames of the last datagram not handed out yet.
     pending: Mutex<VecDeque<(u8, u8, MavMessage)>>,
+    /// Signed frames received while we do not sign.
+    signed_seen: AtomicU64,
 }
 
 fn resolve(addr: &str) -> Result<SocketAddr, LinkError> {
     addr.to_socket_addrs()
-        .map_err(|e| LinkError::Io(format!("address {addr}: {e}")))?
+        .map_err(|e| LinkError::io_from(format!("address {addr}"), e))?
         .next()
-        .ok_or_else(|| LinkError::Io(format!("address {addr}: no such host")))
+        .ok_or_else(|| LinkError::io(format!("address {addr}: no such host")))
 }
 
 impl UdpConn {
@@ -170,8 +195,8 @@ impl UdpConn {
     ) -> Result<Self, LinkError> {
         let (proto, rest) = address
             .split_once(':')
-            .ok_or_else(|| LinkError::Io(format!("connect {address}: no protocol")))?;
-        let io = |e: std::io::Error| LinkError::Io(format!("connect {address}: {e}"));
+            .ok_or_else(|| LinkError::io(format!("connect {address}: no protocol")))?;
+        let io = |e: std::io::Error| LinkError::io_from(format!("connect {address}"), e);
         let (socket, mode, peer) = match proto {
             "udpin" => {
                 let at = resolve(rest)?;
@@ -191,7 +216,7 @@ impl UdpConn {
                 (s, Mode::Out, Some(to))
             }
             _ => {
-                return Err(LinkError::Io(format!(
+                return Err(LinkError::io(format!(
                     "connect {address}: not a UDP address"
                 )))
             }
@@ -208,12 +233,21 @@ impl UdpConn {
             },
             sequence: AtomicU8::new(0),
             pending: Mutex::new(VecDeque::new()),
+            signed_seen: AtomicU64::new(0),
         })
+    }
+
+    /// How many signed frames arrived while we do not sign (a vehicle that signs probably
+    /// drops our unsigned messages).
+    pub fn signed_frames_seen(&self) -> u64 {
+        self.signed_seen.load(Ordering::Relaxed)
     }
 
     /// The local address (for tests: the port a `udpin:…:0` bound).
     pub fn local_addr(&self) -> Result<SocketAddr, LinkError> {
-        Ok(self.socket.local_addr()?)
+        self.socket
+            .local_addr()
+            .map_err(|e| LinkError::io_from("local address", e))
     }
 
     fn peer(&self) -> Option<SocketAddr> {
@@ -223,8 +257,8 @@ impl UdpConn {
     /// Sends one message in one datagram.
     pub async fn send(&self, msg: &MavMessage) -> Result<(), LinkError> {
         let Some(to) = self.peer() else {
-            return Err(LinkError::Io(
-                "send before any datagram arrived (udpin does not know the peer yet)".into(),
+            return Err(LinkError::io(
+                "send before any datagram arrived (udpin does not know the peer yet)",
             ));
         };
         let header = MavHeader {
@@ -233,10 +267,14 @@ impl UdpConn {
         };
         let mut buf = Vec::with_capacity(mavlink::consts::MAX_FRAME_SIZE);
         mavlink::write_v2_msg_signed(&mut buf, header, msg, self.signing.as_ref())
-            .map_err(|e| LinkError::Io(format!("encode {}: {e}", msg.message_name())))?;
-        let n = self.socket.send_to(&buf, to).await?;
+            .map_err(|e| LinkError::io_from(format!("encode {}", msg.message_name()), e))?;
+        let n = self
+            .socket
+            .send_to(&buf, to)
+            .await
+            .map_err(|e| LinkError::io_from(format!("send to {to}"), e))?;
         if n != buf.len() {
-            return Err(LinkError::Io(format!(
+            return Err(LinkError::io(format!(
                 "sent {n} of {} bytes to {to}",
                 buf.len()
             )));
@@ -259,10 +297,18 @@ impl UdpConn {
                 return Ok(x);
             }
             buf.resize(65_536, 0);
-            let (n, from) = self.socket.recv_from(&mut buf).await?;
-            let frames = parse_datagram(&buf[..n], self.signing.as_ref());
+            let (n, from) = self
+                .socket
+                .recv_from(&mut buf)
+                .await
+                .map_err(|e| LinkError::io_from("receive", e))?;
+            let frames = parse_frames(&buf[..n], self.signing.as_ref());
             if frames.is_empty() {
                 continue;
+            }
+            if self.signing.is_none() {
+                let signed = frames.iter().filter(|f| f.signed).count() as u64;
+                self.signed_seen.fetch_add(signed, Ordering::Relaxed);
             }
             if self.mode == Mode::In {
                 let mut peer = self.peer.lock().unwrap_or_else(|p| p.into_inner());
@@ -272,7 +318,7 @@ impl UdpConn {
             q.extend(
                 frames
                     .into_iter()
-                    .map(|(h, m)| (h.system_id as u8, h.component_id, m)),
+                    .map(|f| (f.header.system_id as u8, f.header.component_id, f.message)),
             );
         }
     }

@@ -5,7 +5,11 @@ use super::endpoints::{resolve, vertical_leg, Resolved, Snap};
 use super::files::{local_polyline, plan_pictures, risk_map_files, NamedFile};
 use super::request::{tie_label, Choice, PlanRequest};
 use super::{EndpointLocation, PipelineError};
-use crate::export::path_json::{indices, LatLonJson, PathJson, PlaceJson, SnapJson};
+use crate::export::path_json::{
+    indices, FlightTimeJson, LatLonJson, PathJson, PlaceJson, SnapJson,
+};
+use crate::flight::endurance::{self, EnduranceMargin};
+use crate::flight::FlightEstimate;
 use crate::geo::LatLonAlt;
 use crate::grid::Voxel;
 use crate::metrics::PathMetrics;
@@ -15,8 +19,9 @@ use crate::mission::check::CheckContext;
 use crate::mission::Mission;
 use crate::planner::{self, Endpoint, PlanError, PlanResult, Query};
 use crate::report::PlanSource;
+use crate::risk::model::UavProfile;
 use crate::risk::RiskMap;
-use crate::waypoints::{path_max_risk, WaypointReport};
+use crate::waypoints::WaypointReport;
 use std::borrow::Cow;
 use std::time::Instant;
 
@@ -43,6 +48,10 @@ pub struct PlanOutput {
     pub mission: Option<Mission>,
     /// The waypoint report (None for a raw cost grid).
     pub waypoints: Option<WaypointReport>,
+    /// The mission's flight-time estimate (None for a raw cost grid).
+    pub flight: Option<FlightEstimate>,
+    /// The estimate against the UAV's endurance (None for a raw cost grid).
+    pub endurance: Option<EnduranceMargin>,
     /// `.plan`, `.waypoints`, `.geojson`, `path_top.png`, `path_profile.png` (when asked for,
     /// with a mission).
     pub mission_files: Vec<NamedFile>,
@@ -176,7 +185,8 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
     let (start, goal) = (start.voxel, goal.voxel);
     let cruise = ctx.cruise_speed_mps();
     let q = Query::new(start, goal, req.objective.objective(cruise, req.tie))
-        .with_distance_weight(req.distance_weight_per_m);
+        .with_distance_weight(req.distance_weight_per_m)
+        .with_moves(req.moves);
     let t = Instant::now();
     let result = planner::kind::run(req.planner, &g, &map.total, &q, req.seed)
         .map_err(|error| plan_error(ctx, error))?;
@@ -194,6 +204,8 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
         plan_seconds,
         mission: None,
         waypoints: None,
+        flight: None,
+        endurance: None,
         mission_files: Vec::new(),
         risk_map_files: Vec::new(),
         path_json: None,
@@ -202,9 +214,15 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
     };
     if let Some(geo) = ctx.geography() {
         let path = &out.result.path;
-        let opts = req.mission.options(cruise, path_max_risk(&map, path));
+        let opts = req.mission.options(cruise);
         let (mission, report) = build_mission(&geo.airspace, &map, &geo.city.no_fly, path, &opts)
-            .map_err(PipelineError::Mission)?;
+            .map_err(|error| PipelineError::Mission {
+            error,
+            moves: req.moves,
+        })?;
+        let (estimate, margin) = flight_time(&mission, &geo.scenario.risk.uav, req)?;
+        out.flight = Some(estimate);
+        out.endurance = Some(margin);
         if req.files.mission {
             let check = CheckContext {
                 airspace: &geo.airspace,
@@ -258,6 +276,7 @@ fn path_json(req: &PlanRequest, out: &PlanOutput, map: &RiskMap) -> PathJson {
         objective: Choice::name(req.objective).to_string(),
         tie: tie_label(req.tie).to_string(),
         distance_weight_per_m: req.distance_weight_per_m,
+        moves: req.moves,
         start: indices(out.start),
         goal: indices(out.goal),
         start_place: out.start_info.to_json(),
@@ -273,7 +292,42 @@ fn path_json(req: &PlanRequest, out: &PlanOutput, map: &RiskMap) -> PathJson {
             .as_ref()
             .map(|w| w.waypoints.iter().map(|&v| indices(v)).collect()),
         flown_risk_index: out.waypoints.as_ref().map(|w| w.flown_risk),
+        flown_distance_km: out.waypoints.as_ref().map(|w| w.flown_length_m / 1000.0),
+        simplify: out.waypoints.as_ref().map(|w| w.simplify),
+        waypoints_collinear: out.waypoints.as_ref().map(|w| w.collinear_waypoints),
+        flown_risk_index_collinear: out.waypoints.as_ref().map(|w| w.collinear_flown_risk),
+        max_items: out.mission.as_ref().map(|_| req.mission.max_items),
+        flight_time: out
+            .flight
+            .as_ref()
+            .map(|f| FlightTimeJson::new(f, out.metrics.flight_time_s)),
+        endurance: out.endurance,
         weights: map.weights,
+    }
+}
+
+/// The mission's flight-time estimate and the endurance check: beyond the usable endurance is a
+/// safety refusal (before any file is rendered) unless the request allows it.
+fn flight_time(
+    m: &Mission,
+    uav: &UavProfile,
+    req: &PlanRequest,
+) -> Result<(FlightEstimate, EnduranceMargin), PipelineError> {
+    let est = crate::flight::estimate(m, uav.flight_time_autopilot, &uav.nav)
+        .map_err(PipelineError::FlightTime)?;
+    match endurance::check(
+        est.airborne_s,
+        uav.endurance_s,
+        uav.reserve,
+        m.cruise_speed_mps,
+    ) {
+        Ok(margin) => Ok((est, margin)),
+        Err(e) if req.allow_beyond_endurance => Ok((est, e.margin)),
+        Err(error) => Err(PipelineError::Endurance {
+            error,
+            autopilot: est.autopilot.name(),
+            uav: uav.name.clone(),
+        }),
     }
 }
 

@@ -4,13 +4,16 @@
 use super::PipelineError;
 use crate::mission::build::{End, MissionOptions};
 use crate::mission::AltFrame;
-use crate::planner::{Objective, PlannerKind, Tie};
+use crate::planner::{Moves, Objective, PlannerKind, Tie};
 use crate::risk::RiskCategory;
-use crate::waypoints::Simplify;
+use crate::waypoints::{Simplify, DEFAULT_MAX_RISK_INCREASE};
 use thiserror::Error;
 
 /// Seed of the stochastic planners when none is given.
 pub const DEFAULT_SEED: u64 = 1;
+
+/// The fewest mission items a mission can have: takeoff, a waypoint and the end.
+pub const MIN_ITEMS: usize = 3;
 
 /// A choice among named values (a planner, an objective, …): the names and one-line help the
 /// command line lists, from the one place that defines the value.
@@ -103,6 +106,25 @@ impl Choice for Tie {
     }
 }
 
+impl Choice for Moves {
+    const ALL: &'static [Self] = &[Moves::Safe, Moves::Eq21];
+    fn name(self) -> &'static str {
+        Moves::name(self)
+    }
+    fn help(self) -> &'static str {
+        match self {
+            Moves::Safe => {
+                "A move only when every voxel of its bounding box is free: no diagonal passes an \
+                 obstacle's edge or corner"
+            }
+            Moves::Eq21 => {
+                "The paper's Eq. 21 graph (corner cutting allowed; a mission whose leg touches an \
+                 obstacle voxel is then refused, exit 4)"
+            }
+        }
+    }
+}
+
 /// The name of a tie rule in `path.json` (`LeastRisk`, `MostRisk`).
 pub fn tie_label(t: Tie) -> &'static str {
     match t {
@@ -152,7 +174,8 @@ impl Choice for SimplifyKind {
             SimplifyKind::None => "Every voxel centroid is a waypoint",
             SimplifyKind::Collinear => "Drop centroids where the direction does not change",
             SimplifyKind::LineOfSight => {
-                "Straight segments through free, low-risk voxels only (exact 3D traversal)"
+                "The fewest waypoints whose legs touch no obstacle voxel (edges and corners count), \
+                 stay under the ceiling and within --risk-tolerance and --max-risk-increase"
             }
         }
     }
@@ -304,56 +327,68 @@ impl Place {
 pub struct MissionRequest {
     /// Waypoint simplification.
     pub simplify: SimplifyKind,
-    /// For line-of-sight: the highest C_total a shortcut may touch (None: the highest voxel
-    /// risk on the planned path).
+    /// For line-of-sight: the highest C_total a leg may touch (None: the highest voxel risk on
+    /// the planned path).
     pub risk_tolerance: Option<f64>,
+    /// For line-of-sight: how much the flown risk index may exceed the voxel path's, as a
+    /// fraction (0.1 = 10 %).
+    pub max_risk_increase: f64,
     /// Altitude frame.
     pub frame: AltFrame,
     /// NAV_WAYPOINT acceptance radius, metres (> 0).
     pub acceptance_radius_m: f64,
     /// How the mission ends.
     pub end: End,
-    /// Add a DO_CHANGE_SPEED to the UAV's cruise speed after takeoff.
+    /// A DO_CHANGE_SPEED to the UAV's cruise speed after takeoff (SPEC §7, default true).
     pub change_speed: bool,
+    /// Most mission items (home not counted) the vehicle can store.
+    pub max_items: usize,
 }
 
 impl Default for MissionRequest {
     fn default() -> Self {
         let m = MissionOptions::default();
+        let (risk_tolerance, max_risk_increase) = match m.simplify {
+            Simplify::LineOfSight {
+                risk_tolerance,
+                max_risk_increase,
+            } => (risk_tolerance, max_risk_increase),
+            _ => (None, DEFAULT_MAX_RISK_INCREASE),
+        };
         MissionRequest {
             simplify: SimplifyKind::of(m.simplify),
-            risk_tolerance: match m.simplify {
-                Simplify::LineOfSight { risk_tolerance } => Some(risk_tolerance),
-                _ => None,
-            },
+            risk_tolerance,
+            max_risk_increase,
             frame: m.frame,
             acceptance_radius_m: m.acceptance_radius_m,
             end: m.end,
-            change_speed: m.change_speed.is_some(),
+            change_speed: m.change_speed,
+            max_items: m.max_items,
         }
     }
 }
 
 impl MissionRequest {
-    /// The mission builder's options for a UAV at `cruise_speed_mps`; `path_max_risk` is the
-    /// line-of-sight tolerance when none was asked for. Options this request does not name keep
-    /// [`MissionOptions::default`].
+    /// The mission builder's options for a UAV at `cruise_speed_mps`. Options this request does
+    /// not name keep [`MissionOptions::default`].
     // `..default()` is there for the options a later field adds: they keep their default.
     #[allow(clippy::needless_update)]
-    pub fn options(&self, cruise_speed_mps: f64, path_max_risk: f64) -> MissionOptions {
+    pub fn options(&self, cruise_speed_mps: f64) -> MissionOptions {
         MissionOptions {
             frame: self.frame,
             acceptance_radius_m: self.acceptance_radius_m,
             end: self.end,
-            change_speed: self.change_speed.then_some(cruise_speed_mps),
+            change_speed: self.change_speed,
             simplify: match self.simplify {
                 SimplifyKind::None => Simplify::None,
                 SimplifyKind::Collinear => Simplify::Collinear,
                 SimplifyKind::LineOfSight => Simplify::LineOfSight {
-                    risk_tolerance: self.risk_tolerance.unwrap_or(path_max_risk),
+                    risk_tolerance: self.risk_tolerance,
+                    max_risk_increase: self.max_risk_increase,
                 },
             },
             cruise_speed_mps,
+            max_items: self.max_items,
             ..MissionOptions::default()
         }
     }
@@ -397,6 +432,8 @@ pub struct PlanRequest {
     pub objective: ObjectiveKind,
     /// Tie rule of the distance objective.
     pub tie: Tie,
+    /// Move set (SPEC §1): `Safe` never passes an obstacle's edge or corner.
+    pub moves: Moves,
     /// λ: cost added per metre flown (≥ 0), for vertex and exposure.
     pub distance_weight_per_m: f64,
     /// Plan on these risk categories only, their weights renormalised (None: all).
@@ -410,6 +447,9 @@ pub struct PlanRequest {
     pub name: Option<String>,
     /// Which files to render.
     pub files: FileSet,
+    /// Keep a mission whose estimated flight time exceeds the UAV's endurance less its reserve
+    /// (refused otherwise, [`super::PipelineError::Endurance`]).
+    pub allow_beyond_endurance: bool,
 }
 
 impl Default for PlanRequest {
@@ -421,12 +461,14 @@ impl Default for PlanRequest {
             seed: DEFAULT_SEED,
             objective: ObjectiveKind::default(),
             tie: Tie::default(),
+            moves: Moves::default(),
             distance_weight_per_m: 0.0,
             risks: None,
             mission: MissionRequest::default(),
             snap_m: None,
             name: None,
             files: FileSet::NONE,
+            allow_beyond_endurance: false,
         }
     }
 }
@@ -447,6 +489,18 @@ impl PlanRequest {
             if !(m.is_finite() && m >= 0.0) {
                 return Err(PipelineError::SnapRadius(m));
             }
+        }
+        let m = &self.mission;
+        if m.max_items < MIN_ITEMS {
+            return Err(PipelineError::MaxItems(m.max_items));
+        }
+        if let Some(t) = m.risk_tolerance {
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(PipelineError::RiskTolerance(t));
+            }
+        }
+        if !(m.max_risk_increase.is_finite() && m.max_risk_increase >= 0.0) {
+            return Err(PipelineError::MaxRiskIncrease(m.max_risk_increase));
         }
         Ok(())
     }

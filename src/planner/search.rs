@@ -1,26 +1,28 @@
-//! The search cores shared by Dijkstra and A* (and the restricted A* of the EDA planners).
+//! The search cores shared by Dijkstra and A* (and the restricted A* of the EDA planners): the
+//! move tables ([`Geometry`]), voxel admission, and the f64 objectives.
 //!
 //! Two label types:
-//! - `vertex` / `exposure`: an `f64` label stored as its bit pattern in a `u64` (non-negative
-//!   floats order like their bits), interleaved with a copy of the voxel's cost, a [`RadixHeap`]
-//!   of u64 keys, no parent array. 16 bytes per voxel (see [`F64State`]).
-//! - `distance`: an exact lexicographic label `(length, ±risk)` packed in a `u128`: the high 64
-//!   bits are the path length in integer units of 2^-p m (every step length rounded once to
-//!   that grid, so all orderings of the same steps sum to *exactly* the same length, and a
-//!   tie is a tie), the low 63 bits are the vertex risk sum (`f64` bits, complemented for
-//!   `most-risk`). No parent array: the path is recovered by finding, at each voxel, a
-//!   neighbour whose label relaxes to exactly this voxel's label (the length strictly decreases,
-//!   so this terminates). 16 bytes per voxel.
+//! - `vertex` / `exposure` (here): an `f64` label stored as its bit pattern in a `u64`
+//!   (non-negative floats order like their bits), interleaved with a copy of the voxel's cost,
+//!   Dial's buckets or a [`RadixHeap`] of u64 keys, no parent array. 16 bytes per voxel (see
+//!   [`F64State`]).
+//! - `distance` (`lex.rs`): an exact lexicographic label `(length, ±risk)` packed in a `u128`.
 //!
 //! Neighbour loop: the 26 flat-index offsets, step lengths and per-move edge coefficients are
 //! precomputed; a 6-bit "which faces of the grid does this voxel touch" code selects a 26-bit mask
 //! of in-grid moves from a 64-entry table, so interior voxels run a plain 0..26 loop and no move
 //! needs a coordinate bounds check. Indices are then in range by construction and read unchecked.
+//!
+//! Safe moves ([`super::Moves::Safe`]): the searches get the field's near-obstacle bits (empty
+//! for Eq. 21). A voxel without one keeps the plain in-grid mask (so the unrolled interior case
+//! is unchanged); a voxel with one intersects it with [`safe_mask`] of its neighbours' obstacle
+//! pattern. The f64 records carry that bit as the sign bit of the cost word (free costs are
+//! ≥ 0, so the bit is otherwise unused), so the expanded voxel's own record says which case
+//! applies and the search reads no extra memory.
 
+use super::moves::safe_mask;
 use super::queue::{BucketQueue, Frontier, RadixHeap};
 use crate::grid::{GridSpec, MOVES};
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 
 const FULL: u32 = (1 << 26) - 1;
 
@@ -221,7 +223,7 @@ macro_rules! empty_grid_length {
 empty_grid_length!(empty_len_f64, f64);
 empty_grid_length!(empty_len_u64, u64);
 
-fn classes<T: Copy>(t: &[T; 26]) -> [T; 5] {
+pub(crate) fn classes<T: Copy>(t: &[T; 26]) -> [T; 5] {
     [
         t[dir_index(1, 0, 0)],
         t[dir_index(1, 1, 0)],
@@ -411,21 +413,65 @@ fn prefetch_neighbourhood<T>(node: &[T], geo: &Geometry, v: usize) {
 
 /// Closed flag (bit 63) of an f64 label.
 const CLOSED_BIT: u64 = 1 << 63;
+/// Near-obstacle flag (bit 63, the sign bit) of a free voxel's cost word.
+const NEAR_BIT: u64 = 1 << 63;
+/// Cost word of an obstacle record (+inf; free costs are finite, with or without [`NEAR_BIT`]).
+const OBSTACLE_COST: u64 = 0x7FF0_0000_0000_0000;
+
+/// The allowed moves among `valid` from voxel `u` next to an obstacle: the obstacle pattern of
+/// its in-grid neighbours (`blocked(v)`), through [`safe_mask`]. Out of line: it runs only next
+/// to obstacles.
+#[inline(never)]
+fn safe_moves(geo: &Geometry, u: usize, valid: u32, blocked: impl Fn(usize) -> bool) -> u32 {
+    let mut pattern = 0u32;
+    let mut bits = valid;
+    while bits != 0 {
+        let d = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        if blocked((u as isize + geo.off[d]) as usize) {
+            pattern |= 1 << d;
+        }
+    }
+    valid & safe_mask(pattern)
+}
+
+/// [`safe_moves`] on the f64 records (obstacles carry [`OBSTACLE_COST`]).
+fn safe_moves_f64(node: &[[u64; 2]], geo: &Geometry, u: usize, valid: u32) -> u32 {
+    safe_moves(geo, u, valid, |v| node[v][1] == OBSTACLE_COST)
+}
+
+/// [`safe_moves`] reading obstacles from the cost slice (the distance objective).
+pub(crate) fn safe_moves_cost(cost: &[f64], geo: &Geometry, u: usize, valid: u32) -> u32 {
+    safe_moves(geo, u, valid, |v| super::moves::is_obstacle(cost[v]))
+}
+
 /// Label of a voxel not reached yet: a NaN bit pattern, above every finite label's bits.
 const UNREACHED_LABEL: u64 = 0x7FFF_FFFF_FFFF_FFFF;
 
 impl F64State {
-    /// Fill the records from the costs (and the admission rule).
-    fn fill<A: Admit>(&mut self, cost: &[f64], start: usize, admit: &A) {
+    /// Fill the records from the costs, the near-obstacle bits and the admission rule. A free
+    /// voxel outside the mask keeps its cost (closed, so never relaxed): only obstacles carry
+    /// [`OBSTACLE_COST`], which the safe-move test reads.
+    fn fill<A: Admit>(&mut self, cost: &[f64], near: &[u64], start: usize, admit: &A) {
         self.node.clear();
-        self.node.extend(cost.iter().enumerate().map(|(idx, &c)| {
-            if c < f64::INFINITY && admit.admits(idx) {
-                [UNREACHED_LABEL, c.to_bits()]
-            } else {
-                [CLOSED_BIT | UNREACHED_LABEL, f64::INFINITY.to_bits()]
-            }
-        }));
-        self.node[start] = [UNREACHED_LABEL, cost[start].to_bits()];
+        self.node.reserve(cost.len());
+        for (w, chunk) in cost.chunks(64).enumerate() {
+            let nw = near.get(w).copied().unwrap_or(0);
+            let base = w * 64;
+            self.node.extend(chunk.iter().enumerate().map(|(b, &c)| {
+                if c < f64::INFINITY {
+                    let bits = c.to_bits() | ((nw >> b) & 1) << 63;
+                    if admit.admits(base + b) {
+                        [UNREACHED_LABEL, bits]
+                    } else {
+                        [CLOSED_BIT | UNREACHED_LABEL, bits]
+                    }
+                } else {
+                    [CLOSED_BIT | UNREACHED_LABEL, OBSTACLE_COST]
+                }
+            }));
+        }
+        self.node[start][0] = UNREACHED_LABEL;
     }
 
     /// Dijkstra (with `Zero`) or A* (closed set, no re-opening: the heuristics are consistent).
@@ -436,6 +482,7 @@ impl F64State {
         &mut self,
         geo: &Geometry,
         cost: &[f64],
+        near: &[u64],
         start: usize,
         goal: usize,
         edge: &E,
@@ -443,7 +490,7 @@ impl F64State {
         admit: &A,
         buckets: Option<(f64, usize)>,
     ) -> Outcome {
-        self.fill(cost, start, admit);
+        self.fill(cost, near, start, admit);
         match buckets {
             Some((inv, count)) => {
                 self.buckets.reset(inv, count);
@@ -489,7 +536,7 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
         let mut expanded = 0usize;
         while let Some(u) = heap.pop() {
             let u = u as usize;
-            let [lu, cu] = node[u];
+            let [lu, cu_word] = node[u];
             if lu & CLOSED_BIT != 0 {
                 continue; // stale entry
             }
@@ -502,7 +549,7 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
                 };
             }
             let du = f64::from_bits(lu);
-            let cu = f64::from_bits(cu);
+            let cu = f64::from_bits(cu_word & !NEAR_BIT);
             let (i, j, k) = geo.coords(u);
             // The search is bound by the latency of loading neighbour records: start loading the
             // neighbourhood of the next voxel to expand while this one's is processed.
@@ -522,7 +569,8 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
                     let lv = rec[0];
                     // Closed: expanded, obstacle or outside the mask.
                     if lv & CLOSED_BIT == 0 {
-                        let nd = (du + edge.w(cu, f64::from_bits(rec[1]), d)).to_bits();
+                        let cv = f64::from_bits(rec[1] & !NEAR_BIT);
+                        let nd = (du + edge.w(cu, cv, d)).to_bits();
                         if nd < lv {
                             rec[0] = nd;
                             let (di, dj, dk) = MOVES[d];
@@ -541,7 +589,10 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
                     }
                 }};
             }
-            let mask = geo.valid_mask(i, j, k);
+            let mut mask = geo.valid_mask(i, j, k);
+            if cu_word & NEAR_BIT != 0 {
+                mask = safe_moves_f64(node, geo, u, mask);
+            }
             if mask == FULL {
                 relax!(0);
                 relax!(1);
@@ -604,8 +655,14 @@ impl F64State {
                 break;
             }
             let (i, j, k) = geo.coords(v);
-            let cv = f64::from_bits(self.node[v][1]);
-            let mut bits = geo.valid_mask(i, j, k) & !*tried;
+            let cv_word = self.node[v][1];
+            let cv = f64::from_bits(cv_word & !NEAR_BIT);
+            let mut valid = geo.valid_mask(i, j, k);
+            if cv_word & NEAR_BIT != 0 {
+                // Safe moves are symmetric: u → v is allowed iff v → u is.
+                valid = safe_moves_f64(&self.node, geo, v, valid);
+            }
+            let mut bits = valid & !*tried;
             let mut next = None;
             while bits != 0 {
                 let d = bits.trailing_zeros() as usize;
@@ -616,7 +673,7 @@ impl F64State {
                 if lu == UNREACHED_LABEL || visited.contains(&u) {
                     continue;
                 }
-                let cu = f64::from_bits(self.node[u][1]);
+                let cu = f64::from_bits(self.node[u][1] & !NEAR_BIT);
                 // The move from u to v is the opposite of d: index 25 - d.
                 if (f64::from_bits(lu) + edge.w(cu, cv, 25 - d)).to_bits() == label(v) {
                     next = Some(u);
@@ -648,188 +705,6 @@ impl F64State {
             .iter()
             .filter(|r| r[0] & !CLOSED_BIT != UNREACHED_LABEL)
             .count()
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Distance objective: exact lexicographic (length, ±risk)
-
-const INF_BITS: u64 = 0x7FF0_0000_0000_0000;
-const LO63: u128 = (1 << 63) - 1;
-const GOAL_FLAG: u128 = 1 << 63;
-
-#[inline(always)]
-fn enc<const MOST: bool>(risk: f64) -> u128 {
-    let b = risk.to_bits();
-    (if MOST { INF_BITS - b } else { b }) as u128
-}
-#[inline(always)]
-fn dec<const MOST: bool>(lo: u128) -> f64 {
-    let e = (lo & LO63) as u64;
-    f64::from_bits(if MOST { INF_BITS - e } else { e })
-}
-/// Label of the path extended by move `d` into a voxel of cost `cv`.
-#[inline(always)]
-pub(crate) fn lex_relax<const MOST: bool>(geo: &Geometry, label: u128, cv: f64, d: usize) -> u128 {
-    let len = (label >> 64) as u64 + geo.lenq[d];
-    ((len as u128) << 64) | enc::<MOST>(dec::<MOST>(label) + cv)
-}
-
-/// Scratch state of the distance-objective searches.
-#[derive(Debug, Default)]
-pub(crate) struct LexState {
-    pub label: Vec<u128>,
-    pub radix: RadixHeap<u128>,
-    pub heap: BinaryHeap<Reverse<(u128, u32)>>,
-    pub heap_peak: usize,
-}
-
-impl LexState {
-    /// Dijkstra (`astar = false`, radix heap) or A* (`astar = true`, binary heap, re-opening).
-    ///
-    /// A*'s key is `(length + H, goal?, ±risk)`: H is the exact empty-grid length to go (integer,
-    /// consistent); the risk part gets no heuristic, which for `most-risk` means the
-    /// heuristic is only admissible (as if −∞ risk-to-go for every voxel but the goal): hence the
-    /// goal flag (a goal label is popped after every other label of equal primary key), the
-    /// re-opening of improved voxels, and a binary heap (keys are not monotone).
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn run<const MOST: bool, A: Admit>(
-        &mut self,
-        geo: &Geometry,
-        cost: &[f64],
-        start: usize,
-        goal: usize,
-        astar: bool,
-        admit: &A,
-    ) -> Outcome {
-        let n = cost.len();
-        self.label.clear();
-        self.label.resize(n, u128::MAX);
-        self.radix.clear();
-        self.heap.clear();
-        self.heap_peak = 0;
-        let label = &mut self.label[..];
-        let cls = classes(&geo.lenq);
-        let goal_c = geo.coords(goal);
-        let hq = |i: usize, j: usize, k: usize| -> u64 {
-            if astar {
-                empty_len_u64(
-                    i.abs_diff(goal_c.0),
-                    j.abs_diff(goal_c.1),
-                    k.abs_diff(goal_c.2),
-                    &cls,
-                )
-            } else {
-                0
-            }
-        };
-        let key_of = |lab: u128, v: usize, h: u64| -> u128 {
-            let primary = ((lab >> 64) as u64 + h) as u128;
-            (primary << 64) | if astar && v == goal { GOAL_FLAG } else { 0 } | (lab & LO63)
-        };
-        label[start] = enc::<MOST>(0.0);
-        let (si, sj, sk) = geo.coords(start);
-        let k0 = key_of(label[start], start, hq(si, sj, sk));
-        if astar {
-            self.heap.push(Reverse((k0, start as u32)));
-        } else {
-            self.radix.push(k0, start as u32);
-        }
-        let mut expanded = 0usize;
-        loop {
-            let popped = if astar {
-                self.heap.pop().map(|Reverse(e)| e)
-            } else {
-                self.radix.pop()
-            };
-            let Some((key, u)) = popped else { break };
-            let u = u as usize;
-            let lu = label[u];
-            let (i, j, k) = geo.coords(u);
-            if key != key_of(lu, u, hq(i, j, k)) {
-                continue; // stale
-            }
-            expanded += 1;
-            if u == goal {
-                return Outcome::Found {
-                    cost_bits: lu,
-                    expanded,
-                };
-            }
-            let mut relax = |d: usize| {
-                let v = (u as isize + geo.off[d]) as usize;
-                // SAFETY: in-grid move, see F64State::run.
-                let cv = unsafe { *cost.get_unchecked(v) };
-                if !(cv < f64::INFINITY) || !admit.admits(v) {
-                    return;
-                }
-                let nl = lex_relax::<MOST>(geo, lu, cv, d);
-                let lv = unsafe { label.get_unchecked_mut(v) };
-                if nl < *lv {
-                    *lv = nl;
-                    let (di, dj, dk) = MOVES[d];
-                    let h = hq(
-                        (i as isize + di as isize) as usize,
-                        (j as isize + dj as isize) as usize,
-                        (k as isize + dk as isize) as usize,
-                    );
-                    let key = key_of(nl, v, h);
-                    if astar {
-                        self.heap.push(Reverse((key, v as u32)));
-                        self.heap_peak = self.heap_peak.max(self.heap.len());
-                    } else {
-                        self.radix.push(key, v as u32);
-                    }
-                }
-            };
-            let mask = geo.valid_mask(i, j, k);
-            let mut bits = mask;
-            while bits != 0 {
-                let d = bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                relax(d);
-            }
-        }
-        Outcome::Exhausted
-    }
-
-    /// Recover start..=goal: at each voxel take a reached neighbour whose label relaxes to
-    /// exactly this voxel's label (such a neighbour exists and its label is final, and the
-    /// length part strictly decreases, so this ends at the start).
-    pub(crate) fn path<const MOST: bool>(
-        &self,
-        geo: &Geometry,
-        cost: &[f64],
-        start: usize,
-        goal: usize,
-    ) -> Vec<usize> {
-        let mut path = vec![goal];
-        let mut v = goal;
-        while v != start {
-            let (i, j, k) = geo.coords(v);
-            let mut bits = geo.valid_mask(i, j, k);
-            let mut next = None;
-            while bits != 0 {
-                let d = bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                let u = (v as isize + geo.off[d]) as usize;
-                let lu = self.label[u];
-                // The move from u to v is the opposite of d: index 25 - d.
-                if lu != u128::MAX && lex_relax::<MOST>(geo, lu, cost[v], 25 - d) == self.label[v] {
-                    next = Some(u);
-                    break;
-                }
-            }
-            v = next.expect("a settled voxel always has a predecessor with a matching label");
-            path.push(v);
-        }
-        path.reverse();
-        path
-    }
-
-    /// Number of voxels reached by the last search.
-    pub(crate) fn reached(&self) -> usize {
-        self.label.iter().filter(|&&l| l != u128::MAX).count()
     }
 }
 
