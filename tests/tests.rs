@@ -8,6 +8,7 @@ mod flight;
 mod inputs;
 mod link_upload;
 mod plan;
+mod real_city;
 mod report;
 mod risk_map;
 mod robustness;
