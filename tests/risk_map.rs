@@ -110,3 +110,88 @@ fn bad_scenarios_fail_cleanly_without_output() {
     );
     assert!(err.contains("missing.toml"), "{err}");
 }
+
+/// Regression (issue 12): a file city whose buildings all have the default height. σ_ln of
+/// equal heights is 0, so the density is that of σ_min = 0.1 (SPEC §3, revised): at 35 m over
+/// 30 m buildings it is f(35)/f(30) = (30/35)·exp(−ln²(35/30) / (2·0.1²)) = 0.2612… of the mode
+/// cap at 5–25 m. Before, σ_ln of equal heights came out either ≈ 1e-6 through cancellation (a
+/// 10⁴–10⁵ spike, as on real OSM data) or exactly 0, which fell back to the paper's μ = 3.0467,
+/// σ = 0.5 (this city got that: caps at 5 and 15 m only, ratio 0.36).
+#[test]
+fn equal_heights_use_the_sigma_floor() {
+    let d = Dir::new("rm-equal-heights");
+    // Six untagged 20 m × 20 m buildings around the middle of a 600 m grid.
+    let feats: Vec<String> = (0..6)
+        .map(|k| {
+            let (lon, lat) = (103.8024 + 0.0003 * k as f64, 1.2725);
+            format!(
+                r#"{{"type":"Feature","properties":{{"building":"yes"}},"geometry":{{"type":"Polygon","coordinates":[[[{lon},{lat}],[{},{lat}],[{},{}],[{lon},{}],[{lon},{lat}]]]}}}}"#,
+                lon + 0.00018,
+                lon + 0.00018,
+                lat + 0.00018,
+                lat + 0.00018
+            )
+        })
+        .collect();
+    d.write(
+        "b.geojson",
+        &format!(
+            r#"{{"type":"FeatureCollection","features":[{}]}}"#,
+            feats.join(",")
+        ),
+    );
+    let sc = d.write(
+        "eq.toml",
+        r#"name = "equal-heights"
+[grid]
+origin = { lat = 1.27, lon = 103.8 }
+x_m = 600.0
+y_m = 600.0
+l_xy_m = 100.0
+l_z_m = 10.0
+[route]
+from = { voxel = [0, 0, 5] }
+to = { voxel = [5, 5, 5] }
+[city]
+source = "files"
+[city.defaults]
+population_density = 1000.0
+traffic_density = 0.0
+[city.files]
+geojson = ["b.geojson"]
+default_building_height_m = 30.0
+"#,
+    );
+    let out = d.join("out");
+    ok(&[
+        "risk-map",
+        "--scenario",
+        path_str(&sc),
+        "--out",
+        path_str(&out),
+    ]);
+    let b = std::fs::read(out.join("risk_property.npy")).unwrap();
+    let len = u16::from_le_bytes([b[8], b[9]]) as usize;
+    let v: Vec<f64> = b[10 + len..]
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    let nc = 36;
+    let want = 30.0 / 35.0 * (-(35.0f64 / 30.0).ln().powi(2) / (2.0 * 0.01)).exp();
+    let mut checked = 0;
+    for col in 0..nc {
+        let (cap, at35) = (v[col], v[3 * nc + col]);
+        assert!(cap.is_finite() && cap < 10.0, "column {col}: {cap}");
+        if cap > 0.0 {
+            // Layers 0–2 (5, 15, 25 m) are at or below e^μ = 30 m: the mode cap, equal.
+            assert_eq!((v[nc + col], v[2 * nc + col]), (cap, cap), "column {col}");
+            assert!(
+                (at35 / cap - want).abs() < 1e-9,
+                "column {col}: {}",
+                at35 / cap
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 20, "{checked} columns near the buildings");
+}
