@@ -356,7 +356,11 @@ fn table1(loaded: &Loaded, cfg: &PlannerConfig, out: &mut OutputSet) -> Result<S
     let paths: Vec<LabelledPath> = runs
         .iter()
         .enumerate()
-        .map(|(n, r)| (r.planner.label(), polyline(&map.grid, &r.path), n))
+        .map(|(n, r)| LabelledPath {
+            label: r.planner.label(),
+            polyline_m: polyline(&map.grid, &r.path),
+            colour: n,
+        })
         .collect();
     out.add(
         "fig11_planners.png",
@@ -454,7 +458,11 @@ fn table2_cmd(loaded: &Loaded, out: &mut OutputSet) -> Result<String> {
         .iter()
         .enumerate()
         .filter(|(n, _)| *n != 1)
-        .map(|(n, r)| (labels[n], polyline(&map.grid, &r.path), n))
+        .map(|(n, r)| LabelledPath {
+            label: labels[n],
+            polyline_m: polyline(&map.grid, &r.path),
+            colour: n,
+        })
         .collect();
     out.add(
         "fig12_paths.png",

@@ -5,7 +5,7 @@ use super::context::Geography;
 use super::PipelineError;
 use crate::grid::{GridSpec, Voxel};
 use crate::npy::{encode_f64, encode_u8};
-use crate::render::{render_layer, render_paths, render_profile, LayerView};
+use crate::render::{render_layer, render_paths, render_profile, LabelledPath, LayerView};
 use crate::risk::sidecar::RiskSidecar;
 use crate::risk::RiskMap;
 
@@ -161,8 +161,16 @@ pub fn plan_pictures(
         &format!("{name}: planned path over the risk map"),
         &geo.city,
         &[
-            ("voxel path", local_polyline(&g, path), 0),
-            ("flown waypoints", local_polyline(&g, waypoints), 1),
+            LabelledPath {
+                label: "voxel path",
+                polyline_m: local_polyline(&g, path),
+                colour: 0,
+            },
+            LabelledPath {
+                label: "flown waypoints",
+                polyline_m: local_polyline(&g, waypoints),
+                colour: 1,
+            },
         ],
         "C_total, max over layers",
     )

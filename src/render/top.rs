@@ -65,12 +65,19 @@ pub fn render_layer(
     )
 }
 
-/// A path for [`render_paths`]: (legend label, polyline in local metres, colour index into
-/// [`PATH_PALETTE`]).
-pub type LabelledPath<'a> = (&'a str, Vec<(f64, f64)>, usize);
+/// A path for [`render_paths`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LabelledPath<'a> {
+    /// Its name in the legend.
+    pub label: &'a str,
+    /// The points drawn, in local metres (x east, y north).
+    pub polyline_m: Vec<(f64, f64)>,
+    /// Its colour: an index into [`PATH_PALETTE`] (modulo its length).
+    pub colour: usize,
+}
 
-/// A top view comparing several paths (`(label, polyline in local metres, colour index)`) over
-/// one layer or the max projection (the paper's Fig. 12). Colours from [`PATH_PALETTE`].
+/// A top view comparing several paths over one layer or the max projection (the paper's
+/// Fig. 12). Colours from [`PATH_PALETTE`].
 pub fn render_paths(
     map: &RiskMap,
     values: &[f64],
@@ -82,10 +89,10 @@ pub fn render_paths(
 ) -> Result<Vec<u8>, RenderError> {
     let specs: Vec<PathSpec> = paths
         .iter()
-        .map(|(l, p, c)| PathSpec {
-            label: Some(l),
-            pts: p,
-            colour: PATH_PALETTE[c % PATH_PALETTE.len()],
+        .map(|p| PathSpec {
+            label: Some(p.label),
+            pts: &p.polyline_m,
+            colour: PATH_PALETTE[p.colour % PATH_PALETTE.len()],
         })
         .collect();
     top_view(map, values, view, title, city, &specs, legend_label)
@@ -486,7 +493,18 @@ pub(crate) mod tests {
             LayerView::MaxProjection,
             "Paths",
             &city,
-            &[("Path1 distance", a, 0), ("Path4 all risks", b, 1)],
+            &[
+                LabelledPath {
+                    label: "Path1 distance",
+                    polyline_m: a,
+                    colour: 0,
+                },
+                LabelledPath {
+                    label: "Path4 all risks",
+                    polyline_m: b,
+                    colour: 1,
+                },
+            ],
             "C_total",
         )
         .unwrap();
