@@ -1,42 +1,143 @@
 //! The paper's experiments (SPEC §6; paper §5, Tables 1–4, Figs. 12–14) as library functions:
-//! random urban patterns, planner runs with timing, statistics and plots. Pure: no file or
-//! terminal I/O (the `riskroute experiment` command prints the tables and writes the files);
-//! progress is reported through a callback.
+//! random urban patterns, planner runs with timing, statistics, the tables' text, their CSV
+//! files and plots. Pure: no file or terminal I/O. Each experiment ([`table1`], [`table2`],
+//! [`table3`], [`table4`], [`scaling`]) returns a [`Report`] (the text and the named files) that
+//! the `riskroute experiment` command prints and writes; progress is reported to the caller's
+//! callback as [`Progress`] events (the command draws its progress bars from them).
 //!
 //! Results and the exact commands that produced them: `src/experiment/README.md`.
 
+pub mod paper;
 pub mod patterns;
 pub mod plot;
 pub mod run;
+mod scaling;
 pub mod stats;
+mod table1;
+mod table2;
+mod table3;
+mod table4;
 
-/// The paper's published figures, printed beside ours.
-pub mod paper {
-    /// Table 1 (Dijkstra, ACO, EDA-RA*, EDA-FRA*): risk index, distance km, time s.
-    pub const TABLE1: [(&str, f64, f64, f64); 4] = [
-        ("Dijkstra", 1102.60, 9.73, 3806.21),
-        ("ACO", 1119.32, 9.85, 29916.15),
-        ("EDA-RA*", 1126.26, 10.11, 984.87),
-        ("EDA-FRA*", 1153.07, 9.53, 116.22),
-    ];
-    /// Table 2 (Path1–Path4): risk index, distance km.
-    pub const TABLE2: [(&str, f64, f64); 4] = [
-        ("Path1", 1698.25, 8.35),
-        ("Path2", 1296.02, 10.22),
-        ("Path3", 1195.18, 10.01),
-        ("Path4", 1153.10, 9.53),
-    ];
-    /// Table 3: n, mean and variance of the mitigated and unmitigated groups, and the 95 % CI.
-    pub const TABLE3_MITIGATED: (f64, f64) = (18584.0, 1594657.0);
-    /// Table 3, unmitigated group (mean, variance).
-    pub const TABLE3_UNMITIGATED: (f64, f64) = (32831.0, 4859067.0);
-    /// Table 3's 95 % confidence interval of the mitigation.
-    pub const TABLE3_CI: (f64, f64) = (0.4264, 0.4415);
-    /// Table 4 (Dijkstra, EDA-RA*, EDA-FRA*): cost ratio, sd, distance ratio, sd, time s,
-    /// time ratio.
-    pub const TABLE4: [(&str, f64, f64, f64, f64, f64, f64); 3] = [
-        ("Dijkstra", 1.0, 0.0, 1.0, 0.0, 4120.35, 1.0),
-        ("EDA-RA*", 1.0276, 0.0129, 0.9983, 0.0218, 993.68, 0.2412),
-        ("EDA-FRA*", 1.0547, 0.0254, 0.9960, 0.0429, 85.24, 0.0207),
-    ];
+pub use scaling::{scaling, SCALING_CELLS_M};
+pub use table1::table1;
+pub use table2::table2;
+pub use table3::table3;
+pub use table4::table4;
+
+use crate::grid::GridError;
+use crate::pipeline::{ErrorKind, NamedFile};
+use crate::planner::PlanError;
+use crate::render::RenderError;
+use run::Run;
+use std::fmt::Write as _;
+use thiserror::Error;
+
+/// Random urban patterns of Tables 3 and 4 unless told otherwise (the paper's 100).
+pub const PAPER_PATTERNS: usize = 100;
+
+/// Master seed unless told otherwise.
+pub const DEFAULT_SEED: u64 = 1;
+
+/// What an experiment tells its caller while it runs, in this order: one `Begin`, then per
+/// step an optional `Step` (what runs now) and a `Done`, then one `End`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Progress<'a> {
+    /// The experiment begins; it has `steps` steps (planners, patterns or cell sizes).
+    Begin {
+        /// "table1", "table3", …
+        experiment: &'a str,
+        /// Steps to run.
+        steps: usize,
+    },
+    /// The next step runs: a planner's name, a cell size.
+    Step {
+        /// What runs.
+        label: &'a str,
+    },
+    /// One more step is done.
+    Done,
+    /// Every step is done (what is left is assembling the tables and plots).
+    End,
+}
+
+/// What an experiment produced: the tables (ours beside the paper's) as text, and the CSV and
+/// PNG files in the order they were made.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// The tables, for a terminal (each line ends with '\n').
+    pub text: String,
+    /// The files, named relative to the output folder.
+    pub files: Vec<NamedFile>,
+}
+
+/// Why an experiment could not run.
+#[derive(Debug, Error)]
+pub enum ExperimentError {
+    /// A planner failed (an endpoint blocked or unreachable, a parameter out of range).
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// Table 3 or 4 was asked for with no random patterns.
+    #[error("need at least one pattern")]
+    NoPatterns,
+    /// Random patterns need a synthetic city to vary.
+    #[error("{source_name}: this experiment generates random urban patterns and needs a synthetic city ([city] source = \"synthetic\")")]
+    NotSynthetic {
+        /// Where the scenario came from.
+        source_name: String,
+    },
+    /// A cell size of the scaling experiment does not fit the scenario's extent.
+    #[error("cell size {cell_m} m")]
+    Cells {
+        /// The cell size asked for, m.
+        cell_m: f64,
+        /// Why it does not fit.
+        #[source]
+        source: GridError,
+    },
+    /// A plot could not be drawn (a bug).
+    #[error("drawing {what}")]
+    Render {
+        /// The file.
+        what: &'static str,
+        /// Why.
+        #[source]
+        source: RenderError,
+    },
+}
+
+impl ExperimentError {
+    /// The class of the failure (the command line's exit code).
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            ExperimentError::Plan(PlanError::InvalidParameter { .. }) => ErrorKind::BadInput,
+            ExperimentError::Plan(_) => ErrorKind::NoPlan,
+            ExperimentError::NoPatterns
+            | ExperimentError::NotSynthetic { .. }
+            | ExperimentError::Cells { .. } => ErrorKind::BadInput,
+            ExperimentError::Render { .. } => ErrorKind::Internal,
+        }
+    }
+}
+
+/// The error of drawing `what`.
+fn drawing(what: &'static str) -> impl FnOnce(RenderError) -> ExperimentError {
+    move |source| ExperimentError::Render { what, source }
+}
+
+/// A fraction as a percentage with two decimals: 1.25 → "125.00%".
+fn pct(x: f64) -> String {
+    format!("{:.2}%", 100.0 * x)
+}
+
+/// One "note (planner): …" line per note of the runs.
+fn note_lines(runs: &[Run]) -> String {
+    let mut s = String::new();
+    for r in runs {
+        if let Some(st) = &r.stats {
+            for n in &st.notes {
+                let _ = writeln!(s, "note ({}): {n}", r.planner.label());
+            }
+        }
+    }
+    s
 }

@@ -6,13 +6,15 @@
 //! σ_ln = 0.5), traffic as in §5.1. Everything derives from (s, i) through ChaCha8, so a
 //! pattern is the same on every machine and does not depend on how many patterns are run.
 
+use super::ExperimentError;
 use crate::airspace::Airspace;
 use crate::city::{synthetic, City};
 use crate::geo::GeoFrame;
-use crate::grid::GridSpec;
+use crate::grid::{GridSpec, Voxel};
+use crate::pipeline::Geography;
 use crate::risk::build::{build_risk_map, RiskParams};
 use crate::risk::RiskMap;
-use crate::scenario::Scenario;
+use crate::scenario::{CitySource, Scenario};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -52,6 +54,53 @@ pub fn build_map(
     };
     let map = build_risk_map(&airspace, &city, risk);
     (city, map)
+}
+
+/// The synthetic city parameters the patterns vary (an error for a city read from files).
+pub fn synthetic_base(geo: &Geography) -> Result<synthetic::SyntheticParams, ExperimentError> {
+    match &geo.scenario.city {
+        CitySource::Synthetic(p) => Ok(p.clone()),
+        CitySource::Files(_) => Err(ExperimentError::NotSynthetic {
+            source_name: geo.source_name.clone(),
+        }),
+    }
+}
+
+/// Pattern `index` of master seed `seed` on the scenario's grid, with the scenario's route.
+#[derive(Debug, Clone)]
+pub struct PatternMap {
+    /// Its risk map.
+    pub map: RiskMap,
+    /// The route's start voxel.
+    pub start: Voxel,
+    /// The route's goal voxel.
+    pub goal: Voxel,
+    /// The city parameters drawn for it.
+    pub params: synthetic::SyntheticParams,
+}
+
+/// Build pattern `index` of `seed` from the `base` city of `geo`'s scenario.
+pub fn pattern_map(
+    geo: &Geography,
+    base: &synthetic::SyntheticParams,
+    seed: u64,
+    index: usize,
+) -> PatternMap {
+    let (start, goal) = geo.scenario.route();
+    let params = pattern(base, seed, index);
+    let (_, map) = build_map(
+        &geo.scenario,
+        &geo.scenario.grid,
+        &params,
+        &geo.scenario.risk,
+        &[(start.i, start.j), (goal.i, goal.j)],
+    );
+    PatternMap {
+        map,
+        start,
+        goal,
+        params,
+    }
 }
 
 #[cfg(test)]

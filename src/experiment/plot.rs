@@ -16,8 +16,14 @@ pub const COLOURS: [RGBColor; 5] = [
     RGBColor(90, 90, 90),
 ];
 
-/// One series: label and points.
-pub type Series = (String, Vec<(f64, f64)>);
+/// One series of a [`line_plot`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// Its name in the key.
+    pub label: String,
+    /// Its points (x, y), in the order the line joins them.
+    pub points: Vec<(f64, f64)>,
+}
 
 /// Axis scale.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,7 +43,7 @@ pub fn line_plot(
     x_scale: Scale,
     y_scale: Scale,
 ) -> Result<Vec<u8>, RenderError> {
-    let pts = || series.iter().flat_map(|(_, p)| p.iter());
+    let pts = || series.iter().flat_map(|s| s.points.iter());
     if pts().any(|(x, y)| !x.is_finite() || !y.is_finite()) {
         return Err(RenderError::NonFinite("the plot"));
     }
@@ -76,7 +82,8 @@ pub fn line_plot(
             ($chart:expr) => {{
                 let mut chart = $chart;
                 line_chart_mesh(&mut chart.configure_mesh(), x_label, y_label).draw()?;
-                for (n, (label, p)) in series.iter().enumerate() {
+                for (n, s) in series.iter().enumerate() {
+                    let (label, p) = (&s.label, &s.points);
                     let c = COLOURS[n % COLOURS.len()];
                     chart
                         .draw_series(LineSeries::new(p.iter().copied(), c.stroke_width(2)))?
@@ -111,15 +118,19 @@ mod tests {
 
     #[test]
     fn plots_are_pngs() {
+        let series = |label: &str, points: &[(f64, f64)]| Series {
+            label: label.to_string(),
+            points: points.to_vec(),
+        };
         let s = vec![
-            ("a".to_string(), vec![(1.0, 2.0), (2.0, 3.0), (3.0, 2.5)]),
-            ("b".to_string(), vec![(1.0, 1.0), (3.0, 4.0)]),
+            series("a", &[(1.0, 2.0), (2.0, 3.0), (3.0, 2.5)]),
+            series("b", &[(1.0, 1.0), (3.0, 4.0)]),
         ];
         for (xs, ys) in [(Scale::Linear, Scale::Linear), (Scale::Log, Scale::Log)] {
             let png = line_plot("t", "x", "y", &s, xs, ys).unwrap();
             assert_eq!(crate::render::png_size(&png), Some((1000, 520)));
         }
-        let bad = vec![("a".to_string(), vec![(0.0, 1.0)])];
+        let bad = vec![series("a", &[(0.0, 1.0)])];
         assert!(line_plot("t", "x", "y", &bad, Scale::Log, Scale::Linear).is_err());
     }
 }

@@ -2,56 +2,51 @@
 //! experiment steps.
 
 use crate::grid::{GridSpec, Voxel};
-use crate::planner::aco::{aco, AcoParams};
-use crate::planner::eda::{eda_ra, EdaParams, MetaStats};
-use crate::planner::fra::{eda_fra, FraParams};
+use crate::metrics::risk_index;
+use crate::planner::eda::MetaStats;
+use crate::planner::kind::{run_with, PlannerKind, PlannerParams};
 use crate::planner::{path_length_m, CostField, Objective, PlanError, Query, Tie, Workspace};
 use crate::risk::{RiskMap, Weights};
 use std::time::Instant;
 
-/// A planner of the comparison.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Planner {
-    /// Exact Dijkstra (risk-based, `Vertex` objective).
-    Dijkstra,
-    /// Ant colony optimisation.
-    Aco,
-    /// EDA-RA* (Algorithm 1).
-    EdaRa,
-    /// EDA-FRA* (Algorithms 2–3).
-    EdaFra,
-}
+/// The planners of Table 1, in its column order (Dijkstra first: the ratios are to it).
+pub const TABLE1_PLANNERS: [PlannerKind; 4] = [
+    PlannerKind::Dijkstra,
+    PlannerKind::Aco,
+    PlannerKind::EdaRa,
+    PlannerKind::EdaFra,
+];
 
-impl Planner {
-    /// The paper's name.
-    pub fn label(self) -> &'static str {
-        match self {
-            Planner::Dijkstra => "Dijkstra",
-            Planner::Aco => "ACO",
-            Planner::EdaRa => "EDA-RA*",
-            Planner::EdaFra => "EDA-FRA*",
-        }
-    }
-}
+/// The planners of Table 4 and of the scaling experiment (Dijkstra first).
+pub const TABLE4_PLANNERS: [PlannerKind; 3] = [
+    PlannerKind::Dijkstra,
+    PlannerKind::EdaRa,
+    PlannerKind::EdaFra,
+];
 
 /// Planner parameters and the seed of the stochastic planners.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PlannerConfig {
-    /// EDA-RA*.
-    pub eda: EdaParams,
-    /// EDA-FRA*.
-    pub fra: FraParams,
-    /// ACO.
-    pub aco: AcoParams,
+    /// Parameters of the seeded planners.
+    pub params: PlannerParams,
     /// Seed of the stochastic planners.
     pub seed: u64,
+}
+
+impl PlannerConfig {
+    /// Check every planner's parameter ranges; the error names the parameter.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        self.params.eda.validate()?;
+        self.params.fra.validate()?;
+        self.params.aco.validate()
+    }
 }
 
 /// One planner's result on one map.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Run {
     /// Which planner.
-    pub planner: Planner,
+    pub planner: PlannerKind,
     /// The path, start and goal included.
     pub path: Vec<Voxel>,
     /// Objective value (`Vertex`: Σ C_total of the voxels entered).
@@ -68,55 +63,48 @@ pub struct Run {
     pub stats: Option<MetaStats>,
 }
 
-/// Risk index of a path on `cost` (start voxel included).
-pub fn risk_index(grid: &GridSpec, cost: &[f64], path: &[Voxel]) -> f64 {
-    path.iter().map(|&v| cost[grid.index(v)]).sum()
+impl Run {
+    /// Mean open share of the final masks (EDA planners; 0 otherwise).
+    pub fn mean_open_share(&self) -> f64 {
+        self.stats.as_ref().map_or(0.0, |s| s.mean_open_share)
+    }
+
+    /// The run's notes (fallbacks, widened ε), joined by "; ".
+    pub fn notes(&self) -> String {
+        self.stats
+            .as_ref()
+            .map(|s| s.notes.join("; "))
+            .unwrap_or_default()
+    }
 }
 
-/// Run one planner on `cost` (the `Vertex` objective of `q`).
+/// Run one planner on `cost` (the `Vertex` objective of `q`), timed.
 pub fn run_planner(
-    planner: Planner,
+    planner: PlannerKind,
     grid: &GridSpec,
     cost: &[f64],
     q: &Query,
     cfg: &PlannerConfig,
 ) -> Result<Run, PlanError> {
     let t = Instant::now();
-    let (plan, stats) = match planner {
-        Planner::Dijkstra => (
-            Workspace::new().dijkstra(&CostField::new(grid, cost)?, q)?,
-            None,
-        ),
-        Planner::Aco => {
-            let r = aco(grid, cost, q, &cfg.aco, cfg.seed)?;
-            (r.plan, Some(r.stats))
-        }
-        Planner::EdaRa => {
-            let r = eda_ra(grid, cost, q, &cfg.eda, cfg.seed)?;
-            (r.plan, Some(r.stats))
-        }
-        Planner::EdaFra => {
-            let r = eda_fra(grid, cost, q, &cfg.fra, cfg.seed)?;
-            (r.plan, Some(r.stats))
-        }
-    };
+    let r = run_with(planner, grid, cost, q, &cfg.params, cfg.seed)?;
     let time_s = t.elapsed().as_secs_f64();
-    let expanded = stats.as_ref().map_or(plan.expanded, |s| s.expanded);
+    let expanded = r.expanded_total();
     Ok(Run {
         planner,
-        risk_index: risk_index(grid, cost, &plan.path),
-        distance_km: path_length_m(grid, &plan.path) / 1000.0,
-        cost: plan.cost,
-        path: plan.path,
+        risk_index: risk_index(grid, cost, &r.plan.path),
+        distance_km: path_length_m(grid, &r.plan.path) / 1000.0,
+        cost: r.plan.cost,
+        path: r.plan.path,
         time_s,
         expanded,
-        stats,
+        stats: r.stats,
     })
 }
 
 /// Run several planners on one map, in order.
 pub fn run_all(
-    planners: &[Planner],
+    planners: &[PlannerKind],
     grid: &GridSpec,
     cost: &[f64],
     q: &Query,
@@ -273,7 +261,7 @@ pub fn mitigation(
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannerSummary {
     /// Which planner.
-    pub planner: Planner,
+    pub planner: PlannerKind,
     /// Mean cost ratio.
     pub cost_ratio_mean: f64,
     /// Its sample standard deviation.
@@ -315,10 +303,7 @@ pub fn summarise(runs: &[Vec<Run>]) -> Vec<PlannerSummary> {
                 .map(|r| r[p].distance_km / r[0].distance_km)
                 .collect();
             let tm = mean(&runs.iter().map(|r| r[p].time_s).collect::<Vec<_>>());
-            let os: Vec<f64> = runs
-                .iter()
-                .map(|r| r[p].stats.as_ref().map_or(0.0, |s| s.mean_open_share))
-                .collect();
+            let os: Vec<f64> = runs.iter().map(|r| r[p].mean_open_share()).collect();
             PlannerSummary {
                 planner: first[p].planner,
                 cost_ratio_mean: mean(&cr),
