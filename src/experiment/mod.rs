@@ -24,10 +24,12 @@ pub use table2::table2;
 pub use table3::table3;
 pub use table4::table4;
 
-use crate::grid::GridError;
-use crate::pipeline::{ErrorKind, NamedFile};
+use crate::city::synthetic::SyntheticParams;
+use crate::grid::{GridError, Voxel};
+use crate::pipeline::{local_polyline, ErrorKind, Geography, NamedFile};
 use crate::planner::PlanError;
-use crate::render::RenderError;
+use crate::render::{render_paths, LabelledPath, LayerView, RenderError};
+use crate::risk::RiskMap;
 use run::Run;
 use std::fmt::Write as _;
 use thiserror::Error;
@@ -122,6 +124,53 @@ impl ExperimentError {
 /// The error of drawing `what`.
 fn drawing(what: &'static str) -> impl FnOnce(RenderError) -> ExperimentError {
     move |source| ExperimentError::Render { what, source }
+}
+
+/// The top view of `paths` (label, voxel path) on `map`'s total cost, max over layers, with
+/// `geo`'s city: Figs. 11 and 12. Each path comes with its colour index and label.
+fn top_view_figure<'a>(
+    geo: &Geography,
+    map: &RiskMap,
+    title: &str,
+    paths: impl Iterator<Item = (usize, &'a str, &'a [Voxel])>,
+    file: &'static str,
+) -> Result<Vec<u8>, ExperimentError> {
+    let paths: Vec<LabelledPath> = paths
+        .map(|(colour, label, path)| LabelledPath {
+            label,
+            polyline_m: local_polyline(&map.grid, path),
+            colour,
+        })
+        .collect();
+    render_paths(
+        map,
+        &map.total,
+        LayerView::MaxProjection,
+        title,
+        &geo.city,
+        &paths,
+        "C_total (max over layers)",
+    )
+    .map_err(drawing(file))
+}
+
+/// The checks and the `Begin` event of an experiment on `patterns` random patterns: the
+/// synthetic city parameters the patterns vary.
+fn begin_patterns(
+    geo: &Geography,
+    experiment: &'static str,
+    patterns: usize,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<SyntheticParams, ExperimentError> {
+    if patterns == 0 {
+        return Err(ExperimentError::NoPatterns);
+    }
+    let base = patterns::synthetic_base(geo)?;
+    progress(Progress::Begin {
+        experiment,
+        steps: patterns,
+    });
+    Ok(base)
 }
 
 /// A fraction as a percentage with two decimals: 1.25 → "125.00%".

@@ -1,10 +1,9 @@
 //! Table 1 (Fig. 11): Dijkstra, ACO, EDA-RA* and EDA-FRA* on the scenario's own map.
 
 use super::run::{run_planner, PlannerConfig, Run, TABLE1_PLANNERS};
-use super::{drawing, note_lines, paper, pct, ExperimentError, Progress, Report};
-use crate::pipeline::{local_polyline, Geography, NamedFile};
+use super::{note_lines, paper, pct, top_view_figure, ExperimentError, Progress, Report};
+use crate::pipeline::{Geography, NamedFile};
 use crate::planner::{Objective, Query};
-use crate::render::{render_paths, LabelledPath, LayerView};
 use crate::risk::build::build_risk_map;
 use std::fmt::Write as _;
 
@@ -36,25 +35,15 @@ pub fn table1(
         geo.scenario.name, map.grid.nx, map.grid.ny, map.grid.nz, cfg.seed
     );
     s.push_str(&text(&runs));
-    let paths: Vec<LabelledPath> = runs
-        .iter()
-        .enumerate()
-        .map(|(n, r)| LabelledPath {
-            label: r.planner.label(),
-            polyline_m: local_polyline(&map.grid, &r.path),
-            colour: n,
-        })
-        .collect();
-    let figure = render_paths(
+    let figure = top_view_figure(
+        geo,
         &map,
-        &map.total,
-        LayerView::MaxProjection,
         "Table 1: paths of the four planners (top view)",
-        &geo.city,
-        &paths,
-        "C_total (max over layers)",
-    )
-    .map_err(drawing("fig11_planners.png"))?;
+        runs.iter()
+            .enumerate()
+            .map(|(n, r)| (n, r.planner.label(), &r.path[..])),
+        "fig11_planners.png",
+    )?;
     Ok(Report {
         text: s,
         files: vec![

@@ -1,9 +1,8 @@
 //! Table 2 (Fig. 12): paths planned on partial risk models, evaluated on the full map.
 
 use super::run::{self, AblationRow};
-use super::{drawing, paper, pct, ExperimentError, Progress, Report};
-use crate::pipeline::{local_polyline, Geography, NamedFile};
-use crate::render::{render_paths, LabelledPath, LayerView};
+use super::{paper, pct, top_view_figure, ExperimentError, Progress, Report};
+use crate::pipeline::{Geography, NamedFile};
 use crate::risk::build::build_risk_map;
 use std::fmt::Write as _;
 
@@ -39,26 +38,16 @@ pub fn table2(
         geo.scenario.name
     );
     s.push_str(&text(&rows));
-    let paths: Vec<LabelledPath> = rows
-        .iter()
-        .enumerate()
-        .filter(|(n, _)| *n != 1)
-        .map(|(n, r)| LabelledPath {
-            label: LEGEND[n],
-            polyline_m: local_polyline(&map.grid, &r.path),
-            colour: n,
-        })
-        .collect();
-    let figure = render_paths(
+    let figure = top_view_figure(
+        geo,
         &map,
-        &map.total,
-        LayerView::MaxProjection,
         "Fig. 12: paths for the four risk models (top view)",
-        &geo.city,
-        &paths,
-        "C_total (max over layers)",
-    )
-    .map_err(drawing("fig12_paths.png"))?;
+        rows.iter()
+            .enumerate()
+            .filter(|(n, _)| *n != 1)
+            .map(|(n, r)| (n, LEGEND[n], &r.path[..])),
+        "fig12_paths.png",
+    )?;
     Ok(Report {
         text: s,
         files: vec![

@@ -1,11 +1,11 @@
 //! Table 3 (Fig. 13): risk-based against distance-only Dijkstra on random urban patterns, and
 //! the paper's confidence interval of the mitigation.
 
-use super::patterns::{pattern_map, synthetic_base};
+use super::patterns::pattern_map;
 use super::plot::{line_plot, Scale, Series};
 use super::run::{mitigation, MitigationSample};
 use super::stats::{mitigation_interval, Interval, SampleSummary, Z95};
-use super::{drawing, paper, pct, ExperimentError, Progress, Report};
+use super::{begin_patterns, drawing, paper, pct, ExperimentError, Progress, Report};
 use crate::pipeline::{Geography, NamedFile};
 use std::fmt::Write as _;
 
@@ -52,14 +52,7 @@ pub fn table3(
     seed: u64,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Report, ExperimentError> {
-    if patterns == 0 {
-        return Err(ExperimentError::NoPatterns);
-    }
-    let base = synthetic_base(geo)?;
-    progress(Progress::Begin {
-        experiment: "table3",
-        steps: patterns,
-    });
+    let base = begin_patterns(geo, "table3", patterns, progress)?;
     let mut csv = String::from(
         "pattern,synthetic_seed,west_density,east_density,mitigated,unmitigated_least_risk_tie,unmitigated_most_risk_tie,mitigation_least,mitigation_most,mitigated_km,shortest_km\n",
     );

@@ -1,10 +1,10 @@
 //! Table 4 (Fig. 14): Dijkstra, EDA-RA* and EDA-FRA* on the random urban patterns, ratios to
 //! Dijkstra on each, and the paper's quality bars.
 
-use super::patterns::{pattern_map, synthetic_base};
+use super::patterns::pattern_map;
 use super::plot::{line_plot, Scale, Series};
 use super::run::{run_all, summarise, PlannerConfig, PlannerSummary, Run, TABLE4_PLANNERS};
-use super::{drawing, paper, pct, ExperimentError, Progress, Report};
+use super::{begin_patterns, drawing, paper, pct, ExperimentError, Progress, Report};
 use crate::pipeline::{Geography, NamedFile};
 use crate::planner::{Objective, Query};
 use std::fmt::Write as _;
@@ -19,14 +19,7 @@ pub fn table4(
     cfg: &PlannerConfig,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Report, ExperimentError> {
-    if patterns == 0 {
-        return Err(ExperimentError::NoPatterns);
-    }
-    let base = synthetic_base(geo)?;
-    progress(Progress::Begin {
-        experiment: "table4",
-        steps: patterns,
-    });
+    let base = begin_patterns(geo, "table4", patterns, progress)?;
     let mut all: Vec<Vec<Run>> = Vec::new();
     let mut csv = String::from(
         "pattern,planner,cost,risk_index,distance_km,time_s,expanded,cost_ratio,distance_ratio,mean_open_share,best_open_share,infeasible_masks,notes\n",
