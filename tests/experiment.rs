@@ -94,6 +94,15 @@ fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs()).max(1e-300)
 }
 
+/// Planner `p`'s path in a `table1_paths.csv`.
+fn planner_path(paths: &Csv, p: &str) -> Vec<[i64; 3]> {
+    paths
+        .select("planner", p)
+        .iter()
+        .map(|r| ["i", "j", "k"].map(|c| num(r, c) as i64))
+        .collect()
+}
+
 /// Length of a voxel path, km, from the grid's cell sizes (the paper's edge length, Eq. 21).
 fn length_km(path: &[[i64; 3]]) -> f64 {
     path.windows(2)
@@ -105,8 +114,9 @@ fn length_km(path: &[[i64; 3]]) -> f64 {
         / 1000.0
 }
 
-/// Table 1: the exact planner agrees with `riskroute plan` (same map, same path, same risk
-/// index), every path is a chain of neighbour moves from start to goal whose length is the
+/// Table 1: on `plan`'s corner-safe graph the exact planner agrees with `riskroute plan` (same
+/// map, same path, same risk index), and on the paper's graph (the default) it is no dearer;
+/// every path is a chain of neighbour moves from start to goal whose length is the
 /// table's, and the metaheuristics with their default budgets land within 1 % (EDA-RA*,
 /// EDA-FRA*) and 2 % (ACO) of the optimum on this map. Same seed, same paths.
 #[test]
@@ -114,6 +124,8 @@ fn table1_against_plan_and_the_optimum() {
     let d = Dir::new("exp-t1");
     let sc = small_scenario(&d);
     let t1 = run(&d, &sc, &["table1", "--seed", "3"], "t1");
+    // The paper's graph by default, named on the first line (SPEC §1 revised).
+    assert!(t1.starts_with("moves: eq21 "), "{t1}");
     // The paper's columns stand beside ours.
     for c in paper::TABLE1 {
         assert!(t1.contains(&format!("{:.2}", c.risk_index)), "{t1}");
@@ -122,30 +134,43 @@ fn table1_against_plan_and_the_optimum() {
     let paths = Csv::read(&d, "t1/table1_paths.csv");
     let dijkstra = table.select("planner", "Dijkstra")[0];
 
+    // `plan` flies the corner-safe graph (its default): the same experiment on that graph
+    // finds plan's path, and the paper's graph (more moves) is never dearer.
+    let ts = run(
+        &d,
+        &sc,
+        &["table1", "--seed", "3", "--moves", "safe"],
+        "t1s",
+    );
+    assert!(ts.starts_with("moves: safe "), "{ts}");
+    let safe = Csv::read(&d, "t1s/table1.csv");
+    let safe_dijkstra = safe.select("planner", "Dijkstra")[0];
     ok(&["plan", "--scenario", &sc, "--out", path_str(&d.join("p"))]);
     let pj: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("p/path.json")).unwrap()).unwrap();
     let plan_path: Vec<[i64; 3]> = serde_json::from_value(pj["path"].clone()).unwrap();
     assert_eq!(pj["planner"], "dijkstra");
+    assert_eq!(pj["moves"], "safe");
+    assert_eq!(
+        planner_path(&Csv::read(&d, "t1s/table1_paths.csv"), "Dijkstra"),
+        plan_path
+    );
     assert!(close(
-        num(dijkstra, "risk_index"),
+        num(safe_dijkstra, "risk_index"),
         pj["metrics"]["risk_index"].as_f64().unwrap(),
         1e-12
     ));
     assert!(close(
-        num(dijkstra, "cost"),
+        num(safe_dijkstra, "cost"),
         pj["cost"].as_f64().unwrap(),
         1e-12
     ));
+    assert!(num(dijkstra, "cost") <= num(safe_dijkstra, "cost") * (1.0 + 1e-12));
 
     let bound = |p: &str| if p == "ACO" { 1.02 } else { 1.01 };
     for row in &table.rows {
         let p = row["planner"].as_str();
-        let path: Vec<[i64; 3]> = paths
-            .select("planner", p)
-            .iter()
-            .map(|r| ["i", "j", "k"].map(|c| num(r, c) as i64))
-            .collect();
+        let path = planner_path(&paths, p);
         assert_eq!(path.first(), Some(&START), "{p}");
         assert_eq!(path.last(), Some(&GOAL), "{p}");
         for w in path.windows(2) {
@@ -160,9 +185,6 @@ fn table1_against_plan_and_the_optimum() {
             close(length_km(&path), num(row, "distance_km"), 1e-9),
             "{p}"
         );
-        if p == "Dijkstra" {
-            assert_eq!(path, plan_path);
-        }
         let ratio = num(row, "cost_ratio");
         assert!(
             ratio >= 1.0 - 1e-12 && ratio <= bound(p),
@@ -232,6 +254,16 @@ fn table2_and_scaling_against_table1() {
         1e-9
     ));
     assert!(num(p4, "risk_ratio") < 0.95, "{p4:?}");
+
+    // On the corner-safe graph no path is cheaper than on Eq. 21's, and Path4 is still the
+    // least risky.
+    let t2s = run(&d, &sc, &["table2", "--moves", "safe"], "t2s");
+    assert!(t2s.starts_with("moves: safe "), "{t2s}");
+    let safe = Csv::read(&d, "t2s/table2.csv").rows;
+    assert!(num(&safe[4], "risk_index") >= num(p4, "risk_index") * (1.0 - 1e-12));
+    for r in &safe {
+        assert!(num(&safe[4], "risk_index") <= num(r, "risk_index") * (1.0 + 1e-12));
+    }
 
     let s = run(&d, &sc, &["scaling", "--cells", "100,50"], "sc");
     assert!(s.contains("40×40×4"), "{s}");

@@ -161,9 +161,21 @@ fn default_plan_writes_a_report_that_matches_its_files() {
         .unwrap()
         .to_string();
     assert!(summary.contains(&format!("{km} km")), "{summary}");
-    assert_eq!(data["flight"]["time_source"], "cruise");
-    // Without it: the takeoff climbs 15 m at the 10 m/s cruise speed.
-    assert_eq!(data["flight"]["items"][0]["time_s"], 1.5);
+    // The default plan carries the flight-time estimate; the report's times are its.
+    assert_eq!(data["flight"]["time_source"], "estimate");
+    let path: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("path.json")).unwrap()).unwrap();
+    let first = &data["flight"]["items"][0];
+    let seq = first["seq"].as_u64().unwrap();
+    let est = path["flight_time"]["items"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["index"].as_u64().unwrap() + 1 == seq)
+        .unwrap();
+    assert_eq!(first["time_s"], est["reached_s"]);
+    // A climb-rate model: the 15 m takeoff takes longer than 1.5 s at cruise speed.
+    assert!(first["time_s"].as_f64().unwrap() > 1.5, "{first}");
     // Nothing is fetched: no URL to another origin anywhere in the page.
     let html = std::fs::read_to_string(out.join("paper-6km.html")).unwrap();
     for bad in ["http://", "https://", "//cdn", "<link", "src=\""] {
@@ -182,18 +194,20 @@ fn default_plan_writes_a_report_that_matches_its_files() {
     let s = ok(&["report", path_str(&out)]);
     assert!(s.contains("safety check passed"), "{s}");
     assert_eq!(std::fs::read(out.join("paper-6km.html")).unwrap(), before);
-    // A flight-time estimate in path.json, when present, gives the items' times.
+    // The flight-time estimate in path.json gives the items' times (here replaced by one whose
+    // items are sparse: item 2 has no time).
     let mut path = read_json(&out.join("path.json"));
-    path["flight_time_estimate"] = serde_json::json!({
-        "model": "test model", "total_s": 1000.0,
-        "items": [{"seq": 1, "time_from_takeoff_s": 7.5}, {"seq": 3, "time_from_takeoff_s": 42.0}]
+    path["flight_time"] = serde_json::json!({
+        "autopilot": "px4", "estimated_s": 1000.0, "cruise_only_s": 885.0, "takeoff_s": 7.5,
+        "landing_s": 30.0, "distance_m": 8900.0,
+        "items": [{"index": 0, "command": 22, "reached_s": 7.5}, {"index": 2, "command": 16, "reached_s": 42.0}]
     });
     std::fs::write(out.join("path.json"), path.to_string()).unwrap();
     ok(&["report", path_str(&out)]);
     let (_, data) = page_data(&std::fs::read_to_string(out.join("paper-6km.html")).unwrap());
     let items = &data["flight"]["items"];
     assert_eq!(data["flight"]["time_source"], "estimate");
-    assert_eq!(data["flight"]["time_label"], "estimated (test model)");
+    assert_eq!(data["flight"]["time_label"], "estimated (PX4 model)");
     assert_eq!(items[0]["time_s"], 7.5);
     assert_eq!(items[1]["time_s"], Value::Null);
     assert_eq!(items[2]["time_s"], 42.0);

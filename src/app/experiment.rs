@@ -9,13 +9,14 @@ use super::{classify, ExitClass};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use riskroute::experiment::run::PlannerConfig;
+use riskroute::experiment::run::{PlannerConfig, PAPER_MOVES};
 use riskroute::experiment::{self, ExperimentError, Progress};
 use riskroute::pipeline::ErrorKind;
 use riskroute::planner::aco::AcoParams;
 use riskroute::planner::eda::EdaParams;
 use riskroute::planner::fra::FraParams;
 use riskroute::planner::kind::PlannerParams;
+use riskroute::planner::Moves;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -65,6 +66,11 @@ pub struct ExperimentArgs {
 /// `src/experiment/README.md`). The "EDA (both)" flags set EDA-RA* and EDA-FRA*'s EDA stage.
 #[derive(Debug, Args, Clone)]
 pub struct PlannerFlags {
+    /// Move set of every planner: eq21 = the paper's Eq. 21 graph (corner cutting allowed), as
+    /// the paper's experiments use it; safe = a move only when its whole bounding box is free
+    /// (the default of `plan`).
+    #[arg(long, value_parser = super::plan::choice::<Moves>(), default_value = PAPER_MOVES.name())]
+    pub moves: Moves,
     /// EDA-RA*: masks per generation.
     #[arg(long, default_value_t = EdaParams::default().population)]
     pub eda_population: usize,
@@ -145,7 +151,11 @@ impl PlannerFlags {
         p.aco.evaporation = self.aco_evaporation;
         p.aco.alpha = self.aco_alpha;
         p.aco.beta = self.aco_beta;
-        let cfg = PlannerConfig { params: p, seed };
+        let cfg = PlannerConfig {
+            params: p,
+            seed,
+            moves: self.moves,
+        };
         cfg.validate()
             .map_err(|e| classify(e, ExitClass::BadInput))?;
         Ok(cfg)
@@ -160,13 +170,15 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     let mut progress = |p: Progress| bars.show(p);
     let report = match args.name {
         ExperimentName::Table1 => experiment::table1(&geo, &cfg, &mut progress),
-        ExperimentName::Table2 => experiment::table2(&geo, &mut progress),
-        ExperimentName::Table3 => experiment::table3(&geo, args.patterns, args.seed, &mut progress),
+        ExperimentName::Table2 => experiment::table2(&geo, cfg.moves, &mut progress),
+        ExperimentName::Table3 => {
+            experiment::table3(&geo, args.patterns, args.seed, cfg.moves, &mut progress)
+        }
         ExperimentName::Table4 => experiment::table4(&geo, args.patterns, &cfg, &mut progress),
         ExperimentName::Scaling => experiment::scaling(&geo, &args.cells, &cfg, &mut progress),
     }
     .map_err(|e| with_flags(e, &args))?;
-    print!("{}", report.text);
+    print!("{}\n{}", experiment::moves_line(cfg.moves), report.text);
     if let Some(dir) = &args.out {
         let mut out = OutputSet::new();
         for f in report.files {
@@ -267,10 +279,11 @@ mod tests {
         assert_eq!(
             cfg,
             PlannerConfig {
-                params: PlannerParams::default(),
-                seed: 7
+                seed: 7,
+                ..PlannerConfig::default()
             }
         );
+        assert_eq!(cfg.moves, Moves::Eq21);
         let cli = Cli::try_parse_from(["x", "--eda-lrate", "0.5", "--fra-k", "3"]).unwrap();
         let p = cli.planner.config(7).unwrap().params;
         assert_eq!((p.eda.learning_rate, p.fra.eda.learning_rate), (0.5, 0.5));

@@ -3,20 +3,18 @@
 
 use super::io::OutputSet;
 use super::scenario_input;
-use super::upload::{LinkArgs, UploadArgs};
 use super::{classify, ClassExt, ExitClass};
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
-use riskroute::link::driver::LinkConfig;
-use riskroute::link::transfer::RetryPolicy;
+use riskroute::flight::endurance;
 use riskroute::mission::build::End;
 use riskroute::mission::AltFrame;
 use riskroute::pipeline::{
     self, load_cost_grid, Choice, FileSet, MapContext, MissionRequest, ObjectiveKind,
     PipelineError, Place, PlanOutput, PlanRequest, SidecarText, SimplifyKind, DEFAULT_SEED,
 };
-use riskroute::planner::{Endpoint, PlannerKind, Tie};
+use riskroute::planner::{Endpoint, Moves, PlannerKind, Tie};
 use riskroute::risk::RiskCategory;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -65,6 +63,9 @@ pub struct PlanArgs {
     /// Tie rule among the shortest paths of --objective distance.
     #[arg(long, value_parser = choice::<Tie>(), default_value = defaults().tie.name())]
     pub tie: Tie,
+    /// Move set (SPEC §1).
+    #[arg(long, value_parser = choice::<Moves>(), default_value = defaults().moves.name())]
+    pub moves: Moves,
     /// Distance weight λ: cost added per metre flown (≥ 0), for vertex and exposure.
     #[arg(long, value_name = "PER_METRE", default_value_t = defaults().distance_weight_per_m)]
     pub distance_weight: f64,
@@ -88,10 +89,19 @@ pub struct PlanArgs {
     /// Waypoint simplification.
     #[arg(long, value_parser = choice::<SimplifyKind>(), default_value = defaults().mission.simplify.name())]
     pub simplify: SimplifyKind,
-    /// For --simplify line-of-sight: highest C_total a shortcut may touch (default: the highest
+    /// For --simplify line-of-sight: highest C_total a leg may touch (default: the highest
     /// voxel risk on the planned path).
     #[arg(long, value_name = "C_TOTAL")]
     pub risk_tolerance: Option<f64>,
+    /// For --simplify line-of-sight: how much the flown risk index may exceed the voxel path's,
+    /// percent (each leg may cost at most this much more than the voxels it replaces).
+    #[arg(long, value_name = "PERCENT", default_value_t = defaults().mission.max_risk_increase * 100.0)]
+    pub max_risk_increase: f64,
+    /// Most mission items (home not counted) the vehicle can store; a longer mission is refused
+    /// (exit 4). The default fits ArduPilot boards with 8 kB of storage or more (302 items
+    /// besides home) and PX4 boards with an SD card (2000).
+    #[arg(long, value_name = "N", default_value_t = defaults().mission.max_items)]
+    pub max_items: usize,
     /// Altitude frame of the mission items.
     #[arg(long, value_parser = choice::<AltFrame>(), default_value = Choice::name(defaults().mission.frame))]
     pub frame: AltFrame,
@@ -101,8 +111,14 @@ pub struct PlanArgs {
     /// How the mission ends.
     #[arg(long, value_parser = choice::<End>(), default_value = defaults().mission.end.name())]
     pub end: End,
-    /// Add a DO_CHANGE_SPEED to the UAV's cruise speed (m/s) right after takeoff.
+    /// Leave out the DO_CHANGE_SPEED to the UAV profile's cruise speed (m/s) that every mission
+    /// has right after takeoff (without it PX4 flies at its own MPC_XY_CRUISE, ArduPilot at
+    /// WPNAV_SPEED).
     #[arg(long)]
+    pub no_change_speed: bool,
+    /// Accepted and ignored: DO_CHANGE_SPEED is the default now (kept so that existing command
+    /// lines keep working).
+    #[arg(long, conflicts_with = "no_change_speed")]
     pub change_speed: bool,
     /// After planning, upload the mission and its geofence to the vehicle at ADDR
     /// (udpin:HOST:PORT, udpout:HOST:PORT, tcpout:HOST:PORT) with the default link settings and
@@ -114,6 +130,10 @@ pub struct PlanArgs {
     /// memory_budget_mib, else half the machine's memory).
     #[arg(long, value_name = "MIB")]
     pub memory_budget_mib: Option<u64>,
+    /// Write (and upload) the mission even when its estimated flight time exceeds the UAV's
+    /// endurance less its reserve (refused with exit 4 otherwise).
+    #[arg(long)]
+    pub allow_beyond_endurance: bool,
 }
 
 fn parse_voxel(flag: &str, s: Option<&str>) -> Result<Option<Place>> {
@@ -149,15 +169,18 @@ pub fn request(args: &PlanArgs) -> Result<PlanRequest> {
         seed: args.seed,
         objective: args.objective,
         tie: args.tie,
+        moves: args.moves,
         distance_weight_per_m: args.distance_weight,
         risks: parse_risks(&args.risks)?,
         mission: MissionRequest {
             simplify: args.simplify,
             risk_tolerance: args.risk_tolerance,
+            max_risk_increase: args.max_risk_increase / 100.0,
             frame: args.frame,
             acceptance_radius_m: args.acceptance_radius,
             end: args.end,
-            change_speed: args.change_speed,
+            change_speed: !args.no_change_speed,
+            max_items: args.max_items,
         },
         name: args.name.clone(),
         files: if args.out.is_some() {
@@ -165,6 +188,7 @@ pub fn request(args: &PlanArgs) -> Result<PlanRequest> {
         } else {
             FileSet::NONE
         },
+        allow_beyond_endurance: args.allow_beyond_endurance,
     })
 }
 
@@ -191,6 +215,16 @@ fn cli_error(e: PipelineError) -> anyhow::Error {
         PipelineError::AcceptanceRadius(v) => {
             format!("--acceptance-radius {v}: must be a positive number of metres")
         }
+        PipelineError::MaxItems(n) => {
+            format!("--max-items {n}: must be at least 3 (takeoff, a waypoint and the end)")
+        }
+        PipelineError::RiskTolerance(t) => {
+            format!("--risk-tolerance {t}: must be a finite C_total ≥ 0")
+        }
+        PipelineError::MaxRiskIncrease(v) => format!(
+            "--max-risk-increase {}: must be a finite number of percent ≥ 0",
+            v * 100.0
+        ),
         PipelineError::Risks { categories, error } => {
             let names: Vec<&str> = categories.iter().map(|c| c.name()).collect();
             format!("--risks {}: {error}", names.join(","))
@@ -262,32 +296,9 @@ pub fn run(args: PlanArgs) -> Result<()> {
     }
     print!("{}", summary(&req, &outcome, args.out.as_deref(), &written));
     if let (Some(addr), Some(mission)) = (&args.upload, &outcome.mission) {
-        super::upload::send(mission, &upload_args(addr))?;
+        super::upload::send(mission, &super::upload::UploadArgs::plan_upload(addr))?;
     }
     Ok(())
-}
-
-/// `plan --upload ADDR`: the mission and its fence with the default link settings.
-fn upload_args(addr: &str) -> UploadArgs {
-    let policy = RetryPolicy::default();
-    UploadArgs {
-        link: LinkArgs {
-            connect: addr.to_string(),
-            target_system: None,
-            target_component: None,
-            signing_key: None,
-            timeout_ms: policy.timeout_ms,
-            item_timeout_ms: policy.item_timeout_ms,
-            retries: policy.retries,
-            heartbeat_timeout_ms: LinkConfig::new(addr).heartbeat_timeout_ms,
-        },
-        plan: None,
-        mission_json: None,
-        fence: true,
-        rally: false,
-        clear: false,
-        no_verify: false,
-    }
 }
 
 /// The one-screen summary.
@@ -299,9 +310,10 @@ pub fn summary(req: &PlanRequest, o: &PlanOutput, out: Option<&Path>, files: &[S
     };
     let _ = writeln!(
         s,
-        "plan ({} planner, {} objective)",
+        "plan ({} planner, {} objective, {} moves)",
         req.planner.name(),
-        req.objective.label()
+        req.objective.label(),
+        req.moves.name()
     );
     row(
         &mut s,
@@ -310,15 +322,49 @@ pub fn summary(req: &PlanRequest, o: &PlanOutput, out: Option<&Path>, files: &[S
     );
     row(&mut s, "objective cost", format!("{:.6}", o.result.cost));
     row(&mut s, "distance", format!("{:.3} km", m.distance_km));
-    row(
-        &mut s,
-        "flight time",
-        format!(
-            "{:.0} s ({:.1} min)",
-            m.flight_time_s,
-            m.flight_time_s / 60.0
+    if let Some(r) = &o.waypoints {
+        row(
+            &mut s,
+            "flown distance",
+            format!("{:.3} km between the waypoints", r.flown_length_m / 1000.0),
+        );
+    }
+    match &o.flight {
+        Some(f) => row(
+            &mut s,
+            &format!("flight time ({})", f.autopilot.name()),
+            format!(
+                "{} airborne; {:.0} s at cruise speed alone",
+                endurance::clock(f.airborne_s),
+                m.flight_time_s
+            ),
         ),
-    );
+        None => row(
+            &mut s,
+            "flight time at cruise speed",
+            endurance::clock(m.flight_time_s),
+        ),
+    }
+    if let Some(e) = &o.endurance {
+        let verdict = if e.within() {
+            format!("{:.0} s to spare", e.margin_s)
+        } else {
+            format!(
+                "{:.0} s BEYOND it (written with --allow-beyond-endurance)",
+                -e.margin_s
+            )
+        };
+        row(
+            &mut s,
+            "endurance margin",
+            format!(
+                "{verdict}; usable {:.0} s = {:.0} s less {:.0} % reserve",
+                e.usable_s,
+                e.endurance_s,
+                100.0 * e.reserve
+            ),
+        );
+    }
     row(
         &mut s,
         "expected fatalities",
@@ -335,9 +381,16 @@ pub fn summary(req: &PlanRequest, o: &PlanOutput, out: Option<&Path>, files: &[S
             &mut s,
             "waypoints",
             format!(
-                "{} (flown risk index {:.4})",
+                "{} (collinear {}), flown risk index {:.4} (collinear {:.4}, {:+.1} %)",
                 r.waypoints.len(),
-                r.flown_risk
+                r.collinear_waypoints,
+                r.flown_risk,
+                r.collinear_flown_risk,
+                if r.collinear_flown_risk > 0.0 {
+                    100.0 * (r.flown_risk / r.collinear_flown_risk - 1.0)
+                } else {
+                    0.0
+                }
             ),
         );
     }
@@ -346,8 +399,9 @@ pub fn summary(req: &PlanRequest, o: &PlanOutput, out: Option<&Path>, files: &[S
             &mut s,
             "mission items",
             format!(
-                "{} ({:?} frame, ceiling {} m)",
+                "{} of at most {} ({:?} frame, ceiling {} m)",
                 mi.items.len(),
+                req.mission.max_items,
                 mi.frame,
                 mi.ceiling_m
             ),

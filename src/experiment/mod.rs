@@ -27,7 +27,7 @@ pub use table4::table4;
 use crate::city::synthetic::SyntheticParams;
 use crate::grid::{GridError, Voxel};
 use crate::pipeline::{local_polyline, ErrorKind, Geography, NamedFile};
-use crate::planner::PlanError;
+use crate::planner::{Moves, PlanError};
 use crate::render::{render_paths, LabelledPath, LayerView, RenderError};
 use crate::risk::RiskMap;
 use run::Run;
@@ -124,6 +124,14 @@ impl ExperimentError {
 /// The error of drawing `what`.
 fn drawing(what: &'static str) -> impl FnOnce(RenderError) -> ExperimentError {
     move |source| ExperimentError::Render { what, source }
+}
+
+/// The line naming the move set that an experiment's output begins with.
+pub fn moves_line(moves: Moves) -> &'static str {
+    match moves {
+        Moves::Eq21 => "moves: eq21 (the paper's Eq. 21 graph, corner cutting allowed; --moves safe for the corner-safe graph)",
+        Moves::Safe => "moves: safe (a move only when its whole bounding box is free; the paper's graph is --moves eq21)",
+    }
 }
 
 /// The top view of `paths` (label, voxel path) on `map`'s total cost, max over layers, with

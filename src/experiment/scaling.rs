@@ -7,7 +7,6 @@ use super::run::{run_all, PlannerConfig, Run, TABLE4_PLANNERS};
 use super::{drawing, note_lines, pct, ExperimentError, Progress, Report};
 use crate::grid::{GridSpec, Voxel};
 use crate::pipeline::{Geography, NamedFile};
-use crate::planner::{Objective, Query};
 use std::fmt::Write as _;
 
 /// Cell sizes of the scaling experiment unless told otherwise, metres (each divides the paper
@@ -72,7 +71,7 @@ pub fn scaling(
             &sc.risk,
             &[(start.i, start.j), (goal.i, goal.j)],
         );
-        let q = Query::new(start, goal, Objective::Vertex);
+        let q = cfg.query(start, goal);
         let runs = run_all(&TABLE4_PLANNERS, &grid, &map.total, &q, cfg)?;
         rows.push(SizeRuns {
             cell_m: cell,

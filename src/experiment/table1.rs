@@ -3,7 +3,6 @@
 use super::run::{run_planner, PlannerConfig, Run, TABLE1_PLANNERS};
 use super::{note_lines, paper, pct, top_view_figure, ExperimentError, Progress, Report};
 use crate::pipeline::{Geography, NamedFile};
-use crate::planner::{Objective, Query};
 use crate::risk::build::build_risk_map;
 use std::fmt::Write as _;
 
@@ -16,7 +15,7 @@ pub fn table1(
 ) -> Result<Report, ExperimentError> {
     let map = build_risk_map(&geo.airspace, &geo.city, &geo.scenario.risk);
     let (start, goal) = geo.scenario.route();
-    let q = Query::new(start, goal, Objective::Vertex);
+    let q = cfg.query(start, goal);
     progress(Progress::Begin {
         experiment: "table1",
         steps: TABLE1_PLANNERS.len(),

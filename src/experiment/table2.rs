@@ -3,6 +3,7 @@
 use super::run::{self, AblationRow};
 use super::{paper, pct, top_view_figure, ExperimentError, Progress, Report};
 use crate::pipeline::{Geography, NamedFile};
+use crate::planner::Moves;
 use crate::risk::build::build_risk_map;
 use std::fmt::Write as _;
 
@@ -20,6 +21,7 @@ const LEGEND: [&str; 5] = [
 /// and `End`.
 pub fn table2(
     geo: &Geography,
+    moves: Moves,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Report, ExperimentError> {
     progress(Progress::Begin {
@@ -28,7 +30,7 @@ pub fn table2(
     });
     let map = build_risk_map(&geo.airspace, &geo.city, &geo.scenario.risk);
     let (start, goal) = geo.scenario.route();
-    let rows = run::table2(&map, start, goal)?;
+    let rows = run::table2(&map, start, goal, moves)?;
     progress(Progress::Done);
     progress(Progress::End);
     let mut s = String::new();

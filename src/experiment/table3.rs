@@ -7,6 +7,7 @@ use super::run::{mitigation, MitigationSample};
 use super::stats::{mitigation_interval, Interval, SampleSummary, Z95};
 use super::{begin_patterns, drawing, paper, pct, ExperimentError, Progress, Report};
 use crate::pipeline::{Geography, NamedFile};
+use crate::planner::Moves;
 use std::fmt::Write as _;
 
 /// The statistics of Table 3 over the samples of all patterns.
@@ -50,6 +51,7 @@ pub fn table3(
     geo: &Geography,
     patterns: usize,
     seed: u64,
+    moves: Moves,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Report, ExperimentError> {
     let base = begin_patterns(geo, "table3", patterns, progress)?;
@@ -59,7 +61,7 @@ pub fn table3(
     let mut samples = Vec::new();
     for i in 0..patterns {
         let pm = pattern_map(geo, &base, seed, i);
-        let m = mitigation(&pm.map.grid, &pm.map.total, pm.start, pm.goal)?;
+        let m = mitigation(&pm.map.grid, &pm.map.total, pm.start, pm.goal, moves)?;
         let _ = writeln!(
             csv,
             "{},{},{},{},{},{},{},{},{},{},{}",

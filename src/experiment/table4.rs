@@ -6,7 +6,6 @@ use super::plot::{line_plot, Scale, Series};
 use super::run::{run_all, summarise, PlannerConfig, PlannerSummary, Run, TABLE4_PLANNERS};
 use super::{begin_patterns, drawing, paper, pct, ExperimentError, Progress, Report};
 use crate::pipeline::{Geography, NamedFile};
-use crate::planner::{Objective, Query};
 use std::fmt::Write as _;
 
 /// Table 4 on `patterns` random patterns of master seed `cfg.seed`; the stochastic planners on
@@ -26,7 +25,7 @@ pub fn table4(
     );
     for i in 0..patterns {
         let pm = pattern_map(geo, &base, cfg.seed, i);
-        let q = Query::new(pm.start, pm.goal, Objective::Vertex);
+        let q = cfg.query(pm.start, pm.goal);
         let c = PlannerConfig {
             seed: cfg.seed.wrapping_add(i as u64),
             ..*cfg

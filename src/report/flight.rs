@@ -77,7 +77,7 @@ pub struct Item {
 pub struct Flight {
     /// Every mission item, in order.
     pub items: Vec<Item>,
-    /// `estimate` (path.json's flight_time_estimate) or `cruise`.
+    /// `estimate` (path.json's flight_time) or `cruise`.
     pub time_source: &'static str,
     /// Short text for the time source (`at cruise speed 10 m/s`).
     pub time_label: String,
@@ -257,10 +257,10 @@ pub fn flight(f: &PlanFolder) -> Flight {
     }
     buildings.retain(|b| b[2] > 0.0);
     let cruise = m.cruise_speed_mps;
-    let estimate = f.path.flight_time_estimate.as_ref();
+    let estimate = f.path.flight_time.as_ref();
     let (time_source, time_label, time_note) = match estimate {
         Some(e) => {
-            let model = e.model.as_deref().map(|s| format!(" ({s})")).unwrap_or_default();
+            let model = format!(" ({} model)", e.autopilot.name());
             (
                 "estimate",
                 format!("estimated{model}"),
@@ -278,8 +278,8 @@ pub fn flight(f: &PlanFolder) -> Flight {
             Some(e) => e
                 .items
                 .iter()
-                .find(|t| t.seq == it.seq)
-                .map(|t| t.time_from_takeoff_s),
+                .find(|t| t.index + 1 == it.seq)
+                .map(|t| t.reached_s),
             None => lengths[n].filter(|_| cruise > 0.0).map(|l| l / cruise),
         };
     }
