@@ -109,8 +109,8 @@ pub struct SidecarDefaults {
 impl From<DefaultDensities> for SidecarDefaults {
     fn from(d: DefaultDensities) -> Self {
         SidecarDefaults {
-            population_density: d.population_density_km2,
-            traffic_density: d.traffic_density_km2,
+            population_density: d.population_density_per_km2,
+            traffic_density: d.traffic_density_per_km2,
             sheltering: d.sheltering,
         }
     }
@@ -119,8 +119,8 @@ impl From<DefaultDensities> for SidecarDefaults {
 impl From<SidecarDefaults> for DefaultDensities {
     fn from(d: SidecarDefaults) -> Self {
         DefaultDensities {
-            population_density_km2: d.population_density,
-            traffic_density_km2: d.traffic_density,
+            population_density_per_km2: d.population_density,
+            traffic_density_per_km2: d.traffic_density,
             sheltering: d.sheltering,
         }
     }
