@@ -215,7 +215,7 @@ mod tests {
     /// An `.npy` v1 file holding only the header text `dict`.
     fn header_raw(dict: &str) -> Vec<u8> {
         let mut h = dict.to_string();
-        while (10 + h.len() + 1) % 64 != 0 {
+        while !(10 + h.len() + 1).is_multiple_of(64) {
             h.push(' ');
         }
         h.push('\n');
@@ -251,7 +251,7 @@ mod tests {
     #[test]
     fn pathological_headers_are_refused_quickly() {
         let mut h = "{'descr': '<f8', ".to_string() + &"{".repeat(60) + "'shape': (1, 1, 1), }";
-        while (10 + h.len() + 1) % 64 != 0 {
+        while !(10 + h.len() + 1).is_multiple_of(64) {
             h.push(' ');
         }
         h.push('\n');

@@ -172,7 +172,7 @@ fn cost_grid_header_over_the_budget_is_refused_before_reading() {
     // A header claiming 10^15 voxels, followed by no data at all.
     let mut h =
         "{'descr': '<f8', 'fortran_order': False, 'shape': (100000, 100000, 100000), }".to_string();
-    while (10 + h.len() + 1) % 64 != 0 {
+    while !(10 + h.len() + 1).is_multiple_of(64) {
         h.push(' ');
     }
     h.push('\n');

@@ -383,7 +383,7 @@ impl VoxelMask {
     }
 
     fn trim(&mut self) {
-        if self.len % 64 != 0 {
+        if !self.len.is_multiple_of(64) {
             if let Some(last) = self.bits.last_mut() {
                 *last &= (1u64 << (self.len % 64)) - 1;
             }

@@ -161,7 +161,7 @@ pub(crate) fn near_obstacle_bits(n: usize, nx: usize, ny: usize, obstacle: &[u64
     let a = dilate(obstacle, 1);
     let b = dilate(&a, nx);
     let mut c = dilate(&b, nx * ny);
-    if n % 64 != 0 {
+    if !n.is_multiple_of(64) {
         if let Some(last) = c.last_mut() {
             *last &= (1u64 << (n % 64)) - 1;
         }

@@ -552,7 +552,7 @@ proptest! {
     fn restricted_equals_masked_costs((grid, mut cost, s, t, lam) in arb_case(), seed in 0u64..1000) {
         cost[grid.index(s)] = cost[grid.index(s)].min(0.5);
         cost[grid.index(t)] = cost[grid.index(t)].min(0.5);
-        let allowed: Vec<bool> = (0..grid.len()).map(|i| (i as u64 * 2654435761 + seed) % 5 != 0).collect();
+        let allowed: Vec<bool> = (0..grid.len()).map(|i| !(i as u64 * 2654435761 + seed).is_multiple_of(5)).collect();
         let masked: Vec<f64> = (0..grid.len())
             .map(|i| if allowed[i] || i == grid.index(s) || i == grid.index(t) { cost[i] } else { f64::INFINITY })
             .collect();
