@@ -241,13 +241,17 @@ mod tests {
 
     #[test]
     fn local_fit_matches_brute_force() {
-        use rand::{Rng, SeedableRng};
+        use crate::seeded::StableDraws;
+        use rand::SeedableRng;
         let g = grid();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let bs = (0..300)
             .map(|_| {
-                let (x, y) = (rng.gen_range(-200.0..1200.0), rng.gen_range(-200.0..1200.0));
-                building(x, y, 8.0, 12.0, rng.gen_range(5.0..80.0))
+                let (x, y) = (
+                    rng.uniform_f64(-200.0..1200.0),
+                    rng.uniform_f64(-200.0..1200.0),
+                );
+                building(x, y, 8.0, 12.0, rng.uniform_f64(5.0..80.0))
             })
             .collect();
         let c = city(bs);
