@@ -4,6 +4,7 @@ mod fake_udp;
 mod util;
 
 mod experiment;
+mod fleet;
 mod flight;
 mod inputs;
 mod link_upload;

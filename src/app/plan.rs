@@ -49,8 +49,13 @@ pub struct PlanArgs {
     /// +inf or NaN = obstacle; optional sidecar FILE.json with l_xy_m and l_z_m (metres,
     /// default 1) and, if it states them, nx, ny, nz matching the array (a risk-map's risk.json
     /// is one). Writes path.json only (no mission: a raw grid has no place on Earth).
-    #[arg(long, value_name = "FILE.npy")]
+    #[arg(long, value_name = "FILE.npy", conflicts_with = "map")]
     pub cost_grid: Option<PathBuf>,
+    /// Plan on a saved risk map instead: a `risk-map --out` folder (its arrays, risk.json,
+    /// city_local.json, city.geojson and terrain.npy, checked against each other). Writes what
+    /// a plan on the scenario that built it writes.
+    #[arg(long, value_name = "DIR", conflicts_with = "scenario")]
+    pub map: Option<PathBuf>,
     /// Planner.
     #[arg(long, value_parser = choice::<PlannerKind>(), default_value = defaults().planner.name())]
     pub planner: PlannerKind,
@@ -230,13 +235,24 @@ fn cli_error(e: PipelineError) -> anyhow::Error {
             format!("--risks {}: {error}", names.join(","))
         }
         PipelineError::RisksOnRawGrid => format!("--risks: {e}"),
+        PipelineError::NoDefaultRoute { which } => format!(
+            "{} not given, and the map records no default route: give --from and --to",
+            flag(which)
+        ),
         _ => return anyhow::Error::new(e),
     };
     classify(anyhow::anyhow!(msg), ExitClass::BadInput)
 }
 
-/// The map `args` plan on: the scenario's, built here, or the raw cost grid's.
+/// The map `args` plan on: the scenario's, built here, a saved map folder's, or the raw cost
+/// grid's.
 fn context(args: &PlanArgs) -> Result<MapContext> {
+    if let Some(dir) = &args.map {
+        let budget = args
+            .memory_budget_mib
+            .unwrap_or_else(riskroute::scenario::default_memory_budget_mib);
+        return Ok(pipeline::load_map(dir, budget)?);
+    }
     let Some(path) = &args.cost_grid else {
         let geo = scenario_input::load(args.scenario.as_deref(), args.memory_budget_mib)?;
         return Ok(pipeline::prepare(geo));

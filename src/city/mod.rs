@@ -6,6 +6,7 @@
 pub mod error;
 pub mod geojson_in;
 pub mod geojson_out;
+pub mod local_json;
 pub mod osm;
 pub mod terrain;
 

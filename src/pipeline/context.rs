@@ -24,6 +24,8 @@ pub struct Geography {
     pub city: City,
     /// The airspace (grid, WGS84 frame, ceiling, terrain).
     pub airspace: Airspace,
+    /// The default route (None: a saved map that records none).
+    route: Option<Route>,
     /// Tallest building per column, metres (the side profile's ground), computed when first
     /// asked for.
     building_heights_m: OnceLock<Vec<f64>>,
@@ -33,6 +35,18 @@ impl Geography {
     /// The geography of `scenario` with its `city` (the airspace is the scenario's grid, frame
     /// and ceiling over the city's terrain).
     pub fn new(scenario: Scenario, source_name: String, city: City) -> Geography {
+        let (start, goal) = scenario.route();
+        Geography::with_route(scenario, source_name, city, Some(Route { start, goal }))
+    }
+
+    /// [`Geography::new`] with the default route given (None: no default route; the
+    /// scenario's own `from`/`to` are then not read, e.g. for a saved map that records none).
+    pub fn with_route(
+        scenario: Scenario,
+        source_name: String,
+        city: City,
+        route: Option<Route>,
+    ) -> Geography {
         let airspace = Airspace {
             grid: scenario.grid,
             frame: GeoFrame::new(scenario.origin),
@@ -44,8 +58,14 @@ impl Geography {
             source_name,
             city,
             airspace,
+            route,
             building_heights_m: OnceLock::new(),
         }
+    }
+
+    /// The default route, when there is one.
+    pub fn route(&self) -> Option<Route> {
+        self.route
     }
 
     /// The geography of a synthetic scenario: its seeded city, kept clear at the route's two
@@ -99,6 +119,7 @@ impl Geography {
             model: &s.risk,
             city: &self.city,
             default_building_height_m: self.default_building_height_m(),
+            route: self.route.map(|r| (r.start, r.goal)),
         }
     }
 }
@@ -120,7 +141,7 @@ pub struct MapContext {
     geography: Option<Geography>,
     name: String,
     cruise_speed_mps: f64,
-    route: Route,
+    route: Option<Route>,
 }
 
 /// Build the risk map of `geo`'s scenario (the expensive step, once per map).
@@ -146,11 +167,10 @@ impl MapContext {
                 scenario: dims(b),
             });
         }
-        let (start, goal) = geo.scenario.route();
         Ok(MapContext {
             name: geo.scenario.name.clone(),
             cruise_speed_mps: geo.scenario.risk.uav.cruise_speed_mps,
-            route: Route { start, goal },
+            route: geo.route(),
             map,
             geography: Some(geo),
         })
@@ -164,10 +184,10 @@ impl MapContext {
         MapContext {
             name,
             cruise_speed_mps: RiskParams::default().uav.cruise_speed_mps,
-            route: Route {
+            route: Some(Route {
                 start: Voxel::new(0, 0, 0),
                 goal: Voxel::new(g.nx - 1, g.ny - 1, g.nz - 1),
-            },
+            }),
             map,
             geography: None,
         }
@@ -202,8 +222,9 @@ impl MapContext {
         self.cruise_speed_mps
     }
 
-    /// The default route.
-    pub fn route(&self) -> Route {
+    /// The default route (None: a saved map that records none; every flight then names both
+    /// endpoints).
+    pub fn route(&self) -> Option<Route> {
         self.route
     }
 

@@ -67,6 +67,15 @@ pub enum PipelineError {
         /// Layers.
         nz: usize,
     },
+    /// No endpoint given and the map has no default route.
+    #[error("no {which} given and the map records no default route: name both endpoints")]
+    NoDefaultRoute {
+        /// Start or goal.
+        which: Endpoint,
+    },
+    /// A saved map folder was refused.
+    #[error(transparent)]
+    SavedMap(#[from] super::saved_map::SavedMapError),
     /// λ is negative or not finite.
     #[error("distance weight {0}: must be a finite number ≥ 0")]
     DistanceWeight(f64),
@@ -197,6 +206,8 @@ impl PipelineError {
     pub fn kind(&self) -> ErrorKind {
         match self {
             PipelineError::OutsideGrid { .. }
+            | PipelineError::NoDefaultRoute { .. }
+            | PipelineError::SavedMap(_)
             | PipelineError::DistanceWeight(_)
             | PipelineError::AcceptanceRadius(_)
             | PipelineError::MaxItems(_)

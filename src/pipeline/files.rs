@@ -2,7 +2,9 @@
 //! geometry they are drawn from. Writing them to disk is the caller's.
 
 use super::context::Geography;
+use super::saved_map::{sha256_hex, CITY_LOCAL_FILE, TERRAIN_FILE};
 use super::PipelineError;
+use crate::city::local_json::{city_to_local_json, terrain_array};
 use crate::grid::{GridSpec, Voxel};
 use crate::npy::{encode_f64, encode_u8};
 use crate::render::{render_layer, render_paths, render_profile, LayerView};
@@ -40,9 +42,11 @@ pub fn local_polyline(g: &GridSpec, pts: &[Voxel]) -> Vec<(f64, f64)> {
     pts.iter().map(|&v| g.column_centroid(v.i, v.j)).collect()
 }
 
-/// The risk-map files: the `.npy` layers, `risk.json`, `city.geojson` and the pictures (one PNG
-/// per layer of the total cost, one per category for the lowest layer), with `path` (local
-/// metres) drawn on every picture when given.
+/// The risk-map files: the `.npy` layers, `terrain.npy` when the city has terrain,
+/// `city_local.json`, `risk.json` (with the SHA-256 of each of those), `city.geojson` and the
+/// pictures (one PNG per layer of the total cost, one per category for the lowest layer), with
+/// `path` (local metres) drawn on every picture when given. [`super::load_map`] reads the folder
+/// back.
 pub fn risk_map_files(
     geo: &Geography,
     map: &RiskMap,
@@ -51,24 +55,38 @@ pub fn risk_map_files(
     let g = map.grid;
     let shape = [g.nz as u64, g.ny as u64, g.nx as u64];
     let obstacles: Vec<u8> = map.obstacle.iter().map(|&o| o as u8).collect();
-    let sidecar = RiskSidecar::new(&geo.sidecar_source(), map)
-        .to_json()
-        .map_err(|source| PipelineError::Json {
-            what: "risk.json",
-            source,
-        })?;
+    // The data files `plan --map` reads back, each recorded in risk.json with its SHA-256.
     let mut out = vec![
         NamedFile::new("risk.npy", encode_f64(&shape, &map.total)),
         NamedFile::new("risk_fatality.npy", encode_f64(&shape, &map.fatality)),
         NamedFile::new("risk_property.npy", encode_f64(&shape, &map.property)),
         NamedFile::new("risk_noise.npy", encode_f64(&shape, &map.noise)),
         NamedFile::new("obstacles.npy", encode_u8(&shape, &obstacles)),
-        NamedFile::new("risk.json", sidecar),
-        NamedFile::new(
-            "city.geojson",
-            crate::city::geojson_out::city_to_geojson(&geo.city, &geo.airspace.frame),
-        ),
     ];
+    if let Some(t) = &geo.city.terrain {
+        out.push(NamedFile::new(
+            TERRAIN_FILE,
+            encode_f64(&[3, g.ny as u64, g.nx as u64], &terrain_array(t)),
+        ));
+    }
+    out.push(NamedFile::new(
+        CITY_LOCAL_FILE,
+        city_to_local_json(&geo.city),
+    ));
+    let mut sidecar = RiskSidecar::new(&geo.sidecar_source(), map);
+    sidecar.sha256 = out
+        .iter()
+        .map(|f| (f.name.clone(), sha256_hex(&f.bytes)))
+        .collect();
+    let sidecar = sidecar.to_json().map_err(|source| PipelineError::Json {
+        what: "risk.json",
+        source,
+    })?;
+    out.push(NamedFile::new("risk.json", sidecar));
+    out.push(NamedFile::new(
+        "city.geojson",
+        crate::city::geojson_out::city_to_geojson(&geo.city, &geo.airspace.frame),
+    ));
     let name = &geo.scenario.name;
     for k in 0..g.nz {
         let title = format!("{name}: total risk");

@@ -94,10 +94,10 @@ fn resolve(
     g: &GridSpec,
     which: Endpoint,
     place: Option<Place>,
-    default: Voxel,
+    default: Option<Voxel>,
 ) -> Result<Voxel, PipelineError> {
     match place {
-        None => Ok(default),
+        None => default.ok_or(PipelineError::NoDefaultRoute { which }),
         Some(Place::Voxel { i, j, k }) => {
             if g.contains(i, j, k) {
                 Ok(Voxel::new(i as usize, j as usize, k as usize))
@@ -147,8 +147,8 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
     let map = map_for(ctx, req)?;
     let g = map.grid;
     let route = ctx.route();
-    let start = resolve(&g, Endpoint::Start, req.from, route.start)?;
-    let goal = resolve(&g, Endpoint::Goal, req.to, route.goal)?;
+    let start = resolve(&g, Endpoint::Start, req.from, route.map(|r| r.start))?;
+    let goal = resolve(&g, Endpoint::Goal, req.to, route.map(|r| r.goal))?;
     let cruise = ctx.cruise_speed_mps();
     let q = Query::new(start, goal, req.objective.objective(cruise, req.tie))
         .with_distance_weight(req.distance_weight_per_m)
@@ -340,7 +340,7 @@ mod tests {
         };
         let out = plan(&ctx, &req).unwrap();
         let names: Vec<&str> = out.files().map(|f| f.name.as_str()).collect();
-        assert_eq!(names.len(), 21, "{names:?}");
+        assert_eq!(names.len(), 22, "{names:?}");
         let mut taken = out.clone();
         let moved: Vec<String> = taken.take_files().into_iter().map(|f| f.name).collect();
         assert_eq!(moved, names);
@@ -356,7 +356,7 @@ mod tests {
             ]
         );
         assert_eq!(names[5], "risk.npy");
-        assert_eq!(names[19], "path.json");
+        assert_eq!(names[20], "path.json");
         assert_eq!(names.last(), Some(&"paper-6km.html"));
         let pj = PathJson::from_json(
             std::str::from_utf8(&out.path_json.as_ref().unwrap().bytes).unwrap(),

@@ -22,6 +22,7 @@ mod error;
 mod files;
 mod flight;
 mod request;
+mod saved_map;
 mod stats;
 
 pub use context::{prepare, Geography, MapContext, Route};
@@ -33,4 +34,5 @@ pub use request::{
     tie_label, Choice, FileSet, MissionRequest, ObjectiveKind, Place, PlanRequest, SimplifyKind,
     DEFAULT_SEED,
 };
+pub use saved_map::{load_map, SavedMapError};
 pub use stats::{layer_stats, LayerStats, MeanMax};

@@ -16,8 +16,9 @@ use super::map::{RiskMap, Weights};
 use super::model::{noise_weight, UavProfile};
 use crate::city::{City, DefaultDensities};
 use crate::geo::LatLonAlt;
-use crate::grid::GridSpec;
+use crate::grid::{GridSpec, Voxel};
 use serde::{Deserialize, Deserializer, Serialize};
+use std::collections::BTreeMap;
 use thiserror::Error;
 
 /// What each array file holds.
@@ -176,6 +177,25 @@ pub struct RiskSidecar {
     /// Height given to buildings without a height, metres. A synthetic city has none; it then
     /// records the scenario default.
     pub default_building_height_m: f64,
+    /// The scenario's default route as voxels (absent: the map has none, and `plan --map`
+    /// needs `--from` and `--to`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub route: Option<SidecarRoute>,
+    /// SHA-256 (lower-case hex, as `sha256sum` prints it) of each data file of the map folder
+    /// (the arrays, `city_local.json`, `terrain.npy`), by file name: `plan --map` refuses a
+    /// folder whose files do not have these digests. Empty in a sidecar written before riskroute
+    /// recorded them.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub sha256: BTreeMap<String, String>,
+}
+
+/// A default route: start and goal voxels `[i, j, k]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SidecarRoute {
+    /// Start voxel.
+    pub from: [usize; 3],
+    /// Goal voxel.
+    pub to: [usize; 3],
 }
 
 /// What the sidecar describes besides the map itself.
@@ -197,6 +217,8 @@ pub struct SidecarSource<'a> {
     pub city: &'a City,
     /// Height given to untagged buildings, metres.
     pub default_building_height_m: f64,
+    /// The default route (start, goal), when the map has one.
+    pub route: Option<(Voxel, Voxel)>,
 }
 
 impl RiskSidecar {
@@ -243,6 +265,11 @@ impl RiskSidecar {
             },
             defaults: c.defaults.into(),
             default_building_height_m: src.default_building_height_m,
+            route: src.route.map(|(a, b)| SidecarRoute {
+                from: [a.i, a.j, a.k],
+                to: [b.i, b.j, b.k],
+            }),
+            sha256: BTreeMap::new(),
         }
     }
 
@@ -410,6 +437,7 @@ mod tests {
             model: &params,
             city: &city,
             default_building_height_m: 10.0,
+            route: Some((Voxel::new(0, 1, 2), Voxel::new(3, 4, 0))),
         };
         (RiskSidecar::new(&src, &map), map)
     }
