@@ -97,7 +97,7 @@ fn plan_on_a_saved_map_writes_what_a_plan_that_builds_it_writes() {
 }
 
 #[test]
-fn plan_on_a_saved_file_city_with_terrain_writes_the_same() {
+fn plan_on_a_saved_file_city_with_rasters_writes_the_same() {
     let d = Dir::new("fleet-map-files");
     // A DEM rising from 5 m (west) to 65 m (east), as in the terrain input test.
     let mut asc = String::from(
@@ -109,10 +109,32 @@ fn plan_on_a_saved_file_city_with_terrain_writes_the_same() {
         asc.push('\n');
     }
     d.write("dem.asc", &asc);
-    let sc = files_city_scenario(&d, "terrain = \"dem.asc\"");
+    // A population raster over the same box, with NODATA in its first row.
+    let mut pop = String::from(
+        "ncols 11\nnrows 11\nxllcorner 103.79\nyllcorner 1.26\ncellsize 0.01\nNODATA_value -9999\n",
+    );
+    for r in 0..11 {
+        let row: Vec<String> = (0..11)
+            .map(|c| {
+                if r == 0 {
+                    "-9999".into()
+                } else {
+                    format!("{}", 1000 * (r + c))
+                }
+            })
+            .collect();
+        pop.push_str(&row.join(" "));
+        pop.push('\n');
+    }
+    d.write("pop.asc", &pop);
+    let sc = files_city_scenario(
+        &d,
+        "terrain = \"dem.asc\"\npopulation = \"pop.asc\"\npopulation_unit = \"per_km2\"",
+    );
     same_as_built_in_the_run(&d, &["--scenario", path_str(&sc)], &["--frame", "terrain"]);
     let m = d.join("M");
     assert!(m.join("terrain.npy").is_file());
+    assert!(m.join("population.npy").is_file());
     let side: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(m.join("risk.json")).unwrap()).unwrap();
     assert_eq!(side["city"]["terrain"], true);

@@ -4,14 +4,18 @@
 //! metres is exact only to well under 1 mm, not bit for bit, so a map folder that is planned on
 //! later (`plan --map`) also keeps the city exactly as the arrays were built from it: every
 //! coordinate is the `f64` of the local frame, written in its shortest round-trip form, so
-//! reading the file gives back the same city, bit for bit. Terrain is a raster and is not here
-//! (the map folder writes it as `terrain.npy`, [`terrain_array`]).
+//! reading the file gives back the same city, bit for bit. The rasters are not here: the map
+//! folder writes the terrain as `terrain.npy` ([`terrain_array`]) and the population raster as
+//! `population.npy` ([`population_array`]).
 //!
 //! Layout: `{"districts": [...], "defaults": {...}, "amenities": [...], "buildings": [...],
 //! "roads": [...], "no_fly": [...]}`; a polygon is `[exterior, hole, ...]`, a ring or line
 //! `[[x, y], ...]`, a multipolygon a list of polygons. One feature per line.
 
-use super::{Amenity, Building, City, DefaultDensities, District, NoFlyZone, Road, Terrain};
+use super::{
+    Amenity, Building, City, DefaultDensities, District, NoFlyZone, PopulationColumns, Road,
+    Terrain,
+};
 use geo::{Coord, LineString, MultiPolygon, Point, Polygon};
 use serde::{Deserialize, Serialize};
 
@@ -23,16 +27,16 @@ type Poly = Vec<Line>;
 struct DistrictJson {
     name: String,
     area: Vec<Poly>,
-    population_density_km2: f64,
-    traffic_density_km2: f64,
+    population_density_per_km2: f64,
+    traffic_density_per_km2: f64,
     sheltering: f64,
 }
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct DefaultsJson {
-    population_density_km2: f64,
-    traffic_density_km2: f64,
+    population_density_per_km2: f64,
+    traffic_density_per_km2: f64,
     sheltering: f64,
 }
 
@@ -121,12 +125,13 @@ pub fn city_to_local_json(city: &City) -> String {
         buildings,
         roads,
         no_fly,
+        population: _,
         terrain: _,
     } = city;
     let mut out = String::from("{\n");
     let d = DefaultsJson {
-        population_density_km2: defaults.population_density_km2,
-        traffic_density_km2: defaults.traffic_density_km2,
+        population_density_per_km2: defaults.population_density_per_km2,
+        traffic_density_per_km2: defaults.traffic_density_per_km2,
         sheltering: defaults.sheltering,
     };
     out.push_str(&format!(
@@ -138,8 +143,8 @@ pub fn city_to_local_json(city: &City) -> String {
         .map(|d| DistrictJson {
             name: d.name.clone(),
             area: multi(&d.area),
-            population_density_km2: d.population_density_km2,
-            traffic_density_km2: d.traffic_density_km2,
+            population_density_per_km2: d.population_density_per_km2,
+            traffic_density_per_km2: d.traffic_density_per_km2,
             sheltering: d.sheltering,
         })
         .collect();
@@ -193,9 +198,11 @@ struct CityJson {
     no_fly: Vec<NoFlyJson>,
 }
 
-/// Read `city_local.json` text back into the city, with `terrain` (read separately).
+/// Read `city_local.json` text back into the city, with its rasters `population` and
+/// `terrain` (read separately).
 pub fn city_from_local_json(
     text: &str,
+    population: Option<PopulationColumns>,
     terrain: Option<Terrain>,
 ) -> Result<City, serde_json::Error> {
     let c: CityJson = serde_json::from_str(text)?;
@@ -207,15 +214,15 @@ pub fn city_from_local_json(
                 Ok(District {
                     name: d.name,
                     area: to_multi(d.area)?,
-                    population_density_km2: d.population_density_km2,
-                    traffic_density_km2: d.traffic_density_km2,
+                    population_density_per_km2: d.population_density_per_km2,
+                    traffic_density_per_km2: d.traffic_density_per_km2,
                     sheltering: d.sheltering,
                 })
             })
             .collect::<Result<_, serde_json::Error>>()?,
         defaults: DefaultDensities {
-            population_density_km2: c.defaults.population_density_km2,
-            traffic_density_km2: c.defaults.traffic_density_km2,
+            population_density_per_km2: c.defaults.population_density_per_km2,
+            traffic_density_per_km2: c.defaults.traffic_density_per_km2,
             sheltering: c.defaults.sheltering,
         },
         amenities: c
@@ -256,6 +263,7 @@ pub fn city_from_local_json(
                 })
             })
             .collect::<Result<_, serde_json::Error>>()?,
+        population,
         terrain,
     })
 }
@@ -285,6 +293,22 @@ pub fn terrain_from_array(mut v: Vec<f64>) -> Option<Terrain> {
     })
 }
 
+/// The population raster as one array of shape (1, ny, nx), people/km², NaN where the raster
+/// has no data.
+pub fn population_array(p: &PopulationColumns) -> Vec<f64> {
+    p.density_per_km2
+        .iter()
+        .map(|d| d.unwrap_or(f64::NAN))
+        .collect()
+}
+
+/// The population raster of [`population_array`] back.
+pub fn population_from_array(v: Vec<f64>) -> PopulationColumns {
+    PopulationColumns {
+        density_per_km2: v.into_iter().map(|d| (!d.is_nan()).then_some(d)).collect(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -311,8 +335,8 @@ mod tests {
                     (1.0, 1.0),
                 ])],
             )]),
-            population_density_km2: 12345.678,
-            traffic_density_km2: 0.1,
+            population_density_per_km2: 12345.678,
+            traffic_density_per_km2: 0.1,
             sheltering: 0.7,
         });
         city.roads.push(Road {
@@ -328,6 +352,11 @@ mod tests {
             floor_m: Some(30.0),
             ceiling_m: None,
         });
+        city.population = Some(PopulationColumns {
+            density_per_km2: (0..grid.columns())
+                .map(|c| (c % 3 != 0).then_some(c as f64 / 7.0))
+                .collect(),
+        });
         city.terrain = Some(Terrain {
             centroid_amsl_m: vec![1.5; grid.columns()],
             min_amsl_m: vec![1.0; grid.columns()],
@@ -342,7 +371,8 @@ mod tests {
         assert!(!city.buildings.is_empty() && !city.amenities.is_empty());
         let text = city_to_local_json(&city);
         let terrain = terrain_from_array(terrain_array(city.terrain.as_ref().unwrap()));
-        let back = city_from_local_json(&text, terrain).unwrap();
+        let population = population_from_array(population_array(city.population.as_ref().unwrap()));
+        let back = city_from_local_json(&text, Some(population), terrain).unwrap();
         assert_eq!(back, city);
         assert_eq!(city_to_local_json(&back), text);
         // One feature per line.
@@ -360,9 +390,9 @@ mod tests {
     #[test]
     fn malformed_text_is_refused() {
         let text = city_to_local_json(&sample()).replace("\"height_m\"", "\"height\"");
-        assert!(city_from_local_json(&text, None).is_err());
+        assert!(city_from_local_json(&text, None, None).is_err());
         let text = city_to_local_json(&sample()).replace("\"no_fly\":[", "\"no_fly\":[[],");
-        assert!(city_from_local_json(&text, None).is_err());
+        assert!(city_from_local_json(&text, None, None).is_err());
         assert!(terrain_from_array(vec![1.0; 4]).is_none());
     }
 }

@@ -7,9 +7,9 @@ use crate::city::City;
 use crate::geo::GeoFrame;
 use crate::grid::{GridSpec, Voxel};
 use crate::risk::build::{build_risk_map, columns_overlapping, RiskParams};
-use crate::risk::sidecar::SidecarSource;
+use crate::risk::sidecar::{SidecarEndpoint, SidecarRoute, SidecarSource};
 use crate::risk::{RiskMap, Weights};
-use crate::scenario::{CitySource, Scenario, DEFAULT_BUILDING_HEIGHT_M};
+use crate::scenario::{CitySource, RawEndpoint, Scenario, DEFAULT_BUILDING_HEIGHT_M};
 use std::sync::OnceLock;
 
 /// Where a map lies on Earth: the scenario, the city built from it and their airspace.
@@ -119,8 +119,21 @@ impl Geography {
             model: &s.risk,
             city: &self.city,
             default_building_height_m: self.default_building_height_m(),
-            route: self.route.map(|r| (r.start, r.goal)),
+            route: self.route.map(|_| SidecarRoute {
+                from: as_written(&s.from),
+                to: as_written(&s.to),
+            }),
         }
+    }
+}
+
+/// A scenario endpoint as `risk.json` records it.
+fn as_written(e: &RawEndpoint) -> SidecarEndpoint {
+    SidecarEndpoint {
+        voxel: e.voxel,
+        lat: e.lat,
+        lon: e.lon,
+        layer: e.layer,
     }
 }
 

@@ -2,9 +2,9 @@
 //! geometry they are drawn from. Writing them to disk is the caller's.
 
 use super::context::Geography;
-use super::saved_map::{sha256_hex, CITY_LOCAL_FILE, TERRAIN_FILE};
+use super::saved_map::{sha256_hex, CITY_LOCAL_FILE, POPULATION_FILE, TERRAIN_FILE};
 use super::PipelineError;
-use crate::city::local_json::{city_to_local_json, terrain_array};
+use crate::city::local_json::{city_to_local_json, population_array, terrain_array};
 use crate::grid::{GridSpec, Voxel};
 use crate::npy::{encode_f64, encode_u8};
 use crate::render::{render_layer, render_paths, render_profile, LayerView};
@@ -42,7 +42,8 @@ pub fn local_polyline(g: &GridSpec, pts: &[Voxel]) -> Vec<(f64, f64)> {
     pts.iter().map(|&v| g.column_centroid(v.i, v.j)).collect()
 }
 
-/// The risk-map files: the `.npy` layers, `terrain.npy` when the city has terrain,
+/// The risk-map files: the `.npy` layers, `population.npy` and `terrain.npy` when the city has
+/// those rasters,
 /// `city_local.json`, `risk.json` (with the SHA-256 of each of those), `city.geojson` and the
 /// pictures (one PNG per layer of the total cost, one per category for the lowest layer), with
 /// `path` (local metres) drawn on every picture when given. [`super::load_map`] reads the folder
@@ -63,6 +64,12 @@ pub fn risk_map_files(
         NamedFile::new("risk_noise.npy", encode_f64(&shape, &map.noise)),
         NamedFile::new("obstacles.npy", encode_u8(&shape, &obstacles)),
     ];
+    if let Some(p) = &geo.city.population {
+        out.push(NamedFile::new(
+            POPULATION_FILE,
+            encode_f64(&[1, g.ny as u64, g.nx as u64], &population_array(p)),
+        ));
+    }
     if let Some(t) = &geo.city.terrain {
         out.push(NamedFile::new(
             TERRAIN_FILE,

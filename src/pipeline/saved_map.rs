@@ -8,6 +8,9 @@
 //!   `city.geojson` (the same city in WGS84, which does not convert back exactly) must be what
 //!   that city writes;
 //! - the terrain, when the map was built with one: `terrain.npy`, shape (3, ny, nx);
+//! - the population raster, when the map was built with one: `population.npy`, shape
+//!   (1, ny, nx), people/km², NaN where the raster has no data (its presence is its digest in
+//!   `risk.json`: nothing else there records it);
 //! - the scenario: `risk.json` (name, description, origin, grid, ceiling, every model parameter
 //!   with the weights, densities outside the districts, the height of untagged buildings and the
 //!   default route). A `risk.json` without a route gives a map without one: every flight then
@@ -23,10 +26,10 @@
 use super::context::{Geography, MapContext, Route};
 use super::PipelineError;
 use crate::city::geojson_out::city_to_geojson;
-use crate::city::local_json::{city_from_local_json, terrain_from_array};
+use crate::city::local_json::{city_from_local_json, population_from_array, terrain_from_array};
 use crate::grid::{GridError, GridSpec, Voxel};
 use crate::npy::{encode_u8, read_cost_grid, NpyError};
-use crate::risk::sidecar::RiskSidecar;
+use crate::risk::sidecar::{RiskSidecar, SidecarEndpoint};
 use crate::risk::RiskMap;
 use crate::scenario::{CityFiles, CitySource, RawEndpoint, Scenario};
 use sha2::{Digest, Sha256};
@@ -45,6 +48,8 @@ pub const PROPERTY_FILE: &str = "risk_property.npy";
 pub const NOISE_FILE: &str = "risk_noise.npy";
 /// The obstacle mask.
 pub const OBSTACLES_FILE: &str = "obstacles.npy";
+/// The population raster (when the map was built with one).
+pub const POPULATION_FILE: &str = "population.npy";
 /// The terrain (when the map has one).
 pub const TERRAIN_FILE: &str = "terrain.npy";
 /// The city in local metres.
@@ -199,21 +204,13 @@ pub enum SavedMapError {
         /// The value derived (JSON).
         derived: String,
     },
-    /// The recorded route leaves the grid.
-    #[error("{file}: route.{which} {voxel:?} is outside the grid ({nx}, {ny}, {nz})")]
+    /// The recorded route is not a route on the grid.
+    #[error("{file}: {reason}")]
     Route {
         /// The sidecar.
         file: String,
-        /// `from` or `to`.
-        which: &'static str,
-        /// The voxel.
-        voxel: [usize; 3],
-        /// Cells east.
-        nx: usize,
-        /// Cells north.
-        ny: usize,
-        /// Layers.
-        nz: usize,
+        /// Why (names the key, `route.from` or `route.to`).
+        reason: String,
     },
 }
 
@@ -328,7 +325,7 @@ impl Folder<'_> {
 }
 
 /// The data files of a map, in the order `risk-map` writes them.
-fn data_files(terrain: bool) -> Vec<&'static str> {
+fn data_files(population: bool, terrain: bool) -> Vec<&'static str> {
     let mut v = vec![
         TOTAL_FILE,
         FATALITY_FILE,
@@ -336,6 +333,9 @@ fn data_files(terrain: bool) -> Vec<&'static str> {
         NOISE_FILE,
         OBSTACLES_FILE,
     ];
+    if population {
+        v.push(POPULATION_FILE);
+    }
     if terrain {
         v.push(TERRAIN_FILE);
     }
@@ -381,15 +381,18 @@ fn checked_grid(s: &RiskSidecar, file: String, budget_mib: u64) -> Result<GridSp
     Ok(g)
 }
 
-/// The scenario `risk.json` describes, with `route` (when it records one). Its city source is
+/// The scenario `risk.json` describes, with its route as written (when it records one). Its city source is
 /// "files" with the recorded height of untagged buildings (the one scenario value besides the
 /// sidecar's own that a plan reads); no file is read from it.
 fn scenario_of(s: &RiskSidecar, grid: GridSpec, budget_mib: u64) -> Scenario {
-    let endpoint = |v: Option<[usize; 3]>| RawEndpoint {
-        voxel: v.map(|v| v.map(|x| x as i64)),
-        lat: None,
-        lon: None,
-        layer: None,
+    let endpoint = |e: Option<SidecarEndpoint>| {
+        let e = e.unwrap_or_default();
+        RawEndpoint {
+            voxel: e.voxel,
+            lat: e.lat,
+            lon: e.lon,
+            layer: e.layer,
+        }
     };
     Scenario {
         name: s.scenario.clone(),
@@ -405,6 +408,8 @@ fn scenario_of(s: &RiskSidecar, grid: GridSpec, budget_mib: u64) -> Scenario {
             osm_pbf: None,
             no_fly: Vec::new(),
             terrain: None,
+            population: None,
+            population_unit: None,
             default_building_height_m: s.default_building_height_m,
         }),
         defaults: s.defaults.into(),
@@ -457,7 +462,8 @@ fn load(dir: &Path, budget_mib: u64) -> Result<MapContext, SavedMapError> {
         return Err(SavedMapError::NoDigests { file: side_name });
     }
     let terrain = sidecar.city.terrain;
-    let expected = data_files(terrain);
+    let population = sidecar.sha256.contains_key(POPULATION_FILE);
+    let expected = data_files(population, terrain);
     let listed: Vec<&str> = sidecar.sha256.keys().map(String::as_str).collect();
     let mut sorted = expected.clone();
     sorted.sort_unstable();
@@ -474,30 +480,6 @@ fn load(dir: &Path, budget_mib: u64) -> Result<MapContext, SavedMapError> {
         });
     }
     let g = checked_grid(&sidecar, side_name.clone(), budget_mib)?;
-    let route = match sidecar.route {
-        None => None,
-        Some(r) => {
-            let mut ends = [Voxel::new(0, 0, 0); 2];
-            for (n, (which, v)) in [("from", r.from), ("to", r.to)].into_iter().enumerate() {
-                if !(v[0] < g.nx && v[1] < g.ny && v[2] < g.nz) {
-                    return Err(SavedMapError::Route {
-                        file: side_name,
-                        which,
-                        voxel: v,
-                        nx: g.nx,
-                        ny: g.ny,
-                        nz: g.nz,
-                    });
-                }
-                ends[n] = Voxel::new(v[0], v[1], v[2]);
-            }
-            Some(Route {
-                start: ends[0],
-                goal: ends[1],
-            })
-        }
-    };
-
     // The arrays.
     let shape = [g.nz, g.ny, g.nx];
     let fatality = folder.array(FATALITY_FILE, shape, budget_mib)?;
@@ -541,10 +523,33 @@ fn load(dir: &Path, budget_mib: u64) -> Result<MapContext, SavedMapError> {
             "not UTF-8: {e}"
         )))
     })?;
-    let city = city_from_local_json(text, terrain).map_err(city_err)?;
+    let population = if population {
+        let v = folder.array(POPULATION_FILE, [1, g.ny, g.nx], budget_mib)?;
+        Some(population_from_array(v))
+    } else {
+        None
+    };
+    let city = city_from_local_json(text, population, terrain).map_err(city_err)?;
     drop(city_bytes);
 
     let scenario = scenario_of(&sidecar, g, budget_mib);
+    let route = match sidecar.route {
+        None => None,
+        Some(_) => {
+            let end = |key: &str, e| {
+                scenario
+                    .endpoint(key, e)
+                    .map_err(|reason| SavedMapError::Route {
+                        file: side_name.clone(),
+                        reason,
+                    })
+            };
+            Some(Route {
+                start: end("route.from", &scenario.from)?,
+                goal: end("route.to", &scenario.to)?,
+            })
+        }
+    };
     let geo = Geography::with_route(scenario, sidecar.scenario_source.clone(), city, route);
 
     // What the arrays, the city and the scenario write must be what the folder holds.
@@ -829,11 +834,12 @@ mod tests {
         assert_eq!(x.result, y.result);
         // A route off the grid.
         let mut v = sidecar_json(d.path());
-        v["route"] = serde_json::json!({"from": [0, 0, 0], "to": [60, 0, 0]});
+        v["route"] = serde_json::json!({"from": {"voxel": [0, 0, 0]}, "to": {"voxel": [60, 0, 0]}});
         write_sidecar(d.path(), &v);
-        assert!(matches!(
-            refusal(d.path()),
-            SavedMapError::Route { which: "to", .. }
-        ));
+        let e = refusal(d.path());
+        assert!(
+            matches!(&e, SavedMapError::Route { reason, .. } if reason.starts_with("route.to")),
+            "{e}"
+        );
     }
 }

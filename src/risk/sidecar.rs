@@ -16,7 +16,7 @@ use super::map::{RiskMap, Weights};
 use super::model::{noise_weight, UavProfile};
 use crate::city::{City, DefaultDensities};
 use crate::geo::LatLonAlt;
-use crate::grid::{GridSpec, Voxel};
+use crate::grid::GridSpec;
 use serde::{Deserialize, Deserializer, Serialize};
 use std::collections::BTreeMap;
 use thiserror::Error;
@@ -110,8 +110,8 @@ pub struct SidecarDefaults {
 impl From<DefaultDensities> for SidecarDefaults {
     fn from(d: DefaultDensities) -> Self {
         SidecarDefaults {
-            population_density: d.population_density_km2,
-            traffic_density: d.traffic_density_km2,
+            population_density: d.population_density_per_km2,
+            traffic_density: d.traffic_density_per_km2,
             sheltering: d.sheltering,
         }
     }
@@ -120,8 +120,8 @@ impl From<DefaultDensities> for SidecarDefaults {
 impl From<SidecarDefaults> for DefaultDensities {
     fn from(d: SidecarDefaults) -> Self {
         DefaultDensities {
-            population_density_km2: d.population_density,
-            traffic_density_km2: d.traffic_density,
+            population_density_per_km2: d.population_density,
+            traffic_density_per_km2: d.traffic_density,
             sheltering: d.sheltering,
         }
     }
@@ -177,8 +177,8 @@ pub struct RiskSidecar {
     /// Height given to buildings without a height, metres. A synthetic city has none; it then
     /// records the scenario default.
     pub default_building_height_m: f64,
-    /// The scenario's default route as voxels (absent: the map has none, and `plan --map`
-    /// needs `--from` and `--to`).
+    /// The scenario's default route as its `[route]` writes it (absent: the map has none, and
+    /// `plan --map` needs `--from` and `--to`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub route: Option<SidecarRoute>,
     /// SHA-256 (lower-case hex, as `sha256sum` prints it) of each data file of the map folder
@@ -189,13 +189,32 @@ pub struct RiskSidecar {
     pub sha256: BTreeMap<String, String>,
 }
 
-/// A default route: start and goal voxels `[i, j, k]`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// A default route, as the scenario's `[route]` writes it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SidecarRoute {
-    /// Start voxel.
-    pub from: [usize; 3],
-    /// Goal voxel.
-    pub to: [usize; 3],
+    /// Start.
+    pub from: SidecarEndpoint,
+    /// Goal.
+    pub to: SidecarEndpoint,
+}
+
+/// A route endpoint as written (the scenario's keys): a voxel, or a lat/lon with a layer.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SidecarEndpoint {
+    /// `[i, j, k]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub voxel: Option<[i64; 3]>,
+    /// Latitude, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lat: Option<f64>,
+    /// Longitude, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lon: Option<f64>,
+    /// Layer index k with lat/lon.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layer: Option<i64>,
 }
 
 /// What the sidecar describes besides the map itself.
@@ -217,8 +236,8 @@ pub struct SidecarSource<'a> {
     pub city: &'a City,
     /// Height given to untagged buildings, metres.
     pub default_building_height_m: f64,
-    /// The default route (start, goal), when the map has one.
-    pub route: Option<(Voxel, Voxel)>,
+    /// The default route, when the map has one.
+    pub route: Option<SidecarRoute>,
 }
 
 impl RiskSidecar {
@@ -265,10 +284,7 @@ impl RiskSidecar {
             },
             defaults: c.defaults.into(),
             default_building_height_m: src.default_building_height_m,
-            route: src.route.map(|(a, b)| SidecarRoute {
-                from: [a.i, a.j, a.k],
-                to: [b.i, b.j, b.k],
-            }),
+            route: src.route,
             sha256: BTreeMap::new(),
         }
     }
@@ -437,7 +453,18 @@ mod tests {
             model: &params,
             city: &city,
             default_building_height_m: 10.0,
-            route: Some((Voxel::new(0, 1, 2), Voxel::new(3, 4, 0))),
+            route: Some(SidecarRoute {
+                from: SidecarEndpoint {
+                    voxel: Some([0, 1, 2]),
+                    ..SidecarEndpoint::default()
+                },
+                to: SidecarEndpoint {
+                    lat: Some(1.3),
+                    lon: Some(103.6),
+                    layer: Some(2),
+                    ..SidecarEndpoint::default()
+                },
+            }),
         };
         (RiskSidecar::new(&src, &map), map)
     }
