@@ -31,6 +31,7 @@ mod queue;
 mod search;
 #[cfg(test)]
 mod tests;
+pub mod tree;
 
 use crate::grid::{GridSpec, Voxel};
 pub use kind::{PlannerKind, PlannerParams, PlannerRun};
@@ -327,7 +328,7 @@ impl<'a> CostField<'a> {
     }
 
     /// The near-obstacle bits a search under `moves` must honour (empty for Eq. 21).
-    fn near_for(&self, moves: Moves) -> &[u64] {
+    pub(crate) fn near_for(&self, moves: Moves) -> &[u64] {
         match moves {
             Moves::Safe => &self.near,
             Moves::Eq21 => &[],
@@ -653,7 +654,7 @@ impl Workspace {
 /// Lowest and highest edge weight of `e` on `field`, each move's highest raised by
 /// `extra(move)`. Computed with the edge's own arithmetic on the extreme free costs (rounding
 /// is monotone), so they bound every weight the search forms.
-fn weight_bounds<E: Edge>(
+pub(crate) fn weight_bounds<E: Edge>(
     e: &E,
     field: &CostField<'_>,
     extra: impl Fn(usize) -> f64,
@@ -668,7 +669,7 @@ fn weight_bounds<E: Edge>(
 
 /// Dial bucket layout for Dijkstra with edge `e` on `field`, when every weight has a positive
 /// lower bound.
-fn bucket_layout<E: Edge>(e: &E, field: &CostField<'_>) -> Option<(f64, usize)> {
+pub(crate) fn bucket_layout<E: Edge>(e: &E, field: &CostField<'_>) -> Option<(f64, usize)> {
     let (lo, hi) = weight_bounds(e, field, |_| 0.0);
     BucketQueue::layout(lo, hi, field.free)
 }
@@ -693,7 +694,7 @@ fn astar_bucket_layout<E: Edge>(
     BucketQueue::layout(ASTAR_BUCKET_EPS * lo, hi, 2 * field.free)
 }
 
-fn check_query(grid: &GridSpec, cost: &[f64], q: &Query) -> Result<(), PlanError> {
+pub(crate) fn check_query(grid: &GridSpec, cost: &[f64], q: &Query) -> Result<(), PlanError> {
     for (which, v) in [(Endpoint::Start, q.start), (Endpoint::Goal, q.goal)] {
         if !(v.i < grid.nx && v.j < grid.ny && v.k < grid.nz) {
             return Err(PlanError::OutsideGrid {

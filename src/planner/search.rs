@@ -699,6 +699,12 @@ impl F64State {
         path
     }
 
+    /// The label (path cost bits) of voxel `v` after the last search, None when not reached.
+    pub(crate) fn label_bits(&self, v: usize) -> Option<u64> {
+        let l = self.node[v][0] & !CLOSED_BIT;
+        (l != UNREACHED_LABEL).then_some(l)
+    }
+
     /// Number of voxels reached by the last search.
     pub(crate) fn reached(&self) -> usize {
         self.node
