@@ -138,7 +138,10 @@ impl PlanSource for Produced<'_> {
 
 /// The map a request plans on: the context's, or for a restriction to some risk categories a
 /// copy with the total rebuilt (the same bytes as building the map with those weights).
-fn map_for<'a>(ctx: &'a MapContext, req: &PlanRequest) -> Result<Cow<'a, RiskMap>, PipelineError> {
+pub(super) fn map_for<'a>(
+    ctx: &'a MapContext,
+    req: &PlanRequest,
+) -> Result<Cow<'a, RiskMap>, PipelineError> {
     let Some(categories) = &req.risks else {
         return Ok(Cow::Borrowed(ctx.map()));
     };
@@ -167,31 +170,64 @@ fn map_for<'a>(ctx: &'a MapContext, req: &PlanRequest) -> Result<Cow<'a, RiskMap
 pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineError> {
     req.check()?;
     let map = map_for(ctx, req)?;
+    let (start, goal) = endpoints(ctx, req, &map)?;
+    let q = query(ctx, req, start.voxel, goal.voxel);
+    let t = Instant::now();
+    let result = planner::kind::run(req.planner, &map.grid, &map.total, &q, req.seed)
+        .map_err(|error| plan_error(ctx, error))?;
+    let plan_seconds = t.elapsed().as_secs_f64();
+    finish(ctx, req, &map, (start, goal), result, plan_seconds)
+}
+
+/// The start and goal of `req` on `map`: the places resolved, then the takeoff and landing
+/// columns checked (and snapped, with `req.snap_m`).
+pub(super) fn endpoints(
+    ctx: &MapContext,
+    req: &PlanRequest,
+    map: &RiskMap,
+) -> Result<(Resolved, Resolved), PipelineError> {
     let g = map.grid;
     let route = ctx.route();
     let mut start = resolve(ctx, &g, Endpoint::Start, req.from, route.map(|r| r.start))?;
     let mut goal = resolve(ctx, &g, Endpoint::Goal, req.to, route.map(|r| r.goal))?;
     // The mission's vertical legs: takeoff from the start column, landing in the goal column.
     if let Some(geo) = ctx.geography() {
-        start = vertical_leg(&geo.airspace, &map, Endpoint::Start, start, req.snap_m)?;
+        start = vertical_leg(&geo.airspace, map, Endpoint::Start, start, req.snap_m)?;
         if req.mission.end == End::Land {
-            goal = vertical_leg(&geo.airspace, &map, Endpoint::Goal, goal, req.snap_m)?;
+            goal = vertical_leg(&geo.airspace, map, Endpoint::Goal, goal, req.snap_m)?;
         }
     }
+    Ok((start, goal))
+}
+
+/// The planner's query of `req` from `start` to `goal`.
+pub(super) fn query(ctx: &MapContext, req: &PlanRequest, start: Voxel, goal: Voxel) -> Query {
+    Query::new(
+        start,
+        goal,
+        req.objective.objective(ctx.cruise_speed_mps(), req.tie),
+    )
+    .with_distance_weight(req.distance_weight_per_m)
+    .with_moves(req.moves)
+}
+
+/// Everything after the search: metrics, the mission and its check, the files `req` asks for.
+pub(super) fn finish(
+    ctx: &MapContext,
+    req: &PlanRequest,
+    map: &RiskMap,
+    (start, goal): (Resolved, Resolved),
+    result: PlanResult,
+    plan_seconds: f64,
+) -> Result<PlanOutput, PipelineError> {
+    let g = map.grid;
     let (start_info, goal_info) = (
         EndpointInfo::new(ctx, &start),
         EndpointInfo::new(ctx, &goal),
     );
     let (start, goal) = (start.voxel, goal.voxel);
     let cruise = ctx.cruise_speed_mps();
-    let q = Query::new(start, goal, req.objective.objective(cruise, req.tie))
-        .with_distance_weight(req.distance_weight_per_m)
-        .with_moves(req.moves);
-    let t = Instant::now();
-    let result = planner::kind::run(req.planner, &g, &map.total, &q, req.seed)
-        .map_err(|error| plan_error(ctx, error))?;
-    let plan_seconds = t.elapsed().as_secs_f64();
-    let metrics = PathMetrics::compute(&map, &result.path, cruise);
+    let metrics = PathMetrics::compute(map, &result.path, cruise);
     let name = req.name.clone().unwrap_or_else(|| ctx.name().to_string());
 
     let mut out = PlanOutput {
@@ -215,11 +251,11 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
     if let Some(geo) = ctx.geography() {
         let path = &out.result.path;
         let opts = req.mission.options(cruise);
-        let (mission, report) = build_mission(&geo.airspace, &map, &geo.city.no_fly, path, &opts)
+        let (mission, report) = build_mission(&geo.airspace, map, &geo.city.no_fly, path, &opts)
             .map_err(|error| PipelineError::Mission {
-            error,
-            moves: req.moves,
-        })?;
+                error,
+                moves: req.moves,
+            })?;
         let (estimate, margin) = flight_time(&mission, &geo.scenario.risk.uav, req)?;
         out.flight = Some(estimate);
         out.endurance = Some(margin);
@@ -242,17 +278,17 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
                 NamedFile::new(format!("{n}.geojson"), files.geojson),
             ];
             out.mission_files
-                .extend(plan_pictures(geo, &map, path, &report.waypoints)?);
+                .extend(plan_pictures(geo, map, path, &report.waypoints)?);
         }
         if req.files.risk_map {
             let drawn = local_polyline(&g, &report.waypoints);
-            out.risk_map_files = risk_map_files(geo, &map, Some(&drawn))?;
+            out.risk_map_files = risk_map_files(geo, map, Some(&drawn))?;
         }
         out.mission = Some(mission);
         out.waypoints = Some(report);
     }
     if req.files.mission {
-        let text = path_json(req, &out, &map)
+        let text = path_json(req, &out, map)
             .to_json()
             .map_err(|source| PipelineError::Json {
                 what: "path.json",
@@ -332,7 +368,7 @@ fn flight_time(
 }
 
 /// A planner error, with the blocked endpoint's place on Earth when the map has one.
-fn plan_error(ctx: &MapContext, error: PlanError) -> PipelineError {
+pub(super) fn plan_error(ctx: &MapContext, error: PlanError) -> PipelineError {
     let blocked = match &error {
         PlanError::StartBlocked { voxel, .. } => Some((Endpoint::Start, *voxel)),
         PlanError::GoalBlocked { voxel, .. } => Some((Endpoint::Goal, *voxel)),

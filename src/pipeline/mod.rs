@@ -17,6 +17,7 @@
 //! [`plan`]; with no place on Earth it gets no mission and writes `path.json` only.
 
 mod area;
+mod batch;
 mod context;
 mod cost_grid;
 mod endpoints;
@@ -31,6 +32,9 @@ mod stats;
 pub use area::{
     choose_grid, default_margin_m, AreaError, AreaRequest, Clipped, GridChoice, DEFAULT_CELL_M,
     DEFAULT_LAYER_M, MARGIN_FRACTION, MIN_MARGIN_M,
+};
+pub use batch::{
+    parse_requests, plan_batch, summary_csv, Flight, Planned, RequestsError, RowProblem, SummaryRow,
 };
 pub use context::{prepare, Geography, MapContext, Route};
 pub use cost_grid::{load_cost_grid, CostGridError, SidecarText};
