@@ -142,47 +142,104 @@ fn plan_on_a_saved_file_city_with_rasters_writes_the_same() {
     assert!(side["city"]["no_fly_zones"].as_u64().unwrap() >= 1);
 }
 
+/// Each flight of a batch writes what `plan --map M` of that flight alone writes (path.json
+/// but for the shared search's `expanded` and the planning time), and a refused flight is a row.
 #[test]
-fn a_saved_map_with_a_changed_array_is_refused() {
-    let d = Dir::new("fleet-map-changed");
+fn a_batch_writes_what_each_flight_alone_writes() {
+    let d = Dir::new("fleet-batch");
     let m = d.join("M");
     ok(&["risk-map", "--out", path_str(&m)]);
-    let p = m.join("risk_fatality.npy");
-    let mut bytes = std::fs::read(&p).unwrap();
-    let n = bytes.len();
-    bytes[n - 3] ^= 0x10;
-    std::fs::write(&p, &bytes).unwrap();
-    let e = fails(&["plan", "--map", path_str(&m)], 2);
-    assert!(e.contains("risk_fatality.npy: SHA-256 "), "{e}");
-    assert!(
-        e.contains("the file changed after the map was written"),
-        "{e}"
-    );
-}
-
-#[test]
-fn a_saved_map_without_a_route_needs_from_and_to() {
-    let d = Dir::new("fleet-map-noroute");
-    let m = d.join("M");
-    ok(&["risk-map", "--out", path_str(&m)]);
-    let side = m.join("risk.json");
-    let mut v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&side).unwrap()).unwrap();
-    v.as_object_mut().unwrap().remove("route");
-    std::fs::write(&side, serde_json::to_string_pretty(&v).unwrap()).unwrap();
-    let e = fails(&["plan", "--map", path_str(&m), "--to", "59,59,3"], 2);
-    assert!(
-        e.contains("--from not given, and the map records no default route: give --from and --to"),
-        "{e}"
-    );
+    let flights = [
+        ("north", "0,0,0", "59,59,3", "land"),
+        ("east", "0,0,0", "58,10,3", "rtl"),
+        ("mid", "0,0,0", "20,30,2", "rtl"),
+        ("from-b", "40,5,1", "2,57,2", "land"),
+        ("outside", "0,0,0", "60,0,0", "land"),
+    ];
+    let mut csv = String::from("id,from_i,from_j,from_k,to_i,to_j,to_k,end\n");
+    for (id, from, to, end) in flights {
+        csv.push_str(&format!("{id},{from},{to},{end}\n"));
+    }
+    let req = d.write("flights.csv", &csv);
+    let out = d.join("O");
     let s = ok(&[
         "plan",
         "--map",
         path_str(&m),
-        "--from",
-        "0,0,0",
-        "--to",
-        "59,59,3",
+        "--requests",
+        path_str(&req),
+        "--out",
+        path_str(&out),
     ]);
-    assert!(s.contains("optimal"), "{s}");
+    assert!(s.starts_with("planned 4 of 5 flights"), "{s}");
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let rows: Vec<&str> = summary.lines().collect();
+    assert_eq!(
+        rows[0],
+        "id,status,distance_km,flight_time_s,risk_index,expected_fatalities,waypoints,reason"
+    );
+    assert_eq!(rows.len(), 6);
+    assert!(rows[5].starts_with("outside,refused,,,,,,"), "{}", rows[5]);
+    assert!(
+        rows[5].contains("goal (60, 0, 0) is outside the grid"),
+        "{}",
+        rows[5]
+    );
+    assert!(!out.join("outside").exists());
+    let clean = |text: String| {
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let o = v.as_object_mut().unwrap();
+        o.remove("expanded").unwrap();
+        o.remove("plan_seconds").unwrap();
+        v
+    };
+    for (n, (id, from, to, end)) in flights.into_iter().take(4).enumerate() {
+        let alone = d.join(&format!("alone-{id}"));
+        let s = ok(&[
+            "plan",
+            "--map",
+            path_str(&m),
+            "--from",
+            from,
+            "--to",
+            to,
+            "--end",
+            end,
+            "--name",
+            id,
+            "--out",
+            path_str(&alone),
+        ]);
+        let risk = s.lines().find(|l| l.contains("risk index")).unwrap();
+        let want = risk.split_whitespace().last().unwrap();
+        assert!(
+            rows[n + 1].starts_with(&format!("{id},ok,")),
+            "{}",
+            rows[n + 1]
+        );
+        assert!(
+            rows[n + 1].contains(&format!(",{want},")),
+            "{} vs {risk}",
+            rows[n + 1]
+        );
+        let dir = out.join(id);
+        let mut names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        names.sort();
+        assert_eq!(names.len(), 6, "{names:?}");
+        for f in &names {
+            let (a, b) = (
+                std::fs::read(alone.join(f)).unwrap(),
+                std::fs::read(dir.join(f)).unwrap(),
+            );
+            if f == "path.json" {
+                let (a, b) = (String::from_utf8(a).unwrap(), String::from_utf8(b).unwrap());
+                assert_eq!(clean(a), clean(b), "{id}/{f}");
+            } else {
+                assert!(a == b, "{id}/{f} differs from the flight planned alone");
+            }
+        }
+    }
 }

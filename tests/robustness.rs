@@ -803,3 +803,100 @@ fn upload_no_space_after_the_retry_window() {
         ],
     );
 }
+
+#[test]
+fn a_saved_map_with_a_changed_array_is_refused() {
+    let d = Dir::new("fleet-map-changed");
+    let m = d.join("M");
+    ok(&["risk-map", "--out", path_str(&m)]);
+    let p = m.join("risk_fatality.npy");
+    let mut bytes = std::fs::read(&p).unwrap();
+    let n = bytes.len();
+    bytes[n - 3] ^= 0x10;
+    std::fs::write(&p, &bytes).unwrap();
+    let e = fails(&["plan", "--map", path_str(&m)], 2);
+    assert!(e.contains("risk_fatality.npy: SHA-256 "), "{e}");
+    assert!(
+        e.contains("the file changed after the map was written"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_saved_map_without_a_route_needs_from_and_to() {
+    let d = Dir::new("fleet-map-noroute");
+    let m = d.join("M");
+    ok(&["risk-map", "--out", path_str(&m)]);
+    let side = m.join("risk.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&side).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("route");
+    std::fs::write(&side, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let e = fails(&["plan", "--map", path_str(&m), "--to", "59,59,3"], 2);
+    assert!(
+        e.contains("--from not given, and the map records no default route: give --from and --to"),
+        "{e}"
+    );
+    let s = ok(&[
+        "plan",
+        "--map",
+        path_str(&m),
+        "--from",
+        "0,0,0",
+        "--to",
+        "59,59,3",
+    ]);
+    assert!(s.contains("optimal"), "{s}");
+}
+
+#[test]
+fn a_bad_requests_row_refuses_the_batch() {
+    let d = Dir::new("rob-requests");
+    let m = d.join("M");
+    ok(&["risk-map", "--out", path_str(&m)]);
+    let req = d.write(
+        "flights.csv",
+        "id,from_lat,from_lon,to_lat,to_lon\na,1.2704,103.8004,1.3238,103.8534\nb,1.2704,103.8004,1.32,x\n",
+    );
+    let out = d.join("O");
+    let e = fails(
+        &[
+            "plan",
+            "--map",
+            path_str(&m),
+            "--requests",
+            path_str(&req),
+            "--out",
+            path_str(&out),
+        ],
+        2,
+    );
+    has_all(
+        &e,
+        &[
+            "flights.csv: line 3:",
+            "to_lon \"x\" is not a finite number",
+        ],
+    );
+    assert!(
+        !out.exists(),
+        "nothing is written for a refused requests file"
+    );
+    let dup = d.write(
+        "dup.csv",
+        "id,from_lat,from_lon,to_lat,to_lon\na,1.2704,103.8004,1.3238,103.8534\na,1.2704,103.8004,1.32,103.85\n",
+    );
+    let e = fails(
+        &[
+            "plan",
+            "--map",
+            path_str(&m),
+            "--requests",
+            path_str(&dup),
+            "--out",
+            path_str(&out),
+        ],
+        2,
+    );
+    has_all(&e, &["dup.csv: line 3:", "id \"a\" is used on line 2 too"]);
+}

@@ -207,7 +207,8 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     Ok(())
 }
 
-fn bar(len: usize, what: &str) -> ProgressBar {
+/// A progress bar on stderr (hidden when stderr is not a terminal).
+pub(super) fn bar(len: usize, what: &str) -> ProgressBar {
     let target = if std::io::stderr().is_terminal() {
         ProgressDrawTarget::stderr()
     } else {

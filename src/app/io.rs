@@ -178,6 +178,8 @@ pub mod limits {
     pub const PLAN_BYTES: u64 = 256 * MIB;
     /// Small JSON sidecars (`.npy` cell sizes): 16 MiB.
     pub const SIDECAR_BYTES: u64 = 16 * MIB;
+    /// Batch requests files (`plan --requests`): 64 MiB (about a million flights).
+    pub const REQUESTS_BYTES: u64 = 64 * MIB;
 }
 
 fn human(bytes: u64) -> String {

@@ -5,6 +5,7 @@
 //! (which also opens `.osm.pbf` and terrain files itself), and committing outputs atomically. The
 //! only `anyhow` in the crate is here.
 
+pub mod batch;
 pub mod check;
 pub mod city_files;
 pub mod experiment;

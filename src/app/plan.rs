@@ -105,6 +105,12 @@ pub struct PlanArgs {
     /// report NAME.html.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Plan many flights on the map instead of one: a CSV file with a header row and one flight
+    /// per row (id,from_lat,from_lon,to_lat,to_lon; optional from_layer, to_layer, end; or
+    /// voxels from_i,from_j,from_k / to_i,to_j,to_k). Writes OUT/ID/ per flight and
+    /// OUT/summary.csv; needs --out. Every other flag applies to every flight.
+    #[arg(long, value_name = "FILE.csv", requires = "out", conflicts_with_all = ["from", "to", "upload", "name"])]
+    pub requests: Option<PathBuf>,
     /// Base name of the mission files (default: the scenario name).
     #[arg(long, value_name = "NAME")]
     pub name: Option<String>,
@@ -204,7 +210,7 @@ pub fn request(args: &PlanArgs) -> Result<PlanRequest> {
 }
 
 /// A pipeline error as the command line says it: refusals of a flag's value name the flag.
-fn cli_error(e: PipelineError) -> anyhow::Error {
+pub(super) fn cli_error(e: PipelineError) -> anyhow::Error {
     let flag = |w: &Endpoint| match w {
         Endpoint::Start => "--from",
         Endpoint::Goal => "--to",
@@ -336,6 +342,9 @@ pub fn run(args: PlanArgs) -> Result<()> {
         println!("grid chosen around the route: {}", g.choice.describe());
     }
     let ctx = context(&args, generated.as_ref())?;
+    if let (Some(requests), Some(out)) = (&args.requests, &args.out) {
+        return super::batch::run(&ctx, req, requests, out);
+    }
     let mut outcome = pipeline::plan(&ctx, &req).map_err(cli_error)?;
     let mut written = Vec::new();
     if let Some(dir) = &args.out {
