@@ -99,16 +99,7 @@ fn plan_on_a_saved_map_writes_what_a_plan_that_builds_it_writes() {
 #[test]
 fn plan_on_a_saved_file_city_with_rasters_writes_the_same() {
     let d = Dir::new("fleet-map-files");
-    // A DEM rising from 5 m (west) to 65 m (east), as in the terrain input test.
-    let mut asc = String::from(
-        "ncols 11\nnrows 11\nxllcorner 103.79\nyllcorner 1.26\ncellsize 0.01\nNODATA_value -9999\n",
-    );
-    for _ in 0..11 {
-        let row: Vec<String> = (0..11).map(|c| format!("{}", 5 + 6 * c)).collect();
-        asc.push_str(&row.join(" "));
-        asc.push('\n');
-    }
-    d.write("dem.asc", &asc);
+    d.write("dem.asc", &rising_dem_asc());
     // A population raster over the same box, with NODATA in its first row.
     let mut pop = String::from(
         "ncols 11\nnrows 11\nxllcorner 103.79\nyllcorner 1.26\ncellsize 0.01\nNODATA_value -9999\n",

@@ -49,16 +49,7 @@ fn osm_and_geojson_city_plans_around_the_zone() {
 #[test]
 fn terrain_raster_is_used() {
     let d = Dir::new("inputs-terrain");
-    // 0.1° × 0.1° ESRI grid rising from 5 m (west) to 65 m (east).
-    let mut asc = String::from(
-        "ncols 11\nnrows 11\nxllcorner 103.79\nyllcorner 1.26\ncellsize 0.01\nNODATA_value -9999\n",
-    );
-    for _ in 0..11 {
-        let row: Vec<String> = (0..11).map(|c| format!("{}", 5 + 6 * c)).collect();
-        asc.push_str(&row.join(" "));
-        asc.push('\n');
-    }
-    d.write("dem.asc", &asc);
+    d.write("dem.asc", &rising_dem_asc());
     let sc = scenario(&d, "terrain = \"dem.asc\"");
     let out = d.join("out");
     ok(&[

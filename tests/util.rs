@@ -130,3 +130,17 @@ geojson = ["zones.geojson"]
     );
     d.write("city.toml", &text)
 }
+
+/// A 0.1° × 0.1° ESRI ASCII grid over the [`files_city_scenario`] box (from 103.79, 1.26), rising
+/// from 5 m (west) to 65 m (east).
+pub fn rising_dem_asc() -> String {
+    let mut asc = String::from(
+        "ncols 11\nnrows 11\nxllcorner 103.79\nyllcorner 1.26\ncellsize 0.01\nNODATA_value -9999\n",
+    );
+    for _ in 0..11 {
+        let row: Vec<String> = (0..11).map(|c| format!("{}", 5 + 6 * c)).collect();
+        asc.push_str(&row.join(" "));
+        asc.push('\n');
+    }
+    asc
+}

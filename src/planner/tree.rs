@@ -23,7 +23,7 @@ use crate::grid::{GridSpec, Voxel};
 
 enum TreeEdge {
     Vertex(VertexEdge),
-    Exposure(ExposureEdge),
+    Exposure(Box<ExposureEdge>),
 }
 
 /// The labels of a Dijkstra search from one start over the whole reachable grid.
@@ -56,10 +56,8 @@ pub fn dijkstra_tree(
     let geo = Geometry::new(&grid);
     let edge = match objective {
         Objective::Vertex => TreeEdge::Vertex(VertexEdge::new(&geo, distance_weight_per_m)),
-        Objective::Exposure { cruise_speed_mps } => TreeEdge::Exposure(ExposureEdge::new(
-            &geo,
-            cruise_speed_mps,
-            distance_weight_per_m,
+        Objective::Exposure { cruise_speed_mps } => TreeEdge::Exposure(Box::new(
+            ExposureEdge::new(&geo, cruise_speed_mps, distance_weight_per_m),
         )),
         Objective::Distance { .. } => return Ok(None),
     };
@@ -69,7 +67,7 @@ pub fn dijkstra_tree(
     // No voxel has index usize::MAX: the search never stops at a goal.
     let (outcome, w_min) = match &edge {
         TreeEdge::Vertex(e) => run(&mut state, &geo, field, near, s, e),
-        TreeEdge::Exposure(e) => run(&mut state, &geo, field, near, s, e),
+        TreeEdge::Exposure(e) => run(&mut state, &geo, field, near, s, e.as_ref()),
     };
     debug_assert!(matches!(outcome, Outcome::Exhausted));
     let max_label = (0..grid.len())
@@ -140,7 +138,8 @@ impl DijkstraTree {
         }
         let gi = g.index(goal);
         let cost = field.cost()[gi];
-        if !(cost < f64::INFINITY) {
+        // +inf or NaN: an obstacle.
+        if cost.is_nan() || cost == f64::INFINITY {
             return Err(PlanError::GoalBlocked { voxel: goal, cost });
         }
         let Some(label) = self.state.label_bits(gi) else {
@@ -156,7 +155,7 @@ impl DijkstraTree {
         let s = g.index(self.start);
         let idx = match &self.edge {
             TreeEdge::Vertex(e) => self.state.path(&self.geo, e, s, gi),
-            TreeEdge::Exposure(e) => self.state.path(&self.geo, e, s, gi),
+            TreeEdge::Exposure(e) => self.state.path(&self.geo, e.as_ref(), s, gi),
         };
         let path: Vec<Voxel> = idx.iter().map(|&v| g.voxel(v)).collect();
         debug_assert!(path_length_m(g, &path).is_finite());
