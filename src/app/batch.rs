@@ -6,10 +6,30 @@ use super::io::{self, OutputSet};
 use super::plan::cli_error;
 use super::{ClassExt, ExitClass};
 use anyhow::Result;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use riskroute::pipeline::{
     self, parse_requests, summary_csv, FileSet, MapContext, PlanRequest, SummaryRow,
 };
+use std::io::IsTerminal;
 use std::path::Path;
+
+/// A progress bar of `len` flights on stderr, hidden when stderr is not a terminal.
+fn bar(len: u64) -> ProgressBar {
+    let target = if std::io::stderr().is_terminal() {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    };
+    let pb = ProgressBar::with_draw_target(Some(len), target);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "flights [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    pb
+}
 
 /// Plan every flight of `requests` on `ctx` with the settings of `base`, into `out`.
 pub fn run(ctx: &MapContext, base: PlanRequest, requests: &Path, out: &Path) -> Result<()> {
@@ -30,7 +50,7 @@ pub fn run(ctx: &MapContext, base: PlanRequest, requests: &Path, out: &Path) -> 
         },
         ..base
     };
-    let pb = super::experiment::bar(flights.len(), "flights");
+    let pb = bar(flights.len() as u64);
     let rows = pipeline::plan_batch(ctx, &base, &flights, |f, outcome| {
         let row = match outcome {
             Ok(mut o) => {

@@ -207,8 +207,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     Ok(())
 }
 
-/// A progress bar on stderr (hidden when stderr is not a terminal).
-pub(super) fn bar(len: usize, what: &str) -> ProgressBar {
+fn bar(len: usize, what: &str) -> ProgressBar {
     let target = if std::io::stderr().is_terminal() {
         ProgressDrawTarget::stderr()
     } else {
