@@ -172,7 +172,6 @@ impl DijkstraTree {
 mod tests {
     use super::*;
     use crate::planner::{dijkstra, Tie};
-    use rand::{Rng, SeedableRng};
 
     fn grid(nx: usize, ny: usize, nz: usize) -> GridSpec {
         GridSpec {
@@ -184,15 +183,23 @@ mod tests {
         }
     }
 
-    /// Random costs in [0.01, 1] with `obstacles` of the voxels blocked.
+    /// Pseudo-random costs in [0.01, 1) with a share `obstacles` of the voxels blocked
+    /// (splitmix64, so the test does not depend on a random-number crate's draws).
     fn costs(g: &GridSpec, seed: u64, obstacles: f64) -> Vec<f64> {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut x = seed;
+        let mut unit = move || {
+            x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = x;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
         (0..g.len())
             .map(|_| {
-                if rng.gen_bool(obstacles) {
+                if unit() < obstacles {
                     f64::INFINITY
                 } else {
-                    rng.gen_range(0.01..1.0)
+                    0.01 + 0.99 * unit()
                 }
             })
             .collect()
