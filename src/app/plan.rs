@@ -50,8 +50,13 @@ pub struct PlanArgs {
     /// +inf or NaN = obstacle; optional sidecar FILE.json with l_xy_m and l_z_m (metres,
     /// default 1) and, if it states them, nx, ny, nz matching the array (a risk-map's risk.json
     /// is one). Writes path.json only (no mission: a raw grid has no place on Earth).
-    #[arg(long, value_name = "FILE.npy", conflicts_with = "osm_pbf")]
+    #[arg(long, value_name = "FILE.npy", conflicts_with_all = ["osm_pbf", "map"])]
     pub cost_grid: Option<PathBuf>,
+    /// Plan on a saved risk map instead: a `risk-map --out` folder (its arrays, risk.json,
+    /// city_local.json, city.geojson and terrain.npy, checked against each other). Writes what
+    /// a plan on the scenario that built it writes.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scenario", "osm_pbf"])]
+    pub map: Option<PathBuf>,
     /// Planner.
     #[arg(long, value_parser = choice::<PlannerKind>(), default_value = defaults().planner.name())]
     pub planner: PlannerKind,
@@ -100,6 +105,12 @@ pub struct PlanArgs {
     /// report NAME.html.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Plan many flights on the map instead of one: a CSV file with a header row and one flight
+    /// per row (id,from_lat,from_lon,to_lat,to_lon; optional from_layer, to_layer, end; or
+    /// voxels from_i,from_j,from_k / to_i,to_j,to_k). Writes OUT/ID/ per flight and
+    /// OUT/summary.csv; needs --out. Every other flag applies to every flight.
+    #[arg(long, value_name = "FILE.csv", requires = "out", conflicts_with_all = ["from", "to", "upload", "name"])]
+    pub requests: Option<PathBuf>,
     /// Base name of the mission files (default: the scenario name).
     #[arg(long, value_name = "NAME")]
     pub name: Option<String>,
@@ -199,7 +210,7 @@ pub fn request(args: &PlanArgs) -> Result<PlanRequest> {
 }
 
 /// A pipeline error as the command line says it: refusals of a flag's value name the flag.
-fn cli_error(e: PipelineError) -> anyhow::Error {
+pub(super) fn cli_error(e: PipelineError) -> anyhow::Error {
     let flag = |w: &Endpoint| match w {
         Endpoint::Start => "--from",
         Endpoint::Goal => "--to",
@@ -236,6 +247,10 @@ fn cli_error(e: PipelineError) -> anyhow::Error {
             format!("--risks {}: {error}", names.join(","))
         }
         PipelineError::RisksOnRawGrid => format!("--risks: {e}"),
+        PipelineError::NoDefaultRoute { which } => format!(
+            "{} not given, and the map records no default route: give --from and --to",
+            flag(which)
+        ),
         PipelineError::SnapRadius(v) => {
             format!("--snap-m {v}: must be a finite number of metres ≥ 0")
         }
@@ -251,7 +266,8 @@ fn cli_error(e: PipelineError) -> anyhow::Error {
     classify(anyhow::anyhow!(msg), ExitClass::BadInput)
 }
 
-/// The map `args` plan on: the scenario's, built here, or the raw cost grid's.
+/// The map `args` plan on: the scenario's (from a file or generated from `--osm-pbf`), built
+/// here, a saved map folder's, or the raw cost grid's.
 fn context(args: &PlanArgs, generated: Option<&Generated>) -> Result<MapContext> {
     if let Some(g) = generated {
         let geo = scenario_input::load_text(
@@ -261,6 +277,12 @@ fn context(args: &PlanArgs, generated: Option<&Generated>) -> Result<MapContext>
             args.memory_budget_mib,
         )?;
         return Ok(pipeline::prepare(geo));
+    }
+    if let Some(dir) = &args.map {
+        let budget = args
+            .memory_budget_mib
+            .unwrap_or_else(riskroute::scenario::default_memory_budget_mib);
+        return Ok(pipeline::load_map(dir, budget)?);
     }
     let Some(path) = &args.cost_grid else {
         let geo = scenario_input::load(args.scenario.as_deref(), args.memory_budget_mib)?;
@@ -320,6 +342,9 @@ pub fn run(args: PlanArgs) -> Result<()> {
         println!("grid chosen around the route: {}", g.choice.describe());
     }
     let ctx = context(&args, generated.as_ref())?;
+    if let (Some(requests), Some(out)) = (&args.requests, &args.out) {
+        return super::batch::run(&ctx, req, requests, out);
+    }
     let mut outcome = pipeline::plan(&ctx, &req).map_err(cli_error)?;
     let mut written = Vec::new();
     if let Some(dir) = &args.out {

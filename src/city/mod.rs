@@ -12,6 +12,7 @@ pub mod error;
 pub mod geojson_geometry;
 pub mod geojson_in;
 pub mod geojson_out;
+pub mod local_json;
 pub mod osm;
 pub mod osm_bounds;
 pub mod parts;

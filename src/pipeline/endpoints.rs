@@ -142,7 +142,7 @@ pub(super) fn resolve(
     g: &GridSpec,
     which: Endpoint,
     place: Option<Place>,
-    default: Voxel,
+    default: Option<Voxel>,
 ) -> Result<Resolved, PipelineError> {
     let at = |voxel, asked_latlon| Resolved {
         voxel,
@@ -150,7 +150,10 @@ pub(super) fn resolve(
         snap: None,
     };
     match place {
-        None => Ok(at(default, scenario_latlon(ctx, which))),
+        None => match default {
+            Some(v) => Ok(at(v, scenario_latlon(ctx, which))),
+            None => Err(PipelineError::NoDefaultRoute { which }),
+        },
         Some(Place::Voxel { i, j, k }) => {
             if g.contains(i, j, k) {
                 Ok(at(Voxel::new(i as usize, j as usize, k as usize), None))

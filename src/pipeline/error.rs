@@ -71,6 +71,15 @@ pub enum PipelineError {
         /// Layers.
         nz: usize,
     },
+    /// No endpoint given and the map has no default route.
+    #[error("no {which} given and the map records no default route: name both endpoints")]
+    NoDefaultRoute {
+        /// Start or goal.
+        which: Endpoint,
+    },
+    /// A saved map folder was refused.
+    #[error(transparent)]
+    SavedMap(#[from] super::saved_map::SavedMapError),
     /// A LAT,LON endpoint outside the grid rectangle.
     #[error("{which} {place} is {by} of the grid (grid spans {span})")]
     PlaceOutsideGrid {
@@ -242,6 +251,8 @@ impl PipelineError {
     pub fn kind(&self) -> ErrorKind {
         match self {
             PipelineError::OutsideGrid { .. }
+            | PipelineError::NoDefaultRoute { .. }
+            | PipelineError::SavedMap(_)
             | PipelineError::PlaceOutsideGrid { .. }
             | PipelineError::LayerOutside { .. }
             | PipelineError::PlaceOnRawGrid { .. }

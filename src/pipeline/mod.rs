@@ -17,6 +17,7 @@
 //! [`plan`]; with no place on Earth it gets no mission and writes `path.json` only.
 
 mod area;
+mod batch;
 mod context;
 mod cost_grid;
 mod endpoints;
@@ -25,11 +26,15 @@ mod extract;
 mod files;
 mod flight;
 mod request;
+mod saved_map;
 mod stats;
 
 pub use area::{
     choose_grid, default_margin_m, AreaError, AreaRequest, Clipped, GridChoice, DEFAULT_CELL_M,
     DEFAULT_LAYER_M, MARGIN_FRACTION, MIN_MARGIN_M,
+};
+pub use batch::{
+    parse_requests, plan_batch, summary_csv, Flight, Planned, RequestsError, RowProblem, SummaryRow,
 };
 pub use context::{prepare, Geography, MapContext, Route};
 pub use cost_grid::{load_cost_grid, CostGridError, SidecarText};
@@ -45,4 +50,5 @@ pub use request::{
     tie_label, Choice, FileSet, MissionRequest, ObjectiveKind, Place, PlaceError, PlanRequest,
     SimplifyKind, DEFAULT_SEED,
 };
+pub use saved_map::{load_map, SavedMapError};
 pub use stats::{layer_stats, LayerStats, MeanMax};

@@ -18,6 +18,7 @@ use crate::city::{City, DefaultDensities};
 use crate::geo::LatLonAlt;
 use crate::grid::GridSpec;
 use serde::{Deserialize, Deserializer, Serialize};
+use std::collections::BTreeMap;
 use thiserror::Error;
 
 /// What each array file holds.
@@ -176,6 +177,44 @@ pub struct RiskSidecar {
     /// Height given to buildings without a height, metres. A synthetic city has none; it then
     /// records the scenario default.
     pub default_building_height_m: f64,
+    /// The scenario's default route as its `[route]` writes it (absent: the map has none, and
+    /// `plan --map` needs `--from` and `--to`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub route: Option<SidecarRoute>,
+    /// SHA-256 (lower-case hex, as `sha256sum` prints it) of each data file of the map folder
+    /// (the arrays, `city_local.json`, `terrain.npy`), by file name: `plan --map` refuses a
+    /// folder whose files do not have these digests. Empty in a sidecar written before riskroute
+    /// recorded them.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub sha256: BTreeMap<String, String>,
+}
+
+/// A default route, as the scenario's `[route]` writes it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SidecarRoute {
+    /// Start.
+    pub from: SidecarEndpoint,
+    /// Goal.
+    pub to: SidecarEndpoint,
+}
+
+/// A route endpoint as written (the scenario's keys): a voxel, or a lat/lon with a layer.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SidecarEndpoint {
+    /// `[i, j, k]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub voxel: Option<[i64; 3]>,
+    /// Latitude, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lat: Option<f64>,
+    /// Longitude, degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lon: Option<f64>,
+    /// Layer index k with lat/lon.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layer: Option<i64>,
 }
 
 /// What the sidecar describes besides the map itself.
@@ -197,6 +236,8 @@ pub struct SidecarSource<'a> {
     pub city: &'a City,
     /// Height given to untagged buildings, metres.
     pub default_building_height_m: f64,
+    /// The default route, when the map has one.
+    pub route: Option<SidecarRoute>,
 }
 
 impl RiskSidecar {
@@ -243,6 +284,8 @@ impl RiskSidecar {
             },
             defaults: c.defaults.into(),
             default_building_height_m: src.default_building_height_m,
+            route: src.route,
+            sha256: BTreeMap::new(),
         }
     }
 
@@ -410,6 +453,18 @@ mod tests {
             model: &params,
             city: &city,
             default_building_height_m: 10.0,
+            route: Some(SidecarRoute {
+                from: SidecarEndpoint {
+                    voxel: Some([0, 1, 2]),
+                    ..SidecarEndpoint::default()
+                },
+                to: SidecarEndpoint {
+                    lat: Some(1.3),
+                    lon: Some(103.6),
+                    layer: Some(2),
+                    ..SidecarEndpoint::default()
+                },
+            }),
         };
         (RiskSidecar::new(&src, &map), map)
     }
