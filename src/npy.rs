@@ -33,30 +33,41 @@ pub enum NpyError {
     },
 }
 
-/// Encode values of shape `shape` (C order) as `.npy` bytes, in memory.
-fn encode<T: npyz::AutoSerialize + Copy>(shape: &[u64], data: &[T]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(std::mem::size_of_val(data) + 128);
-    {
-        let mut w = npyz::WriteOptions::new()
-            .default_dtype()
-            .shape(shape)
-            .writer(&mut out)
-            .begin_nd()
-            .expect("in-memory write");
-        w.extend(data.iter().copied()).expect("in-memory write");
-        w.finish().expect("in-memory write");
+/// The `.npy` header (magic, version, header dict padded as numpy pads it) of an array of `T`
+/// of shape `shape`, C order, as npyz writes it.
+fn header<T: npyz::AutoSerialize + Copy>(shape: &[u64], capacity: usize) -> Vec<u8> {
+    let mut out = Vec::with_capacity(capacity);
+    let w = npyz::WriteOptions::<T>::new()
+        .default_dtype()
+        .shape(shape)
+        .writer(&mut out)
+        .begin_nd()
+        .expect("in-memory write");
+    // npyz writes the header when the writer begins; no item is written, and dropping the
+    // writer only checks the item count (the error is ignored).
+    drop(w);
+    out
+}
+
+/// Encode f64 values of shape `shape` (C order) as `.npy` bytes (`<f8`), in memory: npyz's
+/// header, then the values' little-endian bytes (what npyz writes item by item, as one copy).
+pub fn encode_f64(shape: &[u64], data: &[f64]) -> Vec<u8> {
+    let mut out = header::<f64>(shape, std::mem::size_of_val(data) + 128);
+    for chunk in data.chunks(4096) {
+        let mut bytes = [0u8; 8 * 4096];
+        for (b, v) in bytes.chunks_exact_mut(8).zip(chunk) {
+            b.copy_from_slice(&v.to_le_bytes());
+        }
+        out.extend_from_slice(&bytes[..8 * chunk.len()]);
     }
     out
 }
 
-/// Encode f64 values of shape `shape` as `.npy` bytes.
-pub fn encode_f64(shape: &[u64], data: &[f64]) -> Vec<u8> {
-    encode(shape, data)
-}
-
-/// Encode u8 values of shape `shape` as `.npy` bytes.
+/// Encode u8 values of shape `shape` as `.npy` bytes (`|u1`).
 pub fn encode_u8(shape: &[u64], data: &[u8]) -> Vec<u8> {
-    encode(shape, data)
+    let mut out = header::<u8>(shape, data.len() + 128);
+    out.extend_from_slice(data);
+    out
 }
 
 /// Decode a cost grid: a 3-D float64 or float32 array in C order. Returns (nz, ny, nx) and the
@@ -190,6 +201,38 @@ fn one_line(e: &std::io::Error) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// npyz writing item by item, as the encoder did before it copied the bytes itself.
+    fn npyz_items<T: npyz::AutoSerialize + Copy>(shape: &[u64], data: &[T]) -> Vec<u8> {
+        let mut out = Vec::new();
+        let mut w = npyz::WriteOptions::new()
+            .default_dtype()
+            .shape(shape)
+            .writer(&mut out)
+            .begin_nd()
+            .unwrap();
+        w.extend(data.iter().copied()).unwrap();
+        w.finish().unwrap();
+        out
+    }
+
+    #[test]
+    fn encoding_is_npyz_byte_for_byte() {
+        for shape in [[1u64, 1, 1], [4, 60, 60], [3, 7, 5000], [12, 1, 9]] {
+            let n = shape.iter().product::<u64>() as usize;
+            let f: Vec<f64> = (0..n)
+                .map(|i| match i % 5 {
+                    0 => f64::INFINITY,
+                    1 => -0.0,
+                    2 => f64::NAN,
+                    _ => i as f64 * 1.37e-9,
+                })
+                .collect();
+            assert_eq!(encode_f64(&shape, &f), npyz_items(&shape, &f), "{shape:?}");
+            let u: Vec<u8> = (0..n).map(|i| (i % 3) as u8).collect();
+            assert_eq!(encode_u8(&shape, &u), npyz_items(&shape, &u), "{shape:?}");
+        }
+    }
 
     #[test]
     fn roundtrip_f64() {

@@ -5,7 +5,7 @@ use super::context::Geography;
 use super::PipelineError;
 use crate::grid::{GridSpec, Voxel};
 use crate::npy::{encode_f64, encode_u8};
-use crate::render::{render_layer, render_paths, render_profile, LayerView};
+use crate::render::{render_layer_in_range, render_paths, render_profile, value_range, LayerView};
 use crate::risk::sidecar::RiskSidecar;
 use crate::risk::RiskMap;
 
@@ -48,67 +48,105 @@ pub fn risk_map_files(
     map: &RiskMap,
     path: Option<&[(f64, f64)]>,
 ) -> Result<Vec<NamedFile>, PipelineError> {
+    use rayon::prelude::*;
     let g = map.grid;
     let shape = [g.nz as u64, g.ny as u64, g.nx as u64];
-    let obstacles: Vec<u8> = map.obstacle.iter().map(|&o| o as u8).collect();
     let sidecar = RiskSidecar::new(&geo.sidecar_source(), map)
         .to_json()
         .map_err(|source| PipelineError::Json {
             what: "risk.json",
             source,
         })?;
-    let mut out = vec![
-        NamedFile::new("risk.npy", encode_f64(&shape, &map.total)),
-        NamedFile::new("risk_fatality.npy", encode_f64(&shape, &map.fatality)),
-        NamedFile::new("risk_property.npy", encode_f64(&shape, &map.property)),
-        NamedFile::new("risk_noise.npy", encode_f64(&shape, &map.noise)),
-        NamedFile::new("obstacles.npy", encode_u8(&shape, &obstacles)),
-        NamedFile::new("risk.json", sidecar),
-        NamedFile::new(
-            "city.geojson",
-            crate::city::geojson_out::city_to_geojson(&geo.city, &geo.airspace.frame),
-        ),
-    ];
     let name = &geo.scenario.name;
-    for k in 0..g.nz {
-        let title = format!("{name}: total risk");
-        let png = render_layer(
-            map,
-            &map.total,
-            k,
-            &title,
-            &geo.city,
-            path,
-            "C_total (normalised)",
-        )
-        .map_err(render_error(format!("layer {k}")))?;
-        out.push(NamedFile::new(format!("risk_layer{k}.png"), png));
-    }
-    for (file, values, what, label) in [
+    // The arrays drawn (total, then the categories) and the pictures: one per layer of the
+    // total (array 0), one per category (arrays 1-3) of the lowest layer.
+    let drawn: [&[f64]; 4] = [&map.total, &map.fatality, &map.property, &map.noise];
+    let mut pictures: Vec<(String, usize, usize, String, &str)> = (0..g.nz)
+        .map(|k| {
+            (
+                format!("risk_layer{k}.png"),
+                0,
+                k,
+                format!("{name}: total risk"),
+                "C_total (normalised)",
+            )
+        })
+        .collect();
+    for (a, file, what, label) in [
         (
+            1,
             "risk_fatality_layer0.png",
-            &map.fatality,
             "fatality",
             "expected fatalities per flight hour",
         ),
         (
+            2,
             "risk_property_layer0.png",
-            &map.property,
             "property damage",
             "C_r_pd (unnormalised)",
         ),
-        (
-            "risk_noise_layer0.png",
-            &map.noise,
-            "noise",
-            "C_r_n (unnormalised)",
-        ),
+        (3, "risk_noise_layer0.png", "noise", "C_r_n (unnormalised)"),
     ] {
-        let title = format!("{name}: {what}");
-        let png = render_layer(map, values, 0, &title, &geo.city, path, label)
-            .map_err(render_error(file))?;
-        out.push(NamedFile::new(file, png));
+        pictures.push((file.into(), a, 0, format!("{name}: {what}"), label));
     }
+    // Every file is independent of the others: encoded and rendered in parallel, listed in
+    // the fixed order below.
+    let arrays: [(&str, &[f64]); 4] = [
+        ("risk.npy", &map.total),
+        ("risk_fatality.npy", &map.fatality),
+        ("risk_property.npy", &map.property),
+        ("risk_noise.npy", &map.noise),
+    ];
+    let ((npys, obstacles), (city, pngs)) = rayon::join(
+        || {
+            rayon::join(
+                || {
+                    arrays
+                        .par_iter()
+                        .map(|&(file, values)| NamedFile::new(file, encode_f64(&shape, values)))
+                        .collect::<Vec<_>>()
+                },
+                || {
+                    let obstacles: Vec<u8> = map.obstacle.iter().map(|&o| o as u8).collect();
+                    NamedFile::new("obstacles.npy", encode_u8(&shape, &obstacles))
+                },
+            )
+        },
+        || {
+            rayon::join(
+                || crate::city::geojson_out::city_to_geojson(&geo.city, &geo.airspace.frame),
+                || {
+                    // The colour scale spans the whole array: one scan per array, not per picture.
+                    let ranges: Vec<(f64, f64)> = drawn
+                        .par_iter()
+                        .map(|v| value_range(v, &map.obstacle))
+                        .collect();
+                    pictures
+                        .par_iter()
+                        .map(|(file, a, k, title, label)| {
+                            let (values, range) = (drawn[*a], ranges[*a]);
+                            render_layer_in_range(
+                                map, values, range, *k, title, &geo.city, path, label,
+                            )
+                            .map(|png| NamedFile::new(file.clone(), png))
+                            .map_err(render_error(
+                                if file.starts_with("risk_layer") {
+                                    format!("layer {k}")
+                                } else {
+                                    file.clone()
+                                },
+                            ))
+                        })
+                        .collect::<Result<Vec<_>, _>>()
+                },
+            )
+        },
+    );
+    let mut out = npys;
+    out.push(obstacles);
+    out.push(NamedFile::new("risk.json", sidecar));
+    out.push(NamedFile::new("city.geojson", city));
+    out.extend(pngs?);
     Ok(out)
 }
 

@@ -26,7 +26,8 @@ pub mod top;
 pub use canvas::{png_size, FONT};
 pub use profile::render_profile;
 pub use top::{
-    render_layer, render_paths, LabelledPath, LayerView, NO_FLY_RGB, OBSTACLE_RGB, PATH_PALETTE,
+    render_layer, render_layer_in_range, render_paths, value_range, LabelledPath, LayerView,
+    NO_FLY_RGB, OBSTACLE_RGB, PATH_PALETTE,
 };
 
 use plotters::drawing::DrawingAreaErrorKind;

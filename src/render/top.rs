@@ -46,6 +46,23 @@ pub fn render_layer(
     path: Option<&[(f64, f64)]>,
     legend_label: &str,
 ) -> Result<Vec<u8>, RenderError> {
+    let range = value_range(values, &map.obstacle);
+    render_layer_in_range(map, values, range, k, title, city, path, legend_label)
+}
+
+/// [`render_layer`] with the colour scale's range given (`value_range(values, &map.obstacle)`,
+/// which scans every voxel): for a caller drawing several layers of one array.
+#[allow(clippy::too_many_arguments)]
+pub fn render_layer_in_range(
+    map: &RiskMap,
+    values: &[f64],
+    range: (f64, f64),
+    k: usize,
+    title: &str,
+    city: &City,
+    path: Option<&[(f64, f64)]>,
+    legend_label: &str,
+) -> Result<Vec<u8>, RenderError> {
     let paths: Vec<PathSpec> = path
         .map(|p| PathSpec {
             label: None,
@@ -62,6 +79,7 @@ pub fn render_layer(
         city,
         &paths,
         legend_label,
+        Some(range),
     )
 }
 
@@ -88,7 +106,7 @@ pub fn render_paths(
             colour: PATH_PALETTE[c % PATH_PALETTE.len()],
         })
         .collect();
-    top_view(map, values, view, title, city, &specs, legend_label)
+    top_view(map, values, view, title, city, &specs, legend_label, None)
 }
 
 struct PathSpec<'a> {
@@ -144,7 +162,7 @@ fn view_cells(
 
 /// The colour-scale range: the finite non-obstacle values of the whole array (all layers), never
 /// empty.
-pub(crate) fn value_range(values: &[f64], obstacle: &[bool]) -> (f64, f64) {
+pub fn value_range(values: &[f64], obstacle: &[bool]) -> (f64, f64) {
     let (mut vmin, mut vmax) = (f64::INFINITY, f64::NEG_INFINITY);
     for (v, o) in values.iter().zip(obstacle) {
         if !*o && v.is_finite() {
@@ -161,6 +179,8 @@ pub(crate) fn value_range(values: &[f64], obstacle: &[bool]) -> (f64, f64) {
     (vmin, vmax)
 }
 
+/// `range`: the colour scale's (None: [`value_range`] of `values`).
+#[allow(clippy::too_many_arguments)]
 fn top_view(
     map: &RiskMap,
     values: &[f64],
@@ -169,6 +189,7 @@ fn top_view(
     city: &City,
     paths: &[PathSpec],
     legend_label: &str,
+    range: Option<(f64, f64)>,
 ) -> Result<Vec<u8>, RenderError> {
     let g = map.grid;
     if values.len() != g.len() {
@@ -178,12 +199,11 @@ fn top_view(
             want: g.len(),
         });
     }
-    let cols = g.columns();
     let (cell_vals, cell_obst, caption) = view_cells(map, values, view, title)?;
     for p in paths {
         check_polyline(p.pts)?;
     }
-    let (vmin, vmax) = value_range(values, &map.obstacle);
+    let (vmin, vmax) = range.unwrap_or_else(|| value_range(values, &map.obstacle));
 
     let (xm, ym) = (g.x_m(), g.y_m());
     let side = 720.0;
@@ -214,18 +234,15 @@ fn top_view(
             .x_label_formatter(&|v| format!("{v:.0}"))
             .y_label_formatter(&|v| format!("{v:.0}"))
             .draw()?;
-        let l = g.l_xy_m;
-        chart.draw_series((0..cols).map(|c| {
-            let (i, j) = (c % g.nx, c / g.nx);
-            let colour = if cell_obst[c] || !cell_vals[c].is_finite() {
+        let colour = |c: usize| {
+            if cell_obst[c] || !cell_vals[c].is_finite() {
                 OBSTACLE_RGB
             } else {
                 let (r, gg, b) = colormap::viridis((cell_vals[c] - vmin) / (vmax - vmin));
                 RGBColor(r, gg, b)
-            };
-            let (x0, y0) = (i as f64 * l, j as f64 * l);
-            Rectangle::new([(x0, y0), (x0 + l, y0 + l)], colour.filled())
-        }))?;
+            }
+        };
+        chart.draw_series(std::iter::once(CellRaster::new(g, &colour)))?;
         // Building footprints.
         let outline = BLACK.mix(0.75).stroke_width(1);
         for b in &city.buildings {
@@ -297,6 +314,79 @@ fn top_view(
             &keyed,
         )
     })
+}
+
+/// The cells of a top view as one element: each cell is drawn exactly as a filled
+/// `Rectangle::new([(x0, y0), (x0 + l, y0 + l)], colour.filled())` would be (corners mapped
+/// and clipped to the plotting area by plotters, then `draw_rect` with the corners ordered),
+/// in the same order, but a cell costs one `draw_rect` instead of an element: the corners'
+/// pixel positions are separable (x from i, y from j), so plotters maps 2·max(nx, ny) points
+/// instead of 2·nx·ny, and cells narrower than a pixel (drawn as nothing) are skipped before
+/// their colour is looked up. The pictures are byte-identical to drawing the rectangles.
+struct CellRaster<'c> {
+    nx: usize,
+    ny: usize,
+    /// Per index k: (k·l, k·l) and (k·l + l, k·l + l), k < max(nx, ny).
+    corners: Vec<(f64, f64)>,
+    colour: &'c dyn Fn(usize) -> RGBColor,
+}
+
+impl<'c> CellRaster<'c> {
+    fn new(g: crate::grid::GridSpec, colour: &'c dyn Fn(usize) -> RGBColor) -> Self {
+        let l = g.l_xy_m;
+        let corners = (0..g.nx.max(g.ny))
+            .flat_map(|k| {
+                let v0 = k as f64 * l;
+                [(v0, v0), (v0 + l, v0 + l)]
+            })
+            .collect();
+        CellRaster {
+            nx: g.nx,
+            ny: g.ny,
+            corners,
+            colour,
+        }
+    }
+}
+
+impl<'a, 'c> plotters::element::PointCollection<'a, (f64, f64)> for &'a CellRaster<'c> {
+    type Point = &'a (f64, f64);
+    type IntoIter = &'a [(f64, f64)];
+    fn point_iter(self) -> Self::IntoIter {
+        &self.corners
+    }
+}
+
+impl<DB: DrawingBackend> plotters::element::Drawable<DB> for CellRaster<'_> {
+    fn draw<I: Iterator<Item = plotters_backend::BackendCoord>>(
+        &self,
+        points: I,
+        backend: &mut DB,
+        _: (u32, u32),
+    ) -> Result<(), plotters_backend::DrawingErrorKind<DB::ErrorType>> {
+        let mapped: Vec<(i32, i32)> = points.collect();
+        // Pixel span [lo, hi] of cell index k along x (`.0`) or y (`.1`), as Rectangle orders
+        // its corners.
+        let span = |k: usize, axis: fn((i32, i32)) -> i32| {
+            let (a, b) = (axis(mapped[2 * k]), axis(mapped[2 * k + 1]));
+            (a.min(b), a.max(b))
+        };
+        let xs: Vec<(i32, i32)> = (0..self.nx).map(|i| span(i, |p| p.0)).collect();
+        for j in 0..self.ny {
+            let (y0, y1) = span(j, |p| p.1);
+            if y0 == y1 {
+                continue; // a zero-height rectangle fills nothing
+            }
+            for (i, &(x0, x1)) in xs.iter().enumerate() {
+                if x0 == x1 {
+                    continue;
+                }
+                let c = (self.colour)(j * self.nx + i);
+                backend.draw_rect((x0, y0), (x1, y1), &c.filled(), true)?;
+            }
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]

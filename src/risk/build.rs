@@ -87,6 +87,17 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
     let c = &p.constants;
     {
         use rayon::prelude::*;
+        // Per column, e^μ (where the property density stops growing downwards, Eqs. 13–14) and
+        // the density there: every layer at or below e^μ has that value, so the layers above
+        // it cost one exp per voxel and those below none.
+        let (exp_mu, cap): (Vec<f64>, Vec<f64>) = (0..nc)
+            .into_par_iter()
+            .map(|col| {
+                let (mu, sigma) = (cols.mu[col], cols.sigma[col]);
+                let e = mu.exp();
+                (e, model::lognormal_pdf(e, mu, sigma))
+            })
+            .unzip();
         fatality
             .par_chunks_mut(nc)
             .zip(property.par_chunks_mut(nc))
@@ -94,6 +105,7 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
             .enumerate()
             .for_each(|(k, ((fat, prop), noi))| {
                 let h = grid.layer_altitude(k);
+                let ln_h = h.ln();
                 let e_imp = model::impact_energy(&p.uav, c, h);
                 let noise_k = model::noise_cost(c, h);
                 // R_f^p depends on the column only through S_c, which takes few values
@@ -106,12 +118,18 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
                     }
                     fat[col] = model::people_cost(&p.uav, cols.population_km2[col], memo.1)
                         + model::vehicle_cost(&p.uav, c, cols.traffic_km2[col]);
-                    prop[col] = cols.coverage[col]
-                        * model::property_density(h, cols.mu[col], cols.sigma[col]);
+                    // = coverage · property_density(h, μ, σ), exactly.
+                    let density = if h > exp_mu[col] {
+                        model::lognormal_pdf_ln(h, ln_h, cols.mu[col], cols.sigma[col])
+                    } else {
+                        cap[col]
+                    };
+                    prop[col] = cols.coverage[col] * density;
                     noi[col] = noise_k;
                 }
             });
     }
+    drop(cols);
     RiskMap::from_categories(grid, fatality, property, noise, obstacle, p.weights)
 }
 
@@ -238,6 +256,17 @@ fn point_segment_distance(x: f64, y: f64, a: Coord<f64>, b: Coord<f64>) -> f64 {
 /// within radius" through per-cell bins: bins wholly inside the disc come from row prefix sums,
 /// bins on its rim are checked building by building.
 fn local_buildings(grid: &GridSpec, city: &City, p: &RiskParams) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    local_buildings_with(grid, city, p, true)
+}
+
+/// [`local_buildings`], with the per-row bin shifts ([`bin_shifts`]) or (`shifts` false) every
+/// column's own bin ranges: the same values bit for bit (a test), the first much faster.
+fn local_buildings_with(
+    grid: &GridSpec,
+    city: &City,
+    p: &RiskParams,
+    shifts: bool,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     use geo::{Area, Centroid};
     let nc = grid.columns();
     let (nx, ny, l) = (grid.nx, grid.ny, grid.l_xy_m);
@@ -306,11 +335,12 @@ fn local_buildings(grid: &GridSpec, city: &City, p: &RiskParams) -> (Vec<f64>, V
         }
     }
     let r2 = r * r;
-    let column_stats = |i: usize, j: usize| -> [f64; 4] {
-        let (cx, cy) = grid.column_centroid(i, j);
-        let mut acc = [0.0f64; 4];
-        let bj0 = (((cy - r) / l).floor() as i64 + margin).max(0);
-        let bj1 = (((cy + r) / l).floor() as i64 + margin).min(bh - 1);
+    // The rows of bins a column of grid row j meets and their x half-widths depend on j only
+    // (the column centroid's y): computed once per grid row, not once per column.
+    let row_geometry = |cy: f64| -> Vec<BinRow> {
+        let bj0 = (floor_i64((cy - r) / l) + margin).max(0);
+        let bj1 = (floor_i64((cy + r) / l) + margin).min(bh - 1);
+        let mut rows = Vec::new();
         for bj in bj0..=bj1 {
             let y0 = (bj - margin) as f64 * l;
             let y1 = y0 + l;
@@ -327,15 +357,48 @@ fn local_buildings(grid: &GridSpec, city: &City, p: &RiskParams) -> (Vec<f64>, V
             let dy_far = (cy - y0).abs().max((cy - y1).abs());
             // Bins of this row that meet the disc at all.
             let half_out = (r2 - dy_near * dy_near).sqrt();
-            let bi0 = (((cx - half_out) / l).floor() as i64 + margin).max(0);
-            let bi1 = (((cx + half_out) / l).floor() as i64 + margin).min(bw - 1);
-            // Wholly-inside bins of this row form a contiguous range around cx:
-            // bin [x0, x0 + l] is inside iff cx − half_in ≤ x0 and x0 + l ≤ cx + half_in.
-            let (mut in0, mut in1) = (i64::MAX, i64::MIN);
-            if dy_far * dy_far <= r2 {
-                let half_in = (r2 - dy_far * dy_far).sqrt();
-                in0 = (((cx - half_in) / l).ceil() as i64 + margin).max(bi0);
-                in1 = (((cx + half_in) / l).floor() as i64 - 1 + margin).min(bi1);
+            let half_in = (dy_far * dy_far <= r2).then(|| (r2 - dy_far * dy_far).sqrt());
+            rows.push(BinRow {
+                bj,
+                half_out,
+                half_in,
+                // The shifts' error bound holds for rows of fewer than 10⁶ bins.
+                shifts: bin_shifts(half_out, half_in, l).filter(|_| shifts && bw < 1_000_000),
+            });
+        }
+        rows
+    };
+    let column_stats = |i: usize, cx: f64, cy: f64, rows: &[BinRow]| -> [f64; 4] {
+        let mut acc = [0.0f64; 4];
+        for &BinRow {
+            bj,
+            half_out,
+            half_in,
+            shifts,
+        } in rows
+        {
+            // Bins of this row that meet the disc: [bi0, bi1]; wholly-inside bins form a
+            // contiguous range [in0, in1] around cx: bin [x0, x0 + l] is inside iff
+            // cx − half_in ≤ x0 and x0 + l ≤ cx + half_in.
+            let (bi0, bi1, in0, in1);
+            if let Some([o0, o1, n0, n1]) = shifts {
+                let i = i as i64 + margin;
+                bi0 = (i + o0).max(0);
+                bi1 = (i + o1).min(bw - 1);
+                (in0, in1) = match half_in {
+                    Some(_) => ((i + n0).max(bi0), (i + n1).min(bi1)),
+                    None => (i64::MAX, i64::MIN),
+                };
+            } else {
+                bi0 = (floor_i64((cx - half_out) / l) + margin).max(0);
+                bi1 = (floor_i64((cx + half_out) / l) + margin).min(bw - 1);
+                (in0, in1) = match half_in {
+                    Some(half_in) => (
+                        (ceil_i64((cx - half_in) / l) + margin).max(bi0),
+                        (floor_i64((cx + half_in) / l) - 1 + margin).min(bi1),
+                    ),
+                    None => (i64::MAX, i64::MIN),
+                };
             }
             let row = bj as usize * stride;
             if in0 <= in1 {
@@ -350,7 +413,12 @@ fn local_buildings(grid: &GridSpec, city: &City, p: &RiskParams) -> (Vec<f64>, V
             } else {
                 [(bi0, bi1), (1, 0)]
             };
-            for bi in rim.iter().flat_map(|&(a, b)| a..=b) {
+            // A rim stretch without buildings (the row prefix counts, exact integers, say so)
+            // is skipped without visiting its bins.
+            let occupied = |&&(a, b): &&(i64, i64)| {
+                a <= b && pre[row + b as usize + 1][0] != pre[row + a as usize][0]
+            };
+            for bi in rim.iter().filter(occupied).flat_map(|&(a, b)| a..=b) {
                 for b in bin(bj as usize * bw as usize + bi as usize) {
                     let (dx, dy) = (b.x - cx, b.y - cy);
                     if dx * dx + dy * dy <= r2 {
@@ -368,8 +436,10 @@ fn local_buildings(grid: &GridSpec, city: &City, p: &RiskParams) -> (Vec<f64>, V
     {
         use rayon::prelude::*;
         stats.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
+            let cy = grid.column_centroid(0, j).1;
+            let rows = row_geometry(cy);
             for (i, slot) in row.iter_mut().enumerate() {
-                *slot = column_stats(i, j);
+                *slot = column_stats(i, grid.column_centroid(i, j).0, cy, &rows);
             }
         });
     }
@@ -390,6 +460,62 @@ fn local_buildings(grid: &GridSpec, city: &City, p: &RiskParams) -> (Vec<f64>, V
         coverage[col] = (acc[3] / disc).min(1.0);
     }
     (mu, sigma, coverage)
+}
+
+/// One row of bins that the property disc of a grid row's columns meets: its index, the disc's
+/// half-width at the row's nearest edge and, when the row's far edge is inside the disc too, the
+/// half-width there.
+#[derive(Clone, Copy)]
+struct BinRow {
+    bj: i64,
+    half_out: f64,
+    half_in: Option<f64>,
+    /// [`bin_shifts`] of the half-widths.
+    shifts: Option<[i64; 4]>,
+}
+
+/// The bin ranges of a row relative to the column: for the column of centroid cx = (i + ½)·l,
+/// ⌊(cx ∓ half_out)/l⌋ = i + ⌊½ ∓ half_out/l⌋, ⌈(cx − half_in)/l⌉ = i + ⌈½ − half_in/l⌉ and
+/// ⌊(cx + half_in)/l⌋ − 1 = i + ⌊½ + half_in/l⌋ − 1 in exact arithmetic. The floating-point
+/// quotients the per-column formulas compute are within ~1e-10 bins of the exact ones (three
+/// correctly rounded operations on values below 10⁶ bins), so the shifts give the same integers
+/// whenever each exact value is more than 1e-6 from an integer; `None` when one is not (then
+/// every column computes its own). Returns [out_lo, out_hi, in_lo, in_hi].
+fn bin_shifts(half_out: f64, half_in: Option<f64>, l: f64) -> Option<[i64; 4]> {
+    let clear = |t: f64| t.is_finite() && (t - t.round()).abs() > 1e-6;
+    let (a, b) = (0.5 - half_out / l, 0.5 + half_out / l);
+    let (c, d) = match half_in {
+        Some(h) => (0.5 - h / l, 0.5 + h / l),
+        None => (0.25, 0.25),
+    };
+    [a, b, c, d]
+        .into_iter()
+        .all(clear)
+        .then(|| [floor_i64(a), floor_i64(b), ceil_i64(c), floor_i64(d) - 1])
+}
+
+/// `x.floor() as i64`, exactly (same value for every f64, NaN and out-of-range included), without
+/// the `floor` library call that targets without SSE4.1 make (the column pass makes four per bin
+/// row per column).
+#[inline]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
+/// `x.ceil() as i64`, exactly (see [`floor_i64`]).
+#[inline]
+fn ceil_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) < x {
+        t.saturating_add(1)
+    } else {
+        t
+    }
 }
 
 /// Obstacle mask (Eq. 22, SPEC §3): buildings whose footprint meets a column square with
@@ -667,6 +793,74 @@ mod tests {
                 let (m, s, _) = model::fit_lognormal(near.iter().copied()).unwrap();
                 assert!((mu[col] - m).abs() < 1e-9 && (sigma[col] - s).abs() < 1e-9);
             }
+        }
+    }
+
+    /// The per-row bin shifts give the per-column computation's fields bit for bit, on cell
+    /// sizes whose centroids are exact binary fractions and on ones that are not.
+    #[test]
+    fn bin_shifts_change_no_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for (l, radius) in [
+            (10.0, 300.0),
+            (100.0, 300.0),
+            (100.0 / 3.0, 250.0),
+            (7.3, 41.0),
+        ] {
+            let g = GridSpec::from_extent(60.0 * l, 45.0 * l, l, 30.0, 120.0, 1024).unwrap();
+            let mut city = empty_city();
+            for _ in 0..400 {
+                let x = rng.gen_range(-radius..g.x_m() + radius);
+                let y = rng.gen_range(-radius..g.y_m() + radius);
+                city.buildings.push(Building {
+                    footprint: rect(x, y, x + 3.0, y + 4.0),
+                    height_m: rng.gen_range(5.0..80.0),
+                });
+            }
+            let p = RiskParams {
+                property_radius_m: radius,
+                ..RiskParams::default()
+            };
+            let fast = local_buildings_with(&g, &city, &p, true);
+            let slow = local_buildings_with(&g, &city, &p, false);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast.0), bits(&slow.0), "mu, l = {l}");
+            assert_eq!(bits(&fast.1), bits(&slow.1), "sigma, l = {l}");
+            assert_eq!(bits(&fast.2), bits(&slow.2), "coverage, l = {l}");
+        }
+    }
+
+    #[test]
+    fn fast_floor_and_ceil_are_exact() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.5,
+            -2.5,
+            1e-300,
+            -1e-300,
+            4503599627370495.5,
+            -4503599627370495.5,
+            9007199254740993.0,
+            9.3e18,
+            -9.3e18,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MAX,
+            f64::MIN,
+        ];
+        xs.extend((-2000..2000).map(|k| k as f64 * 0.37 - 0.001));
+        for x in xs {
+            assert_eq!(floor_i64(x), x.floor() as i64, "floor {x}");
+            assert_eq!(ceil_i64(x), x.ceil() as i64, "ceil {x}");
         }
     }
 

@@ -90,15 +90,27 @@ impl RiskMap {
         assert!(
             fatality.len() == n && property.len() == n && noise.len() == n && obstacle.len() == n
         );
-        let mut maxima = [0.0f64; 3];
-        for idx in 0..n {
-            if obstacle[idx] {
-                continue;
-            }
-            maxima[0] = maxima[0].max(fatality[idx]);
-            maxima[1] = maxima[1].max(property[idx]);
-            maxima[2] = maxima[2].max(noise[idx]);
-        }
+        // The maximum is exact in any order, so it is taken in parallel (blocks of a layer).
+        use rayon::prelude::*;
+        const BLOCK: usize = 1 << 16;
+        let maxima = obstacle
+            .par_chunks(BLOCK)
+            .enumerate()
+            .map(|(b, obst)| {
+                let mut m = [0.0f64; 3];
+                for (o, idx) in obst.iter().zip(b * BLOCK..) {
+                    if !o {
+                        m[0] = m[0].max(fatality[idx]);
+                        m[1] = m[1].max(property[idx]);
+                        m[2] = m[2].max(noise[idx]);
+                    }
+                }
+                m
+            })
+            .reduce(
+                || [0.0f64; 3],
+                |a, b| [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])],
+            );
         let mut map = RiskMap {
             grid,
             total: Vec::new(),
@@ -118,7 +130,9 @@ impl RiskMap {
     pub fn weighted_total(&self, w: Weights) -> Vec<f64> {
         let om = self.maxima.map(|m| if m > 0.0 { 1.0 / m } else { 0.0 });
         let a = w.as_array();
+        use rayon::prelude::*;
         (0..self.grid.len())
+            .into_par_iter()
             .map(|idx| {
                 if self.obstacle[idx] {
                     f64::INFINITY

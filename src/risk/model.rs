@@ -146,10 +146,17 @@ pub fn gravity_factor(c: &Constants, r_km: f64) -> f64 {
 
 /// Log-normal probability density f(x; μ, σ).
 pub fn lognormal_pdf(x: f64, mu: f64, sigma: f64) -> f64 {
+    lognormal_pdf_ln(x, x.ln(), mu, sigma)
+}
+
+/// [`lognormal_pdf`] with ln x given (`ln_x` = `x.ln()`): the same value, bit for bit, for a
+/// caller that evaluates many densities at one x (the risk map, per layer).
+#[inline]
+pub fn lognormal_pdf_ln(x: f64, ln_x: f64, mu: f64, sigma: f64) -> f64 {
     if x <= 0.0 {
         return 0.0;
     }
-    let z = (x.ln() - mu) / sigma;
+    let z = (ln_x - mu) / sigma;
     (-0.5 * z * z).exp() / (x * sigma * (2.0 * std::f64::consts::PI).sqrt())
 }
 
