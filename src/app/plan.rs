@@ -301,6 +301,15 @@ pub fn run(args: PlanArgs) -> Result<()> {
     Ok(())
 }
 
+/// The planner as the summary names it: `auto → dijkstra` for what `auto` chose.
+fn planner_label(asked: PlannerKind, ran: PlannerKind) -> String {
+    if asked == ran {
+        asked.name().to_string()
+    } else {
+        format!("{} → {}", asked.name(), ran.name())
+    }
+}
+
 /// The one-screen summary.
 pub fn summary(req: &PlanRequest, o: &PlanOutput, out: Option<&Path>, files: &[String]) -> String {
     let m = &o.metrics;
@@ -311,7 +320,7 @@ pub fn summary(req: &PlanRequest, o: &PlanOutput, out: Option<&Path>, files: &[S
     let _ = writeln!(
         s,
         "plan ({} planner, {} objective, {} moves)",
-        req.planner.name(),
+        planner_label(req.planner, o.planner_ran),
         req.objective.label(),
         req.moves.name()
     );

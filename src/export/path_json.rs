@@ -30,6 +30,10 @@ pub struct PathJson {
     pub name: String,
     /// Planner name (`dijkstra`, `astar`, …: [`crate::planner::PlannerKind::name`]).
     pub planner: String,
+    /// The planner that ran: `planner` itself, or for `auto` the exact planner it chose
+    /// (`dijkstra` or `astar`).
+    #[serde(default)]
+    pub planner_ran: String,
     /// Objective (`vertex`, `exposure`, `distance`).
     pub objective: String,
     /// Tie rule of the distance objective (`LeastRisk`, `MostRisk`; written for every
@@ -141,7 +145,8 @@ mod tests {
         let p = PathJson {
             riskroute_version: "0".into(),
             name: "n".into(),
-            planner: "dijkstra".into(),
+            planner: "auto".into(),
+            planner_ran: "dijkstra".into(),
             objective: "vertex".into(),
             tie: "LeastRisk".into(),
             distance_weight_per_m: 0.0,

@@ -12,7 +12,7 @@ use crate::metrics::PathMetrics;
 use crate::mission::build::build_mission;
 use crate::mission::check::CheckContext;
 use crate::mission::Mission;
-use crate::planner::{self, Endpoint, PlanError, PlanResult, Query};
+use crate::planner::{self, Endpoint, PlanError, PlanResult, PlannerKind, Query};
 use crate::report::PlanSource;
 use crate::risk::model::UavProfile;
 use crate::risk::RiskMap;
@@ -25,6 +25,8 @@ use std::time::Instant;
 pub struct PlanOutput {
     /// Base name of the mission files.
     pub name: String,
+    /// The planner that ran: the one asked for, or for `auto` the exact planner it chose.
+    pub planner_ran: PlannerKind,
     /// Start voxel.
     pub start: Voxel,
     /// Goal voxel.
@@ -154,14 +156,23 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
         .with_distance_weight(req.distance_weight_per_m)
         .with_moves(req.moves);
     let t = Instant::now();
-    let result = planner::kind::run(req.planner, &g, &map.total, &q, req.seed)
-        .map_err(|error| plan_error(ctx, error))?;
+    let run = planner::kind::run_with(
+        req.planner,
+        &g,
+        &map.total,
+        &q,
+        &planner::kind::PlannerParams::default(),
+        req.seed,
+    )
+    .map_err(|error| plan_error(ctx, error))?;
+    let (planner_ran, result) = (run.kind, run.plan);
     let plan_seconds = t.elapsed().as_secs_f64();
     let metrics = PathMetrics::compute(&map, &result.path, cruise);
     let name = req.name.clone().unwrap_or_else(|| ctx.name().to_string());
 
     let mut out = PlanOutput {
         name,
+        planner_ran,
         start,
         goal,
         metrics,
@@ -237,6 +248,7 @@ fn path_json(req: &PlanRequest, out: &PlanOutput, map: &RiskMap) -> PathJson {
         riskroute_version: env!("CARGO_PKG_VERSION").to_string(),
         name: out.name.clone(),
         planner: req.planner.name().to_string(),
+        planner_ran: out.planner_ran.name().to_string(),
         objective: Choice::name(req.objective).to_string(),
         tie: tie_label(req.tie).to_string(),
         distance_weight_per_m: req.distance_weight_per_m,
@@ -316,7 +328,6 @@ mod tests {
     use super::*;
     use crate::pipeline::context::tests::paper;
     use crate::pipeline::{prepare, ErrorKind, FileSet, ObjectiveKind};
-    use crate::planner::PlannerKind;
 
     /// What two runs of one request share (everything but the planner's wall-clock time).
     fn same(a: &PlanOutput, b: &PlanOutput) -> bool {

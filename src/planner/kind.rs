@@ -16,8 +16,10 @@ use thiserror::Error;
 /// A planner.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum PlannerKind {
-    /// Exact Dijkstra (the default).
+    /// Exact: Dijkstra or A*, whichever the map's costs favour ([`auto_choice`]; the default).
     #[default]
+    Auto,
+    /// Exact Dijkstra.
     Dijkstra,
     /// Exact A*.
     Astar,
@@ -31,7 +33,8 @@ pub enum PlannerKind {
 
 impl PlannerKind {
     /// Every planner, in the order the command line lists them.
-    pub const ALL: [PlannerKind; 5] = [
+    pub const ALL: [PlannerKind; 6] = [
+        PlannerKind::Auto,
         PlannerKind::Dijkstra,
         PlannerKind::Astar,
         PlannerKind::EdaRa,
@@ -42,6 +45,7 @@ impl PlannerKind {
     /// The name on the command line and in `path.json`.
     pub fn name(self) -> &'static str {
         match self {
+            PlannerKind::Auto => "auto",
             PlannerKind::Dijkstra => "dijkstra",
             PlannerKind::Astar => "astar",
             PlannerKind::EdaRa => "eda-ra",
@@ -53,6 +57,10 @@ impl PlannerKind {
     /// One line of help for `--help`.
     pub fn help(self) -> &'static str {
         match self {
+            PlannerKind::Auto => {
+                "Exact: A* when its heuristic is strong enough to pay for itself (least free cost \
+                 at least a fifth of the mean), else Dijkstra; says which it ran"
+            }
             PlannerKind::Dijkstra => {
                 "Exact Dijkstra (bucket queue or radix heap), stops when the goal is settled"
             }
@@ -72,6 +80,7 @@ impl PlannerKind {
     /// The paper's name for it (tables and plots).
     pub fn label(self) -> &'static str {
         match self {
+            PlannerKind::Auto => "auto",
             PlannerKind::Dijkstra => "Dijkstra",
             PlannerKind::Astar => "A*",
             PlannerKind::EdaRa => "EDA-RA*",
@@ -83,7 +92,47 @@ impl PlannerKind {
     /// True for the exact planners (their result is optimal); the others are seeded
     /// metaheuristics.
     pub fn is_exact(self) -> bool {
-        matches!(self, PlannerKind::Dijkstra | PlannerKind::Astar)
+        matches!(
+            self,
+            PlannerKind::Auto | PlannerKind::Dijkstra | PlannerKind::Astar
+        )
+    }
+}
+
+/// Smallest heuristic strength at which `auto` runs A*: see [`heuristic_strength`].
+pub const AUTO_ASTAR_MIN_STRENGTH: f64 = 0.2;
+
+/// How much of a move's typical cost A*'s heuristic accounts for: the lower bound it charges per
+/// move over the mean cost of a move. A* expands fewer voxels than Dijkstra only in proportion
+/// to this, and pays ~1.8× per expansion for it (issue 15: on random costs in [0.01, 1], strength
+/// 0.02, A* was 1.8× slower). Vertex: (least free cost + λ·l_min) / (mean free cost + λ·l_min),
+/// l_min the shortest move; exposure: the same per metre, (least/v + λ) / (mean/v + λ); the
+/// distance objective, whose A* is not benchmarked, 0.
+pub fn heuristic_strength(field: &super::CostField<'_>, q: &Query) -> f64 {
+    let (lo, mean) = (field.min_free(), field.mean_free());
+    let lam = q.distance_weight;
+    let l_min = field.grid().l_xy_m.min(field.grid().l_z_m);
+    let (num, den) = match q.objective {
+        super::Objective::Vertex => (lo + lam * l_min, mean + lam * l_min),
+        super::Objective::Exposure { cruise_speed_mps } => {
+            (lo / cruise_speed_mps + lam, mean / cruise_speed_mps + lam)
+        }
+        super::Objective::Distance { .. } => (0.0, 1.0),
+    };
+    if den > 0.0 {
+        num / den
+    } else {
+        0.0
+    }
+}
+
+/// The exact planner `auto` runs on `field` for `q`: A* when [`heuristic_strength`] is at least
+/// [`AUTO_ASTAR_MIN_STRENGTH`], else Dijkstra.
+pub fn auto_choice(field: &super::CostField<'_>, q: &Query) -> PlannerKind {
+    if heuristic_strength(field, q) >= AUTO_ASTAR_MIN_STRENGTH {
+        PlannerKind::Astar
+    } else {
+        PlannerKind::Dijkstra
     }
 }
 
@@ -124,7 +173,7 @@ pub struct PlannerParams {
 /// What a planner returned: the path, and for the metaheuristics their run statistics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlannerRun {
-    /// The planner that ran.
+    /// The planner that ran (for `auto`, the exact planner it chose).
     pub kind: PlannerKind,
     /// The path found.
     pub plan: PlanResult,
@@ -151,7 +200,18 @@ pub fn run_with(
     params: &PlannerParams,
     seed: u64,
 ) -> Result<PlannerRun, PlanError> {
+    let mut ran = kind;
     let (plan, stats) = match kind {
+        PlannerKind::Auto => {
+            let field = super::CostField::new(grid, cost)?;
+            ran = auto_choice(&field, q);
+            let mut ws = super::Workspace::new();
+            let plan = match ran {
+                PlannerKind::Astar => ws.astar(&field, q)?,
+                _ => ws.dijkstra(&field, q)?,
+            };
+            (plan, None)
+        }
         PlannerKind::Dijkstra => (dijkstra(grid, cost, q)?, None),
         PlannerKind::Astar => (super::astar(grid, cost, q)?, None),
         PlannerKind::EdaRa => {
@@ -167,7 +227,11 @@ pub fn run_with(
             (r.plan, Some(r.stats))
         }
     };
-    Ok(PlannerRun { kind, plan, stats })
+    Ok(PlannerRun {
+        kind: ran,
+        plan,
+        stats,
+    })
 }
 
 /// Run planner `kind` with its default parameters and `seed`; the path only.
@@ -197,7 +261,55 @@ mod tests {
         names.dedup();
         assert_eq!(names.len(), PlannerKind::ALL.len());
         assert!("Dijkstra".parse::<PlannerKind>().is_err());
-        assert_eq!(PlannerKind::default(), PlannerKind::Dijkstra);
+        assert_eq!(PlannerKind::default(), PlannerKind::Auto);
+    }
+
+    /// `auto` runs Dijkstra where the heuristic is weak (random costs spanning two decades) and
+    /// A* where the least cost is close to the mean, and gives that planner's result exactly.
+    #[test]
+    fn auto_chooses_by_heuristic_strength() {
+        let g = GridSpec {
+            nx: 30,
+            ny: 20,
+            nz: 3,
+            l_xy_m: 10.0,
+            l_z_m: 10.0,
+        };
+        let q = Query::new(
+            Voxel::new(0, 0, 0),
+            Voxel::new(29, 19, 2),
+            Objective::Vertex,
+        );
+        let weak: Vec<f64> = (0..g.len())
+            .map(|i| 0.01 + ((i * 7919) % 1000) as f64 / 1000.0)
+            .collect();
+        let strong: Vec<f64> = (0..g.len())
+            .map(|i| 0.5 + ((i * 7919) % 1000) as f64 / 4000.0)
+            .collect();
+        for (cost, want) in [
+            (&weak, PlannerKind::Dijkstra),
+            (&strong, PlannerKind::Astar),
+        ] {
+            let field = crate::planner::CostField::new(&g, cost).unwrap();
+            assert_eq!(auto_choice(&field, &q), want);
+            let auto = run_with(
+                PlannerKind::Auto,
+                &g,
+                cost,
+                &q,
+                &PlannerParams::default(),
+                1,
+            )
+            .unwrap();
+            let direct = run_with(want, &g, cost, &q, &PlannerParams::default(), 1).unwrap();
+            assert_eq!(auto.kind, want);
+            assert_eq!(auto.plan, direct.plan);
+        }
+        // A distance weight strengthens the bound: λ·l_min per move on both sides.
+        let field = crate::planner::CostField::new(&g, &weak).unwrap();
+        let heavy = q.with_distance_weight(1.0);
+        assert!(heuristic_strength(&field, &heavy) > 0.9);
+        assert_eq!(auto_choice(&field, &heavy), PlannerKind::Astar);
     }
 
     /// Every planner runs through the dispatcher: the exact ones agree on the cost, the seeded
@@ -228,7 +340,11 @@ mod tests {
             let a = run_with(k, &g, &cost, &q, &PlannerParams::default(), 3).unwrap();
             let b = run(k, &g, &cost, &q, 3).unwrap();
             assert_eq!(a.plan, b, "{k}: run and run_with differ");
-            assert_eq!(a.kind, k);
+            if k == PlannerKind::Auto {
+                assert!(matches!(a.kind, PlannerKind::Dijkstra | PlannerKind::Astar));
+            } else {
+                assert_eq!(a.kind, k);
+            }
             assert_eq!(a.stats.is_none(), k.is_exact(), "{k}");
             if k.is_exact() {
                 assert!(a.plan.optimal, "{k}");

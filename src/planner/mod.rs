@@ -262,6 +262,8 @@ pub struct CostField<'a> {
     cost: &'a [f64],
     min_free: f64,
     max_free: f64,
+    /// Σ of the free costs (their mean for `auto`'s choice).
+    sum_free: f64,
     free: usize,
     /// Voxels with an obstacle among their 26 neighbours (a superset; empty without obstacles).
     near: Vec<u64>,
@@ -290,12 +292,14 @@ impl<'a> CostField<'a> {
         // reduction, and a negative cost (including -inf) shows up as a negative minimum and is
         // only then located.
         let (mut free, mut min_free, mut max_free) = (0usize, f64::INFINITY, 0f64);
+        let mut sum_free = 0.0;
         for &c in cost {
             let f = c < f64::INFINITY; // false for +inf and NaN (obstacles)
             free += f as usize;
             if f {
                 min_free = min_free.min(c);
                 max_free = max_free.max(c);
+                sum_free += c;
             }
         }
         if min_free < 0.0 {
@@ -321,6 +325,7 @@ impl<'a> CostField<'a> {
             cost,
             min_free: if free > 0 { min_free } else { 0.0 },
             max_free,
+            sum_free,
             free,
             near,
         })
@@ -337,6 +342,20 @@ impl<'a> CostField<'a> {
     /// The grid.
     pub fn grid(&self) -> &GridSpec {
         &self.grid
+    }
+
+    /// The least free cost (0 without free voxels).
+    pub fn min_free(&self) -> f64 {
+        self.min_free
+    }
+
+    /// The mean free cost (0 without free voxels).
+    pub fn mean_free(&self) -> f64 {
+        if self.free > 0 {
+            self.sum_free / self.free as f64
+        } else {
+            0.0
+        }
     }
 
     /// The costs.
