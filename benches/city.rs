@@ -16,18 +16,8 @@ use riskroute::risk::build::{build_risk_map, column_fields, obstacles, road_mask
 use riskroute::scenario::Scenario;
 use std::time::Instant;
 
-/// The benchmark city's scenario.
-pub const CITY_TOML: &str = include_str!("city-20km.toml");
-
-fn status_kib(key: &str) -> u64 {
-    std::fs::read_to_string("/proc/self/status")
-        .unwrap_or_default()
-        .lines()
-        .find(|l| l.starts_with(key))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(0)
-}
+mod common;
+use common::{status_kib, CITY_TOML};
 
 /// Run `f`, returning its value, seconds and the growth of the peak RSS over the RSS before it.
 fn measured<T>(f: impl FnOnce() -> T) -> (T, f64, u64) {

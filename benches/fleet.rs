@@ -15,17 +15,8 @@ use riskroute::scenario::Scenario;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-const CITY_TOML: &str = include_str!("city-20km.toml");
-
-fn status_kib(key: &str) -> u64 {
-    std::fs::read_to_string("/proc/self/status")
-        .unwrap_or_default()
-        .lines()
-        .find(|l| l.starts_with(key))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(0)
-}
+mod common;
+use common::{status_kib, CITY_TOML};
 
 fn env_or(key: &str, default: u64) -> u64 {
     std::env::var(key)
