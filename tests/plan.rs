@@ -115,7 +115,7 @@ fn blocked_and_bad_endpoints_fail_cleanly() {
     assert!(!out.exists());
     let err = fails(&["plan", "--to", "60,0,0"], 2);
     assert!(err.contains("outside the grid"), "{err}");
-    let err = fails(&["plan", "--to", "1,2"], 2);
+    let err = fails(&["plan", "--to", "1,2,x"], 2);
     assert!(err.contains("three integers"), "{err}");
     let err = fails(&["plan", "--risks", "fatality,weather"], 2);
     assert!(err.contains("weather"), "{err}");
@@ -216,10 +216,29 @@ fn help_lists_every_flag_with_units() {
         "--end",
         "--change-speed",
         "--upload",
+        "--from-layer",
+        "--to-layer",
+        "--snap-m",
+        "--osm-pbf",
+        "--cell-m",
+        "--layer-m",
+        "--margin-m",
+        "--population-density",
+        "--traffic-density",
+        "--sheltering",
+        "--building-height-m",
     ] {
         assert!(h.contains(flag), "plan --help lacks {flag}");
     }
-    for unit in ["<PER_METRE>", "<METRES>", "m/s", "metres"] {
+    for unit in [
+        "<PER_METRE>",
+        "<METRES>",
+        "m/s",
+        "metres",
+        "<PER_KM2>",
+        "people per km²",
+        "<I,J,K|LAT,LON>",
+    ] {
         assert!(h.contains(unit), "plan --help lacks the unit {unit}");
     }
     let h = ok(&["--help"]);

@@ -2,7 +2,7 @@
 //! south-west corner, in whole decimetres, each ring or line one flat array `[x0, y0, x1, y1, …]`
 //! (exterior rings only; holes are not drawn).
 
-use crate::city::geojson_in::CityParts;
+use crate::city::CityParts;
 use geo::{LineString, Polygon};
 use serde::Serialize;
 

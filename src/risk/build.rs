@@ -2,9 +2,10 @@
 //!
 //! Work is organised per column (nx·ny) and then per layer, so a 4.3 M-voxel grid costs a few
 //! column passes: nearest amenity through an R-tree, road mask by rasterising each segment's
-//! neighbourhood, local building statistics through per-cell bins with row prefix sums, and
-//! obstacles by walking each footprint's bounding box.
+//! neighbourhood, local building statistics through per-cell bins with row prefix sums
+//! ([`super::property`]), and obstacles by walking each footprint's bounding box.
 
+use super::fit::SIGMA_LN_MIN;
 use super::map::{RiskMap, Weights};
 use super::model::{self, Constants, UavProfile};
 use crate::airspace::Airspace;
@@ -31,8 +32,13 @@ pub struct RiskParams {
     pub vertical_clearance_m: f64,
     /// Fallback log-normal μ when the city has fewer than 5 buildings.
     pub fallback_mu: f64,
-    /// Fallback log-normal σ.
+    /// Fallback log-normal σ_ln.
     pub fallback_sigma: f64,
+    /// Floor of every fitted σ_ln, local or city-wide (SPEC §3, Decision (revised); default
+    /// [`SIGMA_LN_MIN`] = 0.1). Not a scenario key: recorded so that `risk.json` says what was
+    /// used.
+    #[serde(default = "default_sigma_ln_min")]
+    pub sigma_ln_min: f64,
     /// Minimum buildings for a local (or city-wide) fit.
     pub min_fit_buildings: usize,
 }
@@ -48,26 +54,31 @@ impl Default for RiskParams {
             vertical_clearance_m: 0.0,
             fallback_mu: 3.0467,
             fallback_sigma: 0.5,
+            sigma_ln_min: SIGMA_LN_MIN,
             min_fit_buildings: 5,
         }
     }
+}
+
+fn default_sigma_ln_min() -> f64 {
+    SIGMA_LN_MIN
 }
 
 /// Per-column inputs of the model (everything that does not depend on altitude).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ColumnFields {
     /// Population density after the gravity model, people/km².
-    pub population_km2: Vec<f64>,
+    pub population_per_km2: Vec<f64>,
     /// Traffic density after the gravity model and road mask, vehicles/km².
-    pub traffic_km2: Vec<f64>,
+    pub traffic_per_km2: Vec<f64>,
     /// Sheltering coefficient S_c.
     pub sheltering: Vec<f64>,
     /// Distance to the nearest amenity, km (+inf with no amenities).
     pub amenity_distance_km: Vec<f64>,
-    /// Local log-normal μ.
+    /// Local log-normal μ of ln h.
     pub mu: Vec<f64>,
-    /// Local log-normal σ.
-    pub sigma: Vec<f64>,
+    /// Local log-normal σ_ln of ln h, before the floor `RiskParams::sigma_ln_min`.
+    pub sigma_ln: Vec<f64>,
     /// Local building coverage ρ_b ∈ [0, 1].
     pub coverage: Vec<f64>,
     /// True when the column is near a road (all true without roads).
@@ -87,17 +98,6 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
     let c = &p.constants;
     {
         use rayon::prelude::*;
-        // Per column, e^μ (where the property density stops growing downwards, Eqs. 13–14) and
-        // the density there: every layer at or below e^μ has that value, so the layers above
-        // it cost one exp per voxel and those below none.
-        let (exp_mu, cap): (Vec<f64>, Vec<f64>) = (0..nc)
-            .into_par_iter()
-            .map(|col| {
-                let (mu, sigma) = (cols.mu[col], cols.sigma[col]);
-                let e = mu.exp();
-                (e, model::lognormal_pdf(e, mu, sigma))
-            })
-            .unzip();
         fatality
             .par_chunks_mut(nc)
             .zip(property.par_chunks_mut(nc))
@@ -105,7 +105,6 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
             .enumerate()
             .for_each(|(k, ((fat, prop), noi))| {
                 let h = grid.layer_altitude(k);
-                let ln_h = h.ln();
                 let e_imp = model::impact_energy(&p.uav, c, h);
                 let noise_k = model::noise_cost(c, h);
                 // R_f^p depends on the column only through S_c, which takes few values
@@ -116,20 +115,19 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
                     if sc != memo.0 {
                         memo = (sc, model::fatality_probability(c, e_imp, sc));
                     }
-                    fat[col] = model::people_cost(&p.uav, cols.population_km2[col], memo.1)
-                        + model::vehicle_cost(&p.uav, c, cols.traffic_km2[col]);
-                    // = coverage · property_density(h, μ, σ), exactly.
-                    let density = if h > exp_mu[col] {
-                        model::lognormal_pdf_ln(h, ln_h, cols.mu[col], cols.sigma[col])
-                    } else {
-                        cap[col]
-                    };
-                    prop[col] = cols.coverage[col] * density;
+                    fat[col] = model::people_cost(&p.uav, cols.population_per_km2[col], memo.1)
+                        + model::vehicle_cost(&p.uav, c, cols.traffic_per_km2[col]);
+                    prop[col] = model::property_cost(
+                        cols.coverage[col],
+                        h,
+                        cols.mu[col],
+                        cols.sigma_ln[col],
+                        p.sigma_ln_min,
+                    );
                     noi[col] = noise_k;
                 }
             });
     }
-    drop(cols);
     RiskMap::from_categories(grid, fatality, property, noise, obstacle, p.weights)
 }
 
@@ -144,15 +142,15 @@ pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFiel
             .collect(),
     );
     let on_road = road_mask(grid, &city.roads, p.road_buffer_m);
-    let (mu, sigma, coverage) = local_buildings(grid, city, p);
+    let fits = super::property::local_fits(grid, city, p);
     let mut f = ColumnFields {
-        population_km2: vec![0.0; nc],
-        traffic_km2: vec![0.0; nc],
+        population_per_km2: vec![0.0; nc],
+        traffic_per_km2: vec![0.0; nc],
         sheltering: vec![0.0; nc],
         amenity_distance_km: vec![f64::INFINITY; nc],
-        mu,
-        sigma,
-        coverage,
+        mu: fits.mu,
+        sigma_ln: fits.sigma_ln,
+        coverage: fits.coverage,
         on_road,
     };
     // District lookup: first district in file order containing the column centroid.
@@ -180,16 +178,22 @@ pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFiel
                     })
                     .map(|(d, _)| {
                         (
-                            d.population_density_km2,
-                            d.traffic_density_km2,
+                            d.population_density_per_km2,
+                            d.traffic_density_per_km2,
                             d.sheltering,
                         )
                     })
                     .unwrap_or((
-                        city.defaults.population_density_km2,
-                        city.defaults.traffic_density_km2,
+                        city.defaults.population_density_per_km2,
+                        city.defaults.traffic_density_per_km2,
                         city.defaults.sheltering,
                     ));
+                // A population raster replaces σ_p,avg where it has data (SPEC §2, issue 12).
+                let pop = city
+                    .population
+                    .as_ref()
+                    .and_then(|r| r.density_per_km2[col])
+                    .unwrap_or(pop);
                 let r_km = tree
                     .nearest_neighbor(&[x, y])
                     .map(|a| ((a[0] - x).hypot(a[1] - y)) / 1000.0)
@@ -201,8 +205,8 @@ pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFiel
     for (col, &(pop, traffic, shelter, r_km)) in per_column.iter().enumerate() {
         let g = model::gravity_factor(c, r_km);
         f.amenity_distance_km[col] = r_km;
-        f.population_km2[col] = pop * g;
-        f.traffic_km2[col] = if f.on_road[col] { traffic * g } else { 0.0 };
+        f.population_per_km2[col] = pop * g;
+        f.traffic_per_km2[col] = if f.on_road[col] { traffic * g } else { 0.0 };
         f.sheltering[col] = shelter;
     }
     f
@@ -250,272 +254,6 @@ fn point_segment_distance(x: f64, y: f64, a: Coord<f64>, b: Coord<f64>) -> f64 {
         0.0
     };
     (x - (a.x + t * dx)).hypot(y - (a.y + t * dy))
-}
-
-/// Per-column local log-normal fit and coverage (SPEC §3 Decision), exact "footprint centroid
-/// within radius" through per-cell bins: bins wholly inside the disc come from row prefix sums,
-/// bins on its rim are checked building by building.
-fn local_buildings(grid: &GridSpec, city: &City, p: &RiskParams) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    local_buildings_with(grid, city, p, true)
-}
-
-/// [`local_buildings`], with the per-row bin shifts ([`bin_shifts`]) or (`shifts` false) every
-/// column's own bin ranges: the same values bit for bit (a test), the first much faster.
-fn local_buildings_with(
-    grid: &GridSpec,
-    city: &City,
-    p: &RiskParams,
-    shifts: bool,
-) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-    use geo::{Area, Centroid};
-    let nc = grid.columns();
-    let (nx, ny, l) = (grid.nx, grid.ny, grid.l_xy_m);
-    let r = p.property_radius_m;
-    // City-wide fallback.
-    let (gmu, gsigma) = match model::fit_lognormal(city.buildings.iter().map(|b| b.height_m)) {
-        Some((mu, s, n)) if n >= p.min_fit_buildings && s > 0.0 => (mu, s),
-        _ => (p.fallback_mu, p.fallback_sigma),
-    };
-    #[derive(Clone, Copy)]
-    struct B {
-        x: f64,
-        y: f64,
-        ln_h: f64,
-        area: f64,
-    }
-    // Bins by centroid cell (clamped to a one-radius margin outside the grid), stored CSR-style
-    // (one contiguous array sorted by bin + offsets) so that scanning rim bins stays in cache.
-    let margin = (r / l).ceil() as i64 + 1;
-    let bw = nx as i64 + 2 * margin;
-    let bh = ny as i64 + 2 * margin;
-    let mut keyed: Vec<(usize, B)> = Vec::with_capacity(city.buildings.len());
-    for b in &city.buildings {
-        let Some(c) = b.footprint.centroid() else {
-            continue;
-        };
-        let bi = (c.x() / l).floor() as i64 + margin;
-        let bj = (c.y() / l).floor() as i64 + margin;
-        if bi < 0 || bj < 0 || bi >= bw || bj >= bh {
-            continue;
-        }
-        keyed.push((
-            (bj * bw + bi) as usize,
-            B {
-                x: c.x(),
-                y: c.y(),
-                ln_h: b.height_m.ln(),
-                area: b.footprint.unsigned_area(),
-            },
-        ));
-    }
-    keyed.sort_by_key(|&(k, _)| k);
-    let nbins = (bw * bh) as usize;
-    let mut offsets = vec![0usize; nbins + 1];
-    for &(k, _) in &keyed {
-        offsets[k + 1] += 1;
-    }
-    for k in 0..nbins {
-        offsets[k + 1] += offsets[k];
-    }
-    let items: Vec<B> = keyed.into_iter().map(|(_, b)| b).collect();
-    let bin = |k: usize| &items[offsets[k]..offsets[k + 1]];
-    // Row prefix sums of (count, Σ ln h, Σ ln² h, Σ area) per bin row.
-    let stride = (bw + 1) as usize;
-    let mut pre = vec![[0.0f64; 4]; (bh as usize) * stride];
-    for bj in 0..bh as usize {
-        for bi in 0..bw as usize {
-            let mut acc = pre[bj * stride + bi];
-            for b in bin(bj * bw as usize + bi) {
-                acc[0] += 1.0;
-                acc[1] += b.ln_h;
-                acc[2] += b.ln_h * b.ln_h;
-                acc[3] += b.area;
-            }
-            pre[bj * stride + bi + 1] = acc;
-        }
-    }
-    let r2 = r * r;
-    // The rows of bins a column of grid row j meets and their x half-widths depend on j only
-    // (the column centroid's y): computed once per grid row, not once per column.
-    let row_geometry = |cy: f64| -> Vec<BinRow> {
-        let bj0 = (floor_i64((cy - r) / l) + margin).max(0);
-        let bj1 = (floor_i64((cy + r) / l) + margin).min(bh - 1);
-        let mut rows = Vec::new();
-        for bj in bj0..=bj1 {
-            let y0 = (bj - margin) as f64 * l;
-            let y1 = y0 + l;
-            let dy_near = if cy < y0 {
-                y0 - cy
-            } else if cy > y1 {
-                cy - y1
-            } else {
-                0.0
-            };
-            if dy_near * dy_near > r2 {
-                continue;
-            }
-            let dy_far = (cy - y0).abs().max((cy - y1).abs());
-            // Bins of this row that meet the disc at all.
-            let half_out = (r2 - dy_near * dy_near).sqrt();
-            let half_in = (dy_far * dy_far <= r2).then(|| (r2 - dy_far * dy_far).sqrt());
-            rows.push(BinRow {
-                bj,
-                half_out,
-                half_in,
-                // The shifts' error bound holds for rows of fewer than 10⁶ bins.
-                shifts: bin_shifts(half_out, half_in, l).filter(|_| shifts && bw < 1_000_000),
-            });
-        }
-        rows
-    };
-    let column_stats = |i: usize, cx: f64, cy: f64, rows: &[BinRow]| -> [f64; 4] {
-        let mut acc = [0.0f64; 4];
-        for &BinRow {
-            bj,
-            half_out,
-            half_in,
-            shifts,
-        } in rows
-        {
-            // Bins of this row that meet the disc: [bi0, bi1]; wholly-inside bins form a
-            // contiguous range [in0, in1] around cx: bin [x0, x0 + l] is inside iff
-            // cx − half_in ≤ x0 and x0 + l ≤ cx + half_in.
-            let (bi0, bi1, in0, in1);
-            if let Some([o0, o1, n0, n1]) = shifts {
-                let i = i as i64 + margin;
-                bi0 = (i + o0).max(0);
-                bi1 = (i + o1).min(bw - 1);
-                (in0, in1) = match half_in {
-                    Some(_) => ((i + n0).max(bi0), (i + n1).min(bi1)),
-                    None => (i64::MAX, i64::MIN),
-                };
-            } else {
-                bi0 = (floor_i64((cx - half_out) / l) + margin).max(0);
-                bi1 = (floor_i64((cx + half_out) / l) + margin).min(bw - 1);
-                (in0, in1) = match half_in {
-                    Some(half_in) => (
-                        (ceil_i64((cx - half_in) / l) + margin).max(bi0),
-                        (floor_i64((cx + half_in) / l) - 1 + margin).min(bi1),
-                    ),
-                    None => (i64::MAX, i64::MIN),
-                };
-            }
-            let row = bj as usize * stride;
-            if in0 <= in1 {
-                let a = pre[row + in0 as usize];
-                let b = pre[row + in1 as usize + 1];
-                for q in 0..4 {
-                    acc[q] += b[q] - a[q];
-                }
-            }
-            let rim: [(i64, i64); 2] = if in0 <= in1 {
-                [(bi0, in0 - 1), (in1 + 1, bi1)]
-            } else {
-                [(bi0, bi1), (1, 0)]
-            };
-            // A rim stretch without buildings (the row prefix counts, exact integers, say so)
-            // is skipped without visiting its bins.
-            let occupied = |&&(a, b): &&(i64, i64)| {
-                a <= b && pre[row + b as usize + 1][0] != pre[row + a as usize][0]
-            };
-            for bi in rim.iter().filter(occupied).flat_map(|&(a, b)| a..=b) {
-                for b in bin(bj as usize * bw as usize + bi as usize) {
-                    let (dx, dy) = (b.x - cx, b.y - cy);
-                    if dx * dx + dy * dy <= r2 {
-                        acc[0] += 1.0;
-                        acc[1] += b.ln_h;
-                        acc[2] += b.ln_h * b.ln_h;
-                        acc[3] += b.area;
-                    }
-                }
-            }
-        }
-        acc
-    };
-    let mut stats = vec![[0.0f64; 4]; nc];
-    {
-        use rayon::prelude::*;
-        stats.par_chunks_mut(nx).enumerate().for_each(|(j, row)| {
-            let cy = grid.column_centroid(0, j).1;
-            let rows = row_geometry(cy);
-            for (i, slot) in row.iter_mut().enumerate() {
-                *slot = column_stats(i, grid.column_centroid(i, j).0, cy, &rows);
-            }
-        });
-    }
-    let mut mu = vec![gmu; nc];
-    let mut sigma = vec![gsigma; nc];
-    let mut coverage = vec![0.0; nc];
-    let disc = std::f64::consts::PI * r * r;
-    for (col, acc) in stats.iter().enumerate() {
-        let n = acc[0];
-        if n >= p.min_fit_buildings as f64 {
-            let m = acc[1] / n;
-            let s = (acc[2] / n - m * m).max(0.0).sqrt();
-            if s > 1e-12 {
-                mu[col] = m;
-                sigma[col] = s;
-            }
-        }
-        coverage[col] = (acc[3] / disc).min(1.0);
-    }
-    (mu, sigma, coverage)
-}
-
-/// One row of bins that the property disc of a grid row's columns meets: its index, the disc's
-/// half-width at the row's nearest edge and, when the row's far edge is inside the disc too, the
-/// half-width there.
-#[derive(Clone, Copy)]
-struct BinRow {
-    bj: i64,
-    half_out: f64,
-    half_in: Option<f64>,
-    /// [`bin_shifts`] of the half-widths.
-    shifts: Option<[i64; 4]>,
-}
-
-/// The bin ranges of a row relative to the column: for the column of centroid cx = (i + ½)·l,
-/// ⌊(cx ∓ half_out)/l⌋ = i + ⌊½ ∓ half_out/l⌋, ⌈(cx − half_in)/l⌉ = i + ⌈½ − half_in/l⌉ and
-/// ⌊(cx + half_in)/l⌋ − 1 = i + ⌊½ + half_in/l⌋ − 1 in exact arithmetic. The floating-point
-/// quotients the per-column formulas compute are within ~1e-10 bins of the exact ones (three
-/// correctly rounded operations on values below 10⁶ bins), so the shifts give the same integers
-/// whenever each exact value is more than 1e-6 from an integer; `None` when one is not (then
-/// every column computes its own). Returns [out_lo, out_hi, in_lo, in_hi].
-fn bin_shifts(half_out: f64, half_in: Option<f64>, l: f64) -> Option<[i64; 4]> {
-    let clear = |t: f64| t.is_finite() && (t - t.round()).abs() > 1e-6;
-    let (a, b) = (0.5 - half_out / l, 0.5 + half_out / l);
-    let (c, d) = match half_in {
-        Some(h) => (0.5 - h / l, 0.5 + h / l),
-        None => (0.25, 0.25),
-    };
-    [a, b, c, d]
-        .into_iter()
-        .all(clear)
-        .then(|| [floor_i64(a), floor_i64(b), ceil_i64(c), floor_i64(d) - 1])
-}
-
-/// `x.floor() as i64`, exactly (same value for every f64, NaN and out-of-range included), without
-/// the `floor` library call that targets without SSE4.1 make (the column pass makes four per bin
-/// row per column).
-#[inline]
-fn floor_i64(x: f64) -> i64 {
-    let t = x as i64;
-    if (t as f64) > x {
-        t.saturating_sub(1)
-    } else {
-        t
-    }
-}
-
-/// `x.ceil() as i64`, exactly (see [`floor_i64`]).
-#[inline]
-fn ceil_i64(x: f64) -> i64 {
-    let t = x as i64;
-    if (t as f64) < x {
-        t.saturating_add(1)
-    } else {
-        t
-    }
 }
 
 /// Obstacle mask (Eq. 22, SPEC §3): buildings whose footprint meets a column square with
@@ -641,7 +379,7 @@ fn ring_enters_open_rect(ring: &LineString<f64>, x0: f64, y0: f64, x1: f64, y1: 
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::city::{Amenity, Building, DefaultDensities, District, NoFlyZone};
     use geo::{polygon, Rect};
@@ -650,14 +388,16 @@ mod tests {
         GridSpec::from_extent(1000.0, 1000.0, 100.0, 30.0, 120.0, 1024).unwrap()
     }
 
-    fn empty_city() -> City {
+    /// A city with nothing in it, 8000 people and 7120 vehicles per km² everywhere.
+    pub(crate) fn empty_city() -> City {
         City {
             districts: vec![],
             defaults: DefaultDensities {
-                population_density_km2: 8000.0,
-                traffic_density_km2: 7120.0,
+                population_density_per_km2: 8000.0,
+                traffic_density_per_km2: 7120.0,
                 sheltering: 0.5,
             },
+            population: None,
             amenities: vec![],
             buildings: vec![],
             roads: vec![],
@@ -741,127 +481,17 @@ mod tests {
         city.districts.push(District {
             name: "west".into(),
             area: rect(0.0, 0.0, 500.0, 1000.0),
-            population_density_km2: 8358.0,
-            traffic_density_km2: 7120.0,
+            population_density_per_km2: 8358.0,
+            traffic_density_per_km2: 7120.0,
             sheltering: 0.5,
         });
         let f = column_fields(&g, &city, &RiskParams::default());
-        assert!((f.population_km2[0] - 8358.0 * std::f64::consts::E).abs() < 1e-9);
+        assert!((f.population_per_km2[0] - 8358.0 * std::f64::consts::E).abs() < 1e-9);
         // Column (9, 0): east, default density, 0.9 km away.
         let r: f64 = 0.9;
-        assert!((f.population_km2[9] - 8000.0 * (1.0 - r * r).exp()).abs() < 1e-6);
+        assert!((f.population_per_km2[9] - 8000.0 * (1.0 - r * r).exp()).abs() < 1e-6);
         // Column (0, 9): 0.9 km north, in the district.
-        assert!((f.population_km2[90] - 8358.0 * (1.0 - r * r).exp()).abs() < 1e-6);
-    }
-
-    #[test]
-    fn local_fit_matches_brute_force() {
-        use rand::{Rng, SeedableRng};
-        let g = grid();
-        let mut city = empty_city();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        for _ in 0..300 {
-            let (x, y) = (rng.gen_range(-200.0..1200.0), rng.gen_range(-200.0..1200.0));
-            city.buildings.push(Building {
-                footprint: rect(x, y, x + 8.0, y + 12.0),
-                height_m: rng.gen_range(5.0..80.0),
-            });
-        }
-        let p = RiskParams::default();
-        let (mu, sigma, cov) = local_buildings(&g, &city, &p);
-        for j in 0..g.ny {
-            for i in 0..g.nx {
-                let (cx, cy) = g.column_centroid(i, j);
-                let near: Vec<f64> = city
-                    .buildings
-                    .iter()
-                    .filter(|b| {
-                        use geo::Centroid;
-                        let c = b.footprint.centroid().unwrap();
-                        (c.x() - cx).powi(2) + (c.y() - cy).powi(2) <= 300.0f64.powi(2)
-                    })
-                    .map(|b| b.height_m)
-                    .collect();
-                let col = j * g.nx + i;
-                let want_cov =
-                    (near.len() as f64 * 96.0 / (std::f64::consts::PI * 90000.0)).min(1.0);
-                assert!(
-                    (cov[col] - want_cov).abs() < 1e-9,
-                    "coverage at {i},{j}: {} vs {want_cov}",
-                    cov[col]
-                );
-                let (m, s, _) = model::fit_lognormal(near.iter().copied()).unwrap();
-                assert!((mu[col] - m).abs() < 1e-9 && (sigma[col] - s).abs() < 1e-9);
-            }
-        }
-    }
-
-    /// The per-row bin shifts give the per-column computation's fields bit for bit, on cell
-    /// sizes whose centroids are exact binary fractions and on ones that are not.
-    #[test]
-    fn bin_shifts_change_no_bit() {
-        use rand::{Rng, SeedableRng};
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        for (l, radius) in [
-            (10.0, 300.0),
-            (100.0, 300.0),
-            (100.0 / 3.0, 250.0),
-            (7.3, 41.0),
-        ] {
-            let g = GridSpec::from_extent(60.0 * l, 45.0 * l, l, 30.0, 120.0, 1024).unwrap();
-            let mut city = empty_city();
-            for _ in 0..400 {
-                let x = rng.gen_range(-radius..g.x_m() + radius);
-                let y = rng.gen_range(-radius..g.y_m() + radius);
-                city.buildings.push(Building {
-                    footprint: rect(x, y, x + 3.0, y + 4.0),
-                    height_m: rng.gen_range(5.0..80.0),
-                });
-            }
-            let p = RiskParams {
-                property_radius_m: radius,
-                ..RiskParams::default()
-            };
-            let fast = local_buildings_with(&g, &city, &p, true);
-            let slow = local_buildings_with(&g, &city, &p, false);
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&fast.0), bits(&slow.0), "mu, l = {l}");
-            assert_eq!(bits(&fast.1), bits(&slow.1), "sigma, l = {l}");
-            assert_eq!(bits(&fast.2), bits(&slow.2), "coverage, l = {l}");
-        }
-    }
-
-    #[test]
-    fn fast_floor_and_ceil_are_exact() {
-        let mut xs = vec![
-            0.0,
-            -0.0,
-            0.5,
-            -0.5,
-            1.0,
-            -1.0,
-            2.5,
-            -2.5,
-            1e-300,
-            -1e-300,
-            4503599627370495.5,
-            -4503599627370495.5,
-            9007199254740993.0,
-            9.3e18,
-            -9.3e18,
-            1e300,
-            -1e300,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-            f64::MAX,
-            f64::MIN,
-        ];
-        xs.extend((-2000..2000).map(|k| k as f64 * 0.37 - 0.001));
-        for x in xs {
-            assert_eq!(floor_i64(x), x.floor() as i64, "floor {x}");
-            assert_eq!(ceil_i64(x), x.ceil() as i64, "ceil {x}");
-        }
+        assert!((f.population_per_km2[90] - 8358.0 * (1.0 - r * r).exp()).abs() < 1e-6);
     }
 
     #[test]
