@@ -153,10 +153,11 @@ fn main() {
 /// `auto` against both exact planners on the benchmark's grids: the planner's search alone,
 /// corner to corner, median of `reps` interleaved rounds.
 fn planner_grids(city: Vec<f64>, city_grid: riskroute::grid::GridSpec, reps: usize) {
-    use rand::{Rng, SeedableRng};
+    use rand::SeedableRng;
     use riskroute::grid::{GridSpec, Voxel};
     use riskroute::planner::kind::{auto_choice, heuristic_strength, run_with, PlannerParams};
     use riskroute::planner::{CostField, Objective, Query};
+    use riskroute::seeded::StableDraws;
     let random = |nx, ny, nz, seed| {
         let g = GridSpec {
             nx,
@@ -168,10 +169,10 @@ fn planner_grids(city: Vec<f64>, city_grid: riskroute::grid::GridSpec, reps: usi
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let c: Vec<f64> = (0..g.len())
             .map(|i| {
-                if i != 0 && i != g.len() - 1 && rng.gen_bool(0.04) {
+                if i != 0 && i != g.len() - 1 && rng.chance(0.04) {
                     f64::INFINITY
                 } else {
-                    rng.gen_range(0.01..1.0)
+                    rng.uniform_f64(0.01..1.0)
                 }
             })
             .collect();

@@ -8,10 +8,11 @@
 //! `FLEET_SEED=S` (default 1), `FLEET_SIMPLIFY=collinear` (waypoints by collinear merging
 //! instead of the default line of sight, to see what the waypoint search costs per flight).
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rayon::prelude::*;
 use riskroute::pipeline::{self, Geography, MissionRequest, Place, PlanRequest, SimplifyKind};
 use riskroute::scenario::Scenario;
+use riskroute::seeded::StableDraws;
 use std::collections::BTreeMap;
 use std::time::Instant;
 
@@ -48,7 +49,7 @@ fn main() {
     // Depots and destinations: free voxels of the lowest layer, seeded.
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut free_ground = || loop {
-        let (i, j) = (rng.gen_range(0..g.nx), rng.gen_range(0..g.ny));
+        let (i, j) = (rng.index(g.nx), rng.index(g.ny));
         if !map.obstacle[j * g.nx + i] {
             return Place::Voxel {
                 i: i as i64,
