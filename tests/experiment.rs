@@ -145,11 +145,13 @@ fn table1_against_plan_and_the_optimum() {
     assert!(ts.starts_with("moves: safe "), "{ts}");
     let safe = Csv::read(&d, "t1s/table1.csv");
     let safe_dijkstra = safe.select("planner", "Dijkstra")[0];
+    // The default planner (auto) runs Dijkstra on this map.
     ok(&["plan", "--scenario", &sc, "--out", path_str(&d.join("p"))]);
     let pj: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("p/path.json")).unwrap()).unwrap();
     let plan_path: Vec<[i64; 3]> = serde_json::from_value(pj["path"].clone()).unwrap();
-    assert_eq!(pj["planner"], "dijkstra");
+    assert_eq!(pj["planner"], "auto");
+    assert_eq!(pj["planner_ran"], "dijkstra");
     assert_eq!(pj["moves"], "safe");
     assert_eq!(
         planner_path(&Csv::read(&d, "t1s/table1_paths.csv"), "Dijkstra"),

@@ -367,6 +367,15 @@ pub fn run(args: PlanArgs) -> Result<()> {
     Ok(())
 }
 
+/// The planner as the summary names it: `auto → dijkstra` for what `auto` chose.
+fn planner_label(asked: PlannerKind, ran: PlannerKind) -> String {
+    if asked == ran {
+        asked.name().to_string()
+    } else {
+        format!("{} → {}", asked.name(), ran.name())
+    }
+}
+
 /// An endpoint on one line: its voxel, where that is on Earth, what was asked and any move.
 fn endpoint(v: riskroute::grid::Voxel, info: &EndpointInfo) -> String {
     let mut s = format!("voxel {v}");
@@ -400,7 +409,7 @@ pub fn summary(req: &PlanRequest, o: &PlanOutput, out: Option<&Path>, files: &[S
     let _ = writeln!(
         s,
         "plan ({} planner, {} objective, {} moves)",
-        req.planner.name(),
+        planner_label(req.planner, o.planner_ran),
         req.objective.label(),
         req.moves.name()
     );

@@ -19,9 +19,10 @@
 //! objectives plan each flight alone. Searches and flights run in parallel on all cores (rayon).
 
 use super::endpoints::Resolved;
-use super::flight::{endpoints, finish, map_for, plan_error, query};
+use super::flight::{endpoints, finish, map_for, plan_error, query, run_planner};
 use super::{MapContext, PipelineError, Place, PlanOutput, PlanRequest};
 use crate::mission::build::End;
+use crate::planner::kind::PlannerRun;
 use crate::planner::tree::dijkstra_tree;
 use crate::planner::{self, CostField, Objective, PlannerKind};
 use crate::risk::RiskMap;
@@ -413,7 +414,18 @@ where
             }
         })
         .collect();
-    let shared = base.planner == PlannerKind::Dijkstra
+    // One tree per origin answers what Dijkstra would for each flight: for the Dijkstra planner,
+    // and for `auto` where it would run Dijkstra (its choice depends on the map and the
+    // objective, not on the endpoints).
+    let dijkstra = match base.planner {
+        PlannerKind::Dijkstra => true,
+        PlannerKind::Auto => CostField::new(&map.grid, &map.total).is_ok_and(|f| {
+            let v = crate::grid::Voxel::new(0, 0, 0);
+            planner::kind::auto_choice(&f, &query(ctx, base, v, v)) == PlannerKind::Dijkstra
+        }),
+        _ => false,
+    };
+    let shared = dijkstra
         && !matches!(
             base.objective.objective(1.0, base.tie),
             Objective::Distance { .. }
@@ -458,7 +470,14 @@ where
                     let outcome = tree
                         .path_to(&field, ends.1.voxel)
                         .map_err(|e| plan_error(ctx, e))
-                        .and_then(|r| finish(ctx, &requests[n], &map, ends, r, seconds));
+                        .and_then(|plan| {
+                            let run = PlannerRun {
+                                kind: PlannerKind::Dijkstra,
+                                plan,
+                                stats: None,
+                            };
+                            finish(ctx, &requests[n], &map, ends, run, seconds)
+                        });
                     done(n, outcome);
                 }),
                 Ok(None) => group.into_par_iter().for_each(alone),
@@ -486,9 +505,8 @@ fn plan_alone(
 ) -> Result<PlanOutput, PipelineError> {
     let q = query(ctx, req, ends.0.voxel, ends.1.voxel);
     let t = Instant::now();
-    let result = planner::kind::run(req.planner, &map.grid, &map.total, &q, req.seed)
-        .map_err(|e| plan_error(ctx, e))?;
-    finish(ctx, req, map, ends, result, t.elapsed().as_secs_f64())
+    let run = run_planner(req, map, &q).map_err(|e| plan_error(ctx, e))?;
+    finish(ctx, req, map, ends, run, t.elapsed().as_secs_f64())
 }
 
 /// One row of `summary.csv`.

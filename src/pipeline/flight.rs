@@ -17,7 +17,7 @@ use crate::mission::build::build_mission;
 use crate::mission::build::End;
 use crate::mission::check::CheckContext;
 use crate::mission::Mission;
-use crate::planner::{self, Endpoint, PlanError, PlanResult, Query};
+use crate::planner::{self, Endpoint, PlanError, PlanResult, PlannerKind, Query};
 use crate::report::PlanSource;
 use crate::risk::model::UavProfile;
 use crate::risk::RiskMap;
@@ -30,6 +30,8 @@ use std::time::Instant;
 pub struct PlanOutput {
     /// Base name of the mission files.
     pub name: String,
+    /// The planner that ran: the one asked for, or for `auto` the exact planner it chose.
+    pub planner_ran: PlannerKind,
     /// Start voxel.
     pub start: Voxel,
     /// Goal voxel.
@@ -173,10 +175,25 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
     let (start, goal) = endpoints(ctx, req, &map)?;
     let q = query(ctx, req, start.voxel, goal.voxel);
     let t = Instant::now();
-    let result = planner::kind::run(req.planner, &map.grid, &map.total, &q, req.seed)
-        .map_err(|error| plan_error(ctx, error))?;
+    let run = run_planner(req, &map, &q).map_err(|error| plan_error(ctx, error))?;
     let plan_seconds = t.elapsed().as_secs_f64();
-    finish(ctx, req, &map, (start, goal), result, plan_seconds)
+    finish(ctx, req, &map, (start, goal), run, plan_seconds)
+}
+
+/// The planner `req` names on `map` (what `auto` chose, in the result).
+pub(super) fn run_planner(
+    req: &PlanRequest,
+    map: &RiskMap,
+    q: &Query,
+) -> Result<planner::kind::PlannerRun, PlanError> {
+    planner::kind::run_with(
+        req.planner,
+        &map.grid,
+        &map.total,
+        q,
+        &planner::kind::PlannerParams::default(),
+        req.seed,
+    )
 }
 
 /// The start and goal of `req` on `map`: the places resolved, then the takeoff and landing
@@ -217,9 +234,10 @@ pub(super) fn finish(
     req: &PlanRequest,
     map: &RiskMap,
     (start, goal): (Resolved, Resolved),
-    result: PlanResult,
+    run: planner::kind::PlannerRun,
     plan_seconds: f64,
 ) -> Result<PlanOutput, PipelineError> {
+    let (planner_ran, result) = (run.kind, run.plan);
     let g = map.grid;
     let (start_info, goal_info) = (
         EndpointInfo::new(ctx, &start),
@@ -232,6 +250,7 @@ pub(super) fn finish(
 
     let mut out = PlanOutput {
         name,
+        planner_ran,
         start,
         goal,
         start_info,
@@ -309,6 +328,7 @@ fn path_json(req: &PlanRequest, out: &PlanOutput, map: &RiskMap) -> PathJson {
         riskroute_version: env!("CARGO_PKG_VERSION").to_string(),
         name: out.name.clone(),
         planner: req.planner.name().to_string(),
+        planner_ran: out.planner_ran.name().to_string(),
         objective: Choice::name(req.objective).to_string(),
         tie: tie_label(req.tie).to_string(),
         distance_weight_per_m: req.distance_weight_per_m,
