@@ -416,13 +416,7 @@ mod tests {
     use super::*;
 
     fn grid(nx: usize, ny: usize, nz: usize) -> GridSpec {
-        GridSpec {
-            nx,
-            ny,
-            nz,
-            l_xy_m: 100.0,
-            l_z_m: 30.0,
-        }
+        crate::planner::tests::g(nx, ny, nz, 100.0, 30.0)
     }
 
     #[test]

@@ -1,7 +1,8 @@
 use super::*;
 use proptest::prelude::*;
 
-fn g(nx: usize, ny: usize, nz: usize, l_xy_m: f64, l_z_m: f64) -> GridSpec {
+/// A grid of nx × ny × nz voxels of l_xy_m × l_xy_m × l_z_m (the planner tests' one builder).
+pub(crate) fn g(nx: usize, ny: usize, nz: usize, l_xy_m: f64, l_z_m: f64) -> GridSpec {
     GridSpec {
         nx,
         ny,

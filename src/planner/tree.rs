@@ -174,13 +174,7 @@ mod tests {
     use crate::planner::{dijkstra, Tie};
 
     fn grid(nx: usize, ny: usize, nz: usize) -> GridSpec {
-        GridSpec {
-            nx,
-            ny,
-            nz,
-            l_xy_m: 10.0,
-            l_z_m: 5.0,
-        }
+        crate::planner::tests::g(nx, ny, nz, 10.0, 5.0)
     }
 
     /// Pseudo-random costs in [0.01, 1) with a share `obstacles` of the voxels blocked
