@@ -1,6 +1,6 @@
 //! [`Clear`]: MISSION_CLEAR_ALL until the vehicle's MISSION_ACK.
 
-use super::{nack, Action, Core, Event, Ids, Inbound, Outcome, RetryPolicy, Transfer};
+use super::{nack, Action, Core, Ids, Inbound, Outcome, RetryPolicy, Steps};
 use crate::link::types::MissionType;
 use mavlink::dialects::common::{MavMessage, MavMissionResult, MISSION_CLEAR_ALL_DATA};
 
@@ -17,66 +17,58 @@ impl Clear {
             core: Core::new(ids, policy, ty),
         }
     }
+}
 
-    fn msg(&self) -> MavMessage {
+impl Steps for Clear {
+    const CANCEL_ACK: bool = false;
+
+    fn core(&self) -> &Core {
+        &self.core
+    }
+
+    fn core_mut(&mut self) -> &mut Core {
+        &mut self.core
+    }
+
+    fn opening_msg(&self) -> MavMessage {
         MavMessage::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA {
             target_system: self.core.ids.target_system,
             target_component: self.core.ids.target_component,
             mission_type: self.core.ty.to_mav(),
         })
     }
-}
 
-impl Transfer for Clear {
-    fn start(&mut self, now_ms: u64) -> Vec<Action> {
-        self.core.begin(now_ms, self.core.policy.timeout_ms);
-        vec![Action::Send(self.msg())]
+    fn item_resend(&self) -> Option<MavMessage> {
+        None
     }
 
-    fn handle(&mut self, ev: Event, now_ms: u64) -> Vec<Action> {
-        if !self.core.running {
-            return vec![];
-        }
-        let ty = self.core.ty;
-        match ev {
-            Event::Msg(r) => match self.core.gate(&r) {
-                // Clearing ALL takes the ACK of any type (vehicles answer with one of them).
-                Some((Inbound::Ack(result), t)) if t == Some(ty) || ty == MissionType::All => {
-                    if result == MavMissionResult::MAV_MISSION_ACCEPTED {
-                        self.core.end(Action::Done(Outcome::Cleared))
-                    } else {
-                        self.core.end(Action::Failed(nack(result, ty, None)))
-                    }
-                }
-                _ => vec![],
-            },
-            Event::Tick => {
-                if !self.core.due(now_ms) {
-                    return vec![];
-                }
-                if self.core.out_of_retries() {
-                    return self
-                        .core
-                        .give_up("MISSION_ACK after MISSION_CLEAR_ALL".into(), false);
-                }
-                self.core.retry(now_ms, self.core.policy.timeout_ms);
-                vec![Action::Send(self.msg())]
+    /// Clearing ALL takes the ACK of any type (vehicles answer with one of them).
+    fn takes(&self, t: Option<MissionType>) -> bool {
+        t == Some(self.core.ty) || self.core.ty == MissionType::All
+    }
+
+    fn on_inbound(&mut self, m: Inbound, _now_ms: u64) -> Vec<Action> {
+        match m {
+            Inbound::Ack(MavMissionResult::MAV_MISSION_ACCEPTED) => {
+                self.core.end(Action::Done(Outcome::Cleared))
             }
+            Inbound::Ack(result) => {
+                let ty = self.core.ty;
+                self.core.end(Action::Failed(nack(result, ty, None)))
+            }
+            _ => vec![],
         }
     }
 
-    fn cancel(&mut self, _now_ms: u64) -> Vec<Action> {
-        self.core.cancel(false)
-    }
-
-    fn deadline_ms(&self) -> Option<u64> {
-        self.core.deadline_ms()
+    fn waiting_for(&self) -> String {
+        "MISSION_ACK after MISSION_CLEAR_ALL".into()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::super::test_util::*;
+    use super::super::{Event, Transfer};
     use super::*;
     use crate::link::error::TransferError;
     use mavlink::dialects::common::MavMissionType;

@@ -1,8 +1,6 @@
 //! [`Download`]: MISSION_REQUEST_LIST, the COUNT, then each item in order, then our ACK.
 
-use super::{
-    nack, request_int_msg, Action, Core, Event, Ids, Inbound, Outcome, RetryPolicy, Transfer,
-};
+use super::{nack, request_int_msg, Action, Core, Ids, Inbound, Outcome, RetryPolicy, Steps};
 use crate::link::proto::ItemInt;
 use crate::link::types::MissionType;
 use mavlink::dialects::common::{MavMessage, MavMissionResult, MISSION_REQUEST_LIST_DATA};
@@ -35,26 +33,22 @@ impl Download {
         }
     }
 
-    fn list_msg(&self) -> MavMessage {
-        MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
-            target_system: self.core.ids.target_system,
-            target_component: self.core.ids.target_component,
-            mission_type: self.core.ty.to_mav(),
-        })
-    }
-
     fn next(&self) -> u16 {
         self.items.len() as u16
     }
 
+    fn request_msg(&self) -> MavMessage {
+        request_int_msg(&self.core.ids, self.core.ty, self.next())
+    }
+
     fn request_next(&self) -> Action {
-        Action::Send(request_int_msg(&self.core.ids, self.core.ty, self.next()))
+        Action::Send(self.request_msg())
     }
 
     fn done(&mut self) -> Vec<Action> {
         self.core.running = false;
         vec![
-            self.core.accepted_ack(),
+            self.core.ack(MavMissionResult::MAV_MISSION_ACCEPTED),
             Action::Progress {
                 done: self.count,
                 total: self.count,
@@ -114,63 +108,55 @@ impl Download {
         let ty = self.core.ty;
         self.core.end(Action::Failed(nack(result, ty, seq)))
     }
-
-    fn on_tick(&mut self, now_ms: u64) -> Vec<Action> {
-        if !self.core.due(now_ms) {
-            return vec![];
-        }
-        if self.core.out_of_retries() {
-            let waiting_for = if self.count == 0 {
-                "MISSION_COUNT after MISSION_REQUEST_LIST".to_string()
-            } else {
-                format!("MISSION_ITEM {} of {}", self.next(), self.count)
-            };
-            return self.core.give_up(waiting_for, true);
-        }
-        if self.phase == Phase::RequestList {
-            self.core.retry(now_ms, self.core.policy.timeout_ms);
-            vec![Action::Send(self.list_msg())]
-        } else {
-            self.core.retry(now_ms, self.core.policy.item_timeout_ms);
-            vec![self.request_next()]
-        }
-    }
 }
 
-impl Transfer for Download {
-    fn start(&mut self, now_ms: u64) -> Vec<Action> {
+impl Steps for Download {
+    fn core(&self) -> &Core {
+        &self.core
+    }
+
+    fn core_mut(&mut self) -> &mut Core {
+        &mut self.core
+    }
+
+    fn reset(&mut self) {
         self.phase = Phase::RequestList;
-        self.core.begin(now_ms, self.core.policy.timeout_ms);
-        vec![Action::Send(self.list_msg())]
     }
 
-    fn handle(&mut self, ev: Event, now_ms: u64) -> Vec<Action> {
-        if !self.core.running {
-            return vec![];
+    fn opening_msg(&self) -> MavMessage {
+        MavMessage::MISSION_REQUEST_LIST(MISSION_REQUEST_LIST_DATA {
+            target_system: self.core.ids.target_system,
+            target_component: self.core.ids.target_component,
+            mission_type: self.core.ty.to_mav(),
+        })
+    }
+
+    fn item_resend(&self) -> Option<MavMessage> {
+        (self.phase == Phase::Items).then(|| self.request_msg())
+    }
+
+    fn on_inbound(&mut self, m: Inbound, now_ms: u64) -> Vec<Action> {
+        match m {
+            Inbound::Count(n) => self.on_count(n, now_ms),
+            Inbound::Item(it) => self.on_item(it, now_ms),
+            Inbound::Ack(result) => self.on_ack(result),
+            Inbound::Request(_) => vec![],
         }
-        match ev {
-            Event::Msg(r) => match self.core.gate_own(&r) {
-                Some(Inbound::Count(n)) => self.on_count(n, now_ms),
-                Some(Inbound::Item(it)) => self.on_item(it, now_ms),
-                Some(Inbound::Ack(result)) => self.on_ack(result),
-                _ => vec![],
-            },
-            Event::Tick => self.on_tick(now_ms),
+    }
+
+    fn waiting_for(&self) -> String {
+        if self.count == 0 {
+            "MISSION_COUNT after MISSION_REQUEST_LIST".to_string()
+        } else {
+            format!("MISSION_ITEM {} of {}", self.next(), self.count)
         }
-    }
-
-    fn cancel(&mut self, _now_ms: u64) -> Vec<Action> {
-        self.core.cancel(true)
-    }
-
-    fn deadline_ms(&self) -> Option<u64> {
-        self.core.deadline_ms()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::super::test_util::*;
+    use super::super::{Event, Transfer};
     use super::*;
     use crate::link::error::TransferError;
     use crate::link::proto;

@@ -6,7 +6,9 @@
 //!
 //! The three machines share one [`Core`] for what they have in common: the gate that keeps only
 //! mission messages from the target, addressed to us, for the transfer's mission type; the retry
-//! counter and deadline; giving up and cancelling with `MISSION_ACK(OPERATION_CANCELLED)`.
+//! counter and deadline; giving up and cancelling with `MISSION_ACK(OPERATION_CANCELLED)`. Each
+//! machine supplies only its own steps ([`Steps`]: its opening message, what it re-sends, how it
+//! answers a message); the one [`Transfer`] impl over them runs the rest.
 //!
 //! Protocol (mavlink-devguide `services/mission.md`), with these decisions:
 //! - Upload ([`upload`]): MISSION_COUNT → answer MISSION_REQUEST_INT **and legacy
@@ -294,39 +296,36 @@ impl Core {
         vec![a]
     }
 
-    fn cancelled_ack(&self) -> Action {
+    /// Our MISSION_ACK with `result` for this transfer's type.
+    fn ack(&self, result: MavMissionResult) -> Action {
         Action::Send(MavMessage::MISSION_ACK(MISSION_ACK_DATA {
             target_system: self.ids.target_system,
             target_component: self.ids.target_component,
-            mavtype: MavMissionResult::MAV_MISSION_OPERATION_CANCELLED,
+            mavtype: result,
             mission_type: self.ty.to_mav(),
             opaque_id: 0,
         }))
     }
 
-    fn accepted_ack(&self) -> Action {
-        Action::Send(MavMessage::MISSION_ACK(MISSION_ACK_DATA {
-            target_system: self.ids.target_system,
-            target_component: self.ids.target_component,
-            mavtype: MavMissionResult::MAV_MISSION_ACCEPTED,
-            mission_type: self.ty.to_mav(),
-            opaque_id: 0,
-        }))
+    /// Ends the transfer failing with `error`, after MISSION_ACK(OPERATION_CANCELLED) with `ack`.
+    fn fail(&mut self, error: TransferError, ack: bool) -> Vec<Action> {
+        self.running = false;
+        let mut out = Vec::with_capacity(2);
+        if ack {
+            out.push(self.ack(MavMissionResult::MAV_MISSION_OPERATION_CANCELLED));
+        }
+        out.push(Action::Failed(error));
+        out
     }
 
     /// Retries exhausted: (with `ack`, tell the vehicle we cancel, then) fail with a timeout.
     fn give_up(&mut self, waiting_for: String, ack: bool) -> Vec<Action> {
-        self.running = false;
-        let mut out = Vec::with_capacity(2);
-        if ack {
-            out.push(self.cancelled_ack());
-        }
-        out.push(Action::Failed(TransferError::Timeout {
+        let error = TransferError::Timeout {
             waiting_for,
             attempts: self.attempts,
             mission_type: self.ty,
-        }));
-        out
+        };
+        self.fail(error, ack)
     }
 
     /// [`Transfer::cancel`]: nothing once finished; else (with `ack`, the cancel ack and) a
@@ -335,13 +334,7 @@ impl Core {
         if !self.running {
             return vec![];
         }
-        self.running = false;
-        let mut out = Vec::with_capacity(2);
-        if ack {
-            out.push(self.cancelled_ack());
-        }
-        out.push(Action::Failed(TransferError::Cancelled(self.ty)));
-        out
+        self.fail(TransferError::Cancelled(self.ty), ack)
     }
 
     fn deadline_ms(&self) -> Option<u64> {
@@ -383,13 +376,77 @@ impl Core {
             .addressed_to_us(to)
             .then(|| (m, MissionType::from_mav(t)))
     }
+}
 
-    /// [`Core::gate`] plus: for this transfer's mission type exactly.
-    fn gate_own(&self, r: &Received) -> Option<Inbound> {
-        match self.gate(r)? {
-            (m, Some(t)) if t == self.ty => Some(m),
-            _ => None,
+/// What a machine does its own way. The [`Transfer`] impl over it does what every machine does
+/// the same way: start by sending the opening message, ignore everything once finished, gate
+/// the messages, and at the deadline re-send (the opening message on `timeout_ms` until the
+/// first answer, then the machine's item message on `item_timeout_ms`) or give up; cancel.
+trait Steps {
+    /// Whether giving up and cancelling tell the vehicle with MISSION_ACK(OPERATION_CANCELLED)
+    /// (the clear protocol has no such ack).
+    const CANCEL_ACK: bool = true;
+    fn core(&self) -> &Core;
+    fn core_mut(&mut self) -> &mut Core;
+    /// Back to the opening phase (at `start`).
+    fn reset(&mut self) {}
+    /// The message that opens the transfer: MISSION_COUNT, MISSION_REQUEST_LIST or
+    /// MISSION_CLEAR_ALL.
+    fn opening_msg(&self) -> MavMessage;
+    /// Past the opening phase, the message re-sent on the item timeout (None before).
+    fn item_resend(&self) -> Option<MavMessage>;
+    /// Whether a gated message for mission type `t` (None: unknown) is for this transfer.
+    fn takes(&self, t: Option<MissionType>) -> bool {
+        t == Some(self.core().ty)
+    }
+    /// A message that passed the gate and [`Steps::takes`].
+    fn on_inbound(&mut self, m: Inbound, now_ms: u64) -> Vec<Action>;
+    /// What the machine waits for, for the timeout error.
+    fn waiting_for(&self) -> String;
+    /// The deadline passed with the retries used up.
+    fn expire(&mut self, _now_ms: u64) -> Vec<Action> {
+        let waiting_for = self.waiting_for();
+        self.core_mut().give_up(waiting_for, Self::CANCEL_ACK)
+    }
+}
+
+impl<M: Steps> Transfer for M {
+    fn start(&mut self, now_ms: u64) -> Vec<Action> {
+        self.reset();
+        let timeout_ms = self.core().policy.timeout_ms;
+        self.core_mut().begin(now_ms, timeout_ms);
+        vec![Action::Send(self.opening_msg())]
+    }
+
+    fn handle(&mut self, ev: Event, now_ms: u64) -> Vec<Action> {
+        if !self.core().running {
+            return vec![];
         }
+        match ev {
+            Event::Msg(r) => match self.core().gate(&r) {
+                Some((m, t)) if self.takes(t) => self.on_inbound(m, now_ms),
+                _ => vec![],
+            },
+            Event::Tick if !self.core().due(now_ms) => vec![],
+            Event::Tick if self.core().out_of_retries() => self.expire(now_ms),
+            Event::Tick => {
+                let p = self.core().policy;
+                let (timeout_ms, msg) = match self.item_resend() {
+                    Some(m) => (p.item_timeout_ms, m),
+                    None => (p.timeout_ms, self.opening_msg()),
+                };
+                self.core_mut().retry(now_ms, timeout_ms);
+                vec![Action::Send(msg)]
+            }
+        }
+    }
+
+    fn cancel(&mut self, _now_ms: u64) -> Vec<Action> {
+        self.core_mut().cancel(Self::CANCEL_ACK)
+    }
+
+    fn deadline_ms(&self) -> Option<u64> {
+        self.core().deadline_ms()
     }
 }
 

@@ -12,7 +12,7 @@
 //!   `count > max_items()`, `AP_Mission::num_commands_max()` = storage size / 15 bytes; the
 //!   source read does not show why that is smaller right after boot, see `src/link/README.md`.)
 
-use super::{nack, Action, Core, Event, Ids, Inbound, Outcome, RetryPolicy, Transfer};
+use super::{nack, Action, Core, Ids, Inbound, Outcome, RetryPolicy, Steps};
 use crate::link::error::TransferError;
 use crate::link::proto::{self, ItemInt};
 use crate::link::types::{Autopilot, MissionType};
@@ -61,35 +61,12 @@ impl Upload {
         }
     }
 
-    fn count_msg(&self) -> MavMessage {
-        MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
-            count: self.items.len() as u16,
-            target_system: self.core.ids.target_system,
-            target_component: self.core.ids.target_component,
-            mission_type: self.core.ty.to_mav(),
-            opaque_id: 0,
-        })
-    }
-
     fn item_msg(&self, seq: u16) -> MavMessage {
         proto::item_message(
             &self.items[seq as usize],
             self.core.ids.target_system,
             self.core.ids.target_component,
         )
-    }
-
-    fn waiting_for(&self) -> String {
-        if self.phase == Phase::Count {
-            format!(
-                "first MISSION_REQUEST after MISSION_COUNT({})",
-                self.items.len()
-            )
-        } else if self.sent_upto as usize == self.items.len() {
-            format!("MISSION_ACK after the last item ({})", self.sent_upto - 1)
-        } else {
-            format!("MISSION_REQUEST for item {}", self.sent_upto)
-        }
     }
 
     fn on_request(&mut self, seq: u16, now_ms: u64) -> Vec<Action> {
@@ -187,65 +164,73 @@ impl Upload {
             }
         }
     }
-
-    fn on_tick(&mut self, now_ms: u64) -> Vec<Action> {
-        if !self.core.due(now_ms) {
-            return vec![];
-        }
-        if self.core.out_of_retries() {
-            if self.phase == Phase::Count && self.no_space_since_ms.is_some() {
-                // The last answer we had was NO_SPACE: that, not the silence since, is the news.
-                return self.no_space_final(now_ms);
-            }
-            return self.core.give_up(self.waiting_for(), true);
-        }
-        if self.phase == Phase::Count {
-            self.core.retry(now_ms, self.core.policy.timeout_ms);
-            vec![Action::Send(self.count_msg())]
-        } else {
-            // Re-send the newest item, not the last one answered: a vehicle that asked for
-            // item j already has 0..j-1, so a later request for an earlier item is a stale
-            // duplicate, and once every item is out only the last one can bring the final ACK
-            // back (PX4 re-ACKs a duplicate last item). Chaos soak finding.
-            self.core.retry(now_ms, self.core.policy.item_timeout_ms);
-            vec![Action::Send(self.item_msg(self.sent_upto - 1))]
-        }
-    }
 }
 
-impl Transfer for Upload {
-    fn start(&mut self, now_ms: u64) -> Vec<Action> {
+impl Steps for Upload {
+    fn core(&self) -> &Core {
+        &self.core
+    }
+
+    fn core_mut(&mut self) -> &mut Core {
+        &mut self.core
+    }
+
+    fn reset(&mut self) {
         self.phase = Phase::Count;
-        self.core.begin(now_ms, self.core.policy.timeout_ms);
-        vec![Action::Send(self.count_msg())]
     }
 
-    fn handle(&mut self, ev: Event, now_ms: u64) -> Vec<Action> {
-        if !self.core.running {
-            return vec![];
+    fn opening_msg(&self) -> MavMessage {
+        MavMessage::MISSION_COUNT(MISSION_COUNT_DATA {
+            count: self.items.len() as u16,
+            target_system: self.core.ids.target_system,
+            target_component: self.core.ids.target_component,
+            mission_type: self.core.ty.to_mav(),
+            opaque_id: 0,
+        })
+    }
+
+    /// The newest item, not the last one answered: a vehicle that asked for item j already has
+    /// 0..j-1, so a later request for an earlier item is a stale duplicate, and once every item
+    /// is out only the last one can bring the final ACK back (PX4 re-ACKs a duplicate last
+    /// item). Chaos soak finding.
+    fn item_resend(&self) -> Option<MavMessage> {
+        (self.phase == Phase::Items).then(|| self.item_msg(self.sent_upto - 1))
+    }
+
+    fn on_inbound(&mut self, m: Inbound, now_ms: u64) -> Vec<Action> {
+        match m {
+            Inbound::Request(seq) => self.on_request(seq, now_ms),
+            Inbound::Ack(result) => self.on_ack(result, now_ms),
+            _ => vec![],
         }
-        match ev {
-            Event::Msg(r) => match self.core.gate_own(&r) {
-                Some(Inbound::Request(seq)) => self.on_request(seq, now_ms),
-                Some(Inbound::Ack(result)) => self.on_ack(result, now_ms),
-                _ => vec![],
-            },
-            Event::Tick => self.on_tick(now_ms),
+    }
+
+    fn waiting_for(&self) -> String {
+        if self.phase == Phase::Count {
+            format!(
+                "first MISSION_REQUEST after MISSION_COUNT({})",
+                self.items.len()
+            )
+        } else if self.sent_upto as usize == self.items.len() {
+            format!("MISSION_ACK after the last item ({})", self.sent_upto - 1)
+        } else {
+            format!("MISSION_REQUEST for item {}", self.sent_upto)
         }
     }
 
-    fn cancel(&mut self, _now_ms: u64) -> Vec<Action> {
-        self.core.cancel(true)
-    }
-
-    fn deadline_ms(&self) -> Option<u64> {
-        self.core.deadline_ms()
+    fn expire(&mut self, now_ms: u64) -> Vec<Action> {
+        if self.phase == Phase::Count && self.no_space_since_ms.is_some() {
+            // The last answer we had was NO_SPACE: that, not the silence since, is the news.
+            return self.no_space_final(now_ms);
+        }
+        self.core.give_up(self.waiting_for(), true)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::super::test_util::*;
+    use super::super::{Event, Transfer};
     use super::*;
     use mavlink::dialects::common::{
         MavAutopilot, MavMissionType, MavModeFlag, MavState, MavType, HEARTBEAT_DATA,
