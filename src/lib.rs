@@ -29,3 +29,16 @@ pub mod waypoints;
 
 #[cfg(test)]
 mod geo_ref_test;
+
+/// An error's message with every source after it, `: `-separated (what `{:#}` prints with
+/// anyhow): the whole line for a message that is not printed through anyhow.
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cause = c.source();
+    }
+    s
+}

@@ -47,7 +47,7 @@ pub fn run(args: ReportArgs) -> Result<()> {
             .class(ExitClass::BadInput);
     }
     let r = report::build(&DirSource(dir))
-        .map_err(|e| anyhow::anyhow!("{}: {}", dir.display(), error_chain(&e)))
+        .map_err(|e| anyhow::anyhow!("{}: {}", dir.display(), riskroute::error_chain(&e)))
         .class(ExitClass::BadInput)?;
     let path = dir.join(r.file_name());
     io::write_atomic(&path, r.html.as_bytes()).class(ExitClass::BadInput)?;
@@ -62,16 +62,4 @@ pub fn run(args: ReportArgs) -> Result<()> {
             .class(ExitClass::Safety);
     }
     Ok(())
-}
-
-/// An error and its sources on one line.
-fn error_chain(e: &dyn std::error::Error) -> String {
-    let mut s = e.to_string();
-    let mut cur = e.source();
-    while let Some(c) = cur {
-        s.push_str(": ");
-        s.push_str(&c.to_string());
-        cur = c.source();
-    }
-    s
 }

@@ -143,14 +143,7 @@ impl ImportError {
 
     /// The message with every source after it, `: `-separated, on one line (what the CLI prints).
     pub fn chain_message(&self) -> String {
-        let mut s = self.to_string();
-        let mut cur: Option<&(dyn std::error::Error + 'static)> = std::error::Error::source(self);
-        while let Some(e) = cur {
-            s.push_str(": ");
-            s.push_str(&e.to_string());
-            cur = e.source();
-        }
-        one_line(s)
+        one_line(crate::error_chain(self))
     }
 
     /// A per-feature error.

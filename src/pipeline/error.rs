@@ -287,13 +287,6 @@ impl PipelineError {
 
     /// The message with every source after it, on one line (for a batch's summary).
     pub fn reason(&self) -> String {
-        let mut s = self.to_string();
-        let mut cause = std::error::Error::source(self);
-        while let Some(c) = cause {
-            s.push_str(": ");
-            s.push_str(&c.to_string());
-            cause = c.source();
-        }
-        s.replace('\n', " ")
+        crate::error_chain(self).replace('\n', " ")
     }
 }
