@@ -12,6 +12,7 @@ pub mod city;
 pub mod experiment;
 pub mod export;
 pub mod flight;
+pub mod fsio;
 pub mod geo;
 pub mod grid;
 pub mod link;

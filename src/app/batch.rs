@@ -1,15 +1,13 @@
 //! `riskroute plan --requests FILE.csv --out DIR`: many flights on one map. The library plans
-//! them ([`pipeline::plan_batch`]); here the requests file is read, each flight's folder
-//! written as it is done, a progress bar advanced and `summary.csv` written last.
+//! them into the folder ([`plan_batch_into`]); here the requests file is read and parsed, a
+//! progress bar advanced and the result printed.
 
-use super::io::{self, OutputSet};
 use super::plan::cli_error;
-use super::{ClassExt, ExitClass};
+use super::{classify, ClassExt, ExitClass};
 use anyhow::Result;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use riskroute::pipeline::{
-    self, parse_requests, summary_csv, FileSet, MapContext, PlanRequest, SummaryRow,
-};
+use riskroute::fsio::{limits, plan_batch_into, read_text_limited, BatchError, BatchWritten};
+use riskroute::pipeline::{parse_requests, MapContext, PlanRequest};
 use std::io::IsTerminal;
 use std::path::Path;
 
@@ -33,46 +31,19 @@ fn bar(len: u64) -> ProgressBar {
 
 /// Plan every flight of `requests` on `ctx` with the settings of `base`, into `out`.
 pub fn run(ctx: &MapContext, base: PlanRequest, requests: &Path, out: &Path) -> Result<()> {
-    let text = io::read_text_limited(requests, io::limits::REQUESTS_BYTES, "requests CSV")
+    let text = read_text_limited(requests, limits::REQUESTS_BYTES, "requests CSV")
         .class(ExitClass::BadInput)?;
     let flights = parse_requests(&text)
         .map_err(|e| anyhow::anyhow!("{}: {e}", requests.display()))
         .class(ExitClass::BadInput)?;
-    std::fs::create_dir_all(out)
-        .map_err(|e| anyhow::anyhow!("{}: cannot create the output folder: {e}", out.display()))
-        .class(ExitClass::BadInput)?;
-    // Each flight's folder holds its mission files, pictures and path.json; the map is the
-    // input, so it is not written again (nor the report, which embeds it).
-    let base = PlanRequest {
-        files: FileSet {
-            mission: true,
-            risk_map: false,
-        },
-        ..base
-    };
     let pb = bar(flights.len() as u64);
-    let rows = pipeline::plan_batch(ctx, &base, &flights, |f, outcome| {
-        let row = match outcome {
-            Ok(mut o) => {
-                let mut set = OutputSet::new();
-                for file in o.take_files() {
-                    set.add(file.name, file.bytes);
-                }
-                let dir = out.join(&f.id);
-                match set.commit(&dir) {
-                    Ok(()) => SummaryRow::ok(&f.id, &o),
-                    Err(e) => SummaryRow::refused(&f.id, format!("{e:#}")),
-                }
-            }
-            Err(e) => SummaryRow::refused(&f.id, e.reason()),
-        };
-        pb.inc(1);
-        row
-    })
-    .map_err(cli_error)?;
+    let BatchWritten { rows, summary } = plan_batch_into(ctx, base, &flights, out, || pb.inc(1))
+        .map_err(|e| match e {
+            BatchError::Plan(e) => cli_error(e),
+            // An output folder that cannot be written is a bad --out (exit 2).
+            e => classify(e, ExitClass::BadInput),
+        })?;
     pb.finish_and_clear();
-    let summary = out.join("summary.csv");
-    io::write_atomic(&summary, summary_csv(&rows).as_bytes()).class(ExitClass::BadInput)?;
     let ok = rows.iter().filter(|r| r.planned.is_some()).count();
     println!(
         "planned {ok} of {} flights on {:?} ({} refused, see the reason column); wrote {} and {ok} flight folders to {}",

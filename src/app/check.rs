@@ -1,9 +1,10 @@
 //! `riskroute check FILE.plan`: read a QGroundControl plan back and run the safety checker.
 
-use super::{io, ClassExt, ExitClass};
+use super::{ClassExt, ExitClass};
 use anyhow::Result;
 use clap::Args;
 use riskroute::export::plan_file::read_plan;
+use riskroute::fsio::{limits, read_text_limited};
 use riskroute::mission::check::{check_mission, Violations};
 use std::path::PathBuf;
 
@@ -17,8 +18,8 @@ pub struct CheckArgs {
 
 /// Run `check`.
 pub fn run(args: CheckArgs) -> Result<()> {
-    let text = io::read_text_limited(&args.plan, io::limits::PLAN_BYTES, ".plan")
-        .class(ExitClass::BadInput)?;
+    let text =
+        read_text_limited(&args.plan, limits::PLAN_BYTES, ".plan").class(ExitClass::BadInput)?;
     let name = args.plan.display().to_string();
     let m = read_plan(&text)
         .map_err(|e| anyhow::anyhow!("{name}: {e}"))

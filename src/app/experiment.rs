@@ -3,14 +3,13 @@
 //! parses the flags, draws the progress bars on stderr (hidden when stderr is not a terminal),
 //! prints the tables and writes the files into `--out`.
 
-use super::io::OutputSet;
-use super::scenario_input;
-use super::{classify, ExitClass};
+use super::{classify, ClassExt, ExitClass};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use riskroute::experiment::run::{PlannerConfig, PAPER_MOVES};
 use riskroute::experiment::{self, ExperimentError, Progress};
+use riskroute::fsio::{self, OutputSet};
 use riskroute::pipeline::ErrorKind;
 use riskroute::planner::aco::AcoParams;
 use riskroute::planner::eda::EdaParams;
@@ -165,7 +164,7 @@ impl PlannerFlags {
 /// Run `experiment`.
 pub fn run(args: ExperimentArgs) -> Result<()> {
     let cfg = args.planner.config(args.seed)?;
-    let geo = scenario_input::load(args.scenario.as_deref(), None)?;
+    let geo = fsio::load_scenario(args.scenario.as_deref(), None).class(ExitClass::BadInput)?;
     let mut bars = Bars::default();
     let mut progress = |p: Progress| bars.show(p);
     let report = match args.name {
@@ -180,10 +179,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     .map_err(|e| with_flags(e, &args))?;
     print!("{}\n{}", experiment::moves_line(cfg.moves), report.text);
     if let Some(dir) = &args.out {
-        let mut out = OutputSet::new();
-        for f in report.files {
-            out.add(f.name, f.bytes);
-        }
+        let out: OutputSet = report.files.into_iter().collect();
         out.commit(dir)?;
         println!(
             "wrote {} files to {}: {}",

@@ -1,17 +1,16 @@
 //! `plan --osm-pbf` and `riskroute scenario`: the flags of a route over an `.osm.pbf` extract,
-//! turned into the library's scenario text ([`pipeline::scenario_toml`]). The grid choice and
-//! the text are the library's; here are the flags, the file's path and the printing.
+//! turned into the library's scenario ([`extract_scenario`]: the grid choice and the text).
+//! Here are the flags, the flag named in each refusal and the printing.
 
-use super::{classify, ClassExt, ExitClass};
+use super::{classify, ExitClass};
 use anyhow::Result;
 use clap::Args;
-use riskroute::city::osm_bounds::osm_pbf_bounds;
+use riskroute::fsio::{extract_scenario, ExtractError, ExtractRoute, Generated};
 use riskroute::pipeline::{
-    self, choose_grid, AreaError, AreaRequest, CityValues, ExtractScenario, GridChoice,
-    PipelineError, Place, RoutePoint, DEFAULT_CELL_M, DEFAULT_LAYER_M,
+    AreaError, CityValues, PipelineError, Place, RoutePoint, DEFAULT_CELL_M, DEFAULT_LAYER_M,
 };
 use riskroute::planner::Endpoint;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The flags of a route over an extract (shared by `plan` and `scenario`). Each value flag
 /// needs `--osm-pbf`; its default is the library's.
@@ -90,16 +89,6 @@ pub fn place(flag: &str, text: Option<&str>, layer: Option<i64>) -> Result<Optio
     }
 }
 
-/// The scenario an extract and two places make: its text and the grid chosen.
-pub struct Generated {
-    /// The scenario as TOML.
-    pub text: String,
-    /// Its name, for messages.
-    pub name: String,
-    /// The grid chosen.
-    pub choice: GridChoice,
-}
-
 fn route_point(flag: &str, p: Option<Place>) -> Result<RoutePoint> {
     match p {
         Some(Place::LatLon {
@@ -160,56 +149,35 @@ pub fn generate(
     memory_budget_mib: Option<u64>,
 ) -> Result<Generated> {
     let path = x.osm_pbf.as_ref().expect("called with --osm-pbf");
-    let (from, to) = (route_point("--from", from)?, route_point("--to", to)?);
-    let city = CityValues {
-        population_density_per_km2: x
-            .population_density
-            .unwrap_or(CityValues::default().population_density_per_km2),
-        traffic_density_per_km2: x
-            .traffic_density
-            .unwrap_or(CityValues::default().traffic_density_per_km2),
-        sheltering: x.sheltering.unwrap_or(CityValues::default().sheltering),
-        default_building_height_m: x
-            .building_height_m
-            .unwrap_or(CityValues::default().default_building_height_m),
-    };
-    city.check().map_err(area_error)?;
-    let req = AreaRequest {
-        from: (from.lat_deg, from.lon_deg),
-        to: (to.lat_deg, to.lon_deg),
+    let d = CityValues::default();
+    let route = ExtractRoute {
+        osm_pbf: path,
+        from: route_point("--from", from)?,
+        to: route_point("--to", to)?,
         cell_m: x.cell_m.unwrap_or(DEFAULT_CELL_M),
         layer_m: x.layer_m.unwrap_or(DEFAULT_LAYER_M),
         margin_m: x.margin_m,
-        memory_budget_mib: memory_budget_mib
-            .unwrap_or_else(riskroute::scenario::default_memory_budget_mib),
-    };
-    let bounds = osm_pbf_bounds(path)
-        .map_err(|e| anyhow::anyhow!(e.chain_message()))
-        .class(ExitClass::BadInput)?;
-    let choice = choose_grid(&req, &bounds.bounds).map_err(area_error)?;
-    // Absolute, so that the scenario reads the extract wherever the text is saved.
-    let absolute = std::fs::canonicalize(path).unwrap_or_else(|_| path.clone());
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let stem = name.trim_end_matches(".pbf").trim_end_matches(".osm");
-    let stem = if stem.is_empty() { "extract" } else { stem };
-    let text = pipeline::scenario_toml(&ExtractScenario {
-        name: stem,
-        osm_pbf: &absolute.to_string_lossy(),
-        bounds: &bounds,
-        choice: &choice,
-        from,
-        to,
-        city,
+        city: CityValues {
+            population_density_per_km2: x
+                .population_density
+                .unwrap_or(d.population_density_per_km2),
+            traffic_density_per_km2: x.traffic_density.unwrap_or(d.traffic_density_per_km2),
+            sheltering: x.sheltering.unwrap_or(d.sheltering),
+            default_building_height_m: x.building_height_m.unwrap_or(d.default_building_height_m),
+        },
         memory_budget_mib,
-    });
-    Ok(Generated {
-        text,
-        name: format!("{} (scenario chosen by --osm-pbf)", path.display()),
-        choice,
+    };
+    extract_scenario(&route).map_err(|e| match e {
+        ExtractError::Area(e) => area_error(e),
+        ExtractError::Bounds(e) => {
+            classify(anyhow::anyhow!(e.chain_message()), ExitClass::BadInput)
+        }
     })
+}
+
+/// The name of the scenario `plan --osm-pbf` chose over `osm_pbf`, for messages.
+pub fn generated_name(osm_pbf: &Path) -> String {
+    format!("{} (scenario chosen by --osm-pbf)", osm_pbf.display())
 }
 
 /// Run `riskroute scenario`: the scenario text on stdout.

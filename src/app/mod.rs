@@ -1,20 +1,16 @@
 //! The command line's glue over the library: it parses flags, calls the library
 //! ([`riskroute::pipeline`] for `plan` and `risk-map`, [`riskroute::link`] for `upload` and
-//! `download`), maps errors to exit codes ([`EXIT_CODES`]) and prints. Its file I/O is reading the
-//! inputs that are read whole (size-limited, `io.rs`), opening the streamed ones for the library
-//! (which also opens `.osm.pbf` and terrain files itself), and committing outputs atomically. The
+//! `download`, [`riskroute::fsio`] for every file it reads or writes), maps errors to exit codes
+//! ([`EXIT_CODES`]) and prints (the summaries, the progress bars). It opens no file itself. The
 //! only `anyhow` in the crate is here.
 
 pub mod batch;
 pub mod check;
-pub mod city_files;
 pub mod experiment;
 pub mod extract;
-pub mod io;
 pub mod plan;
 pub mod report;
 pub mod risk_map;
-pub mod scenario_input;
 pub mod upload;
 
 use crate::cli::{Cli, Command};

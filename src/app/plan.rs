@@ -1,19 +1,18 @@
 //! `riskroute plan`: flags → [`PlanRequest`] → [`pipeline::plan`] → files, summary, optional
 //! upload. Everything between the flags and the files is the library's.
 
-use super::extract::{generate, place, ExtractArgs, Generated};
-use super::io::OutputSet;
-use super::scenario_input;
+use super::extract::{generate, generated_name, place, ExtractArgs};
 use super::{classify, ClassExt, ExitClass};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
 use riskroute::flight::endurance;
+use riskroute::fsio::{self, Generated, OutputSet};
 use riskroute::mission::build::End;
 use riskroute::mission::AltFrame;
 use riskroute::pipeline::{
-    self, load_cost_grid, Choice, EndpointInfo, FileSet, MapContext, MissionRequest, ObjectiveKind,
-    PipelineError, PlanOutput, PlanRequest, SidecarText, SimplifyKind, DEFAULT_SEED,
+    self, Choice, EndpointInfo, FileSet, MapContext, MissionRequest, ObjectiveKind, PipelineError,
+    PlanOutput, PlanRequest, SimplifyKind, DEFAULT_SEED,
 };
 use riskroute::planner::{Endpoint, Moves, PlannerKind, Tie};
 use riskroute::risk::RiskCategory;
@@ -269,59 +268,19 @@ pub(super) fn cli_error(e: PipelineError) -> anyhow::Error {
 /// The map `args` plan on: the scenario's (from a file or generated from `--osm-pbf`), built
 /// here, a saved map folder's, or the raw cost grid's.
 fn context(args: &PlanArgs, generated: Option<&Generated>) -> Result<MapContext> {
-    if let Some(g) = generated {
-        let geo = scenario_input::load_text(
-            &g.text,
-            g.name.clone(),
-            Path::new("."),
-            args.memory_budget_mib,
-        )?;
-        return Ok(pipeline::prepare(geo));
-    }
-    if let Some(dir) = &args.map {
-        let budget = args
-            .memory_budget_mib
-            .unwrap_or_else(riskroute::scenario::default_memory_budget_mib);
-        return Ok(pipeline::load_map(dir, budget)?);
-    }
-    let Some(path) = &args.cost_grid else {
-        let geo = scenario_input::load(args.scenario.as_deref(), args.memory_budget_mib)?;
-        return Ok(pipeline::prepare(geo));
-    };
-    let budget = args
-        .memory_budget_mib
-        .unwrap_or_else(riskroute::scenario::default_memory_budget_mib);
-    let file = std::fs::File::open(path)
-        .with_context(|| format!("{}: cannot read", path.display()))
-        .class(ExitClass::BadInput)?;
-    let sidecar_path = path.with_extension("json");
-    let sidecar_text = if sidecar_path.is_file() {
-        Some(
-            super::io::read_text_limited(
-                &sidecar_path,
-                super::io::limits::SIDECAR_BYTES,
-                "sidecar JSON",
-            )
-            .class(ExitClass::BadInput)?,
-        )
+    let budget = args.memory_budget_mib;
+    let budget_or_default =
+        || budget.unwrap_or_else(riskroute::scenario::default_memory_budget_mib);
+    let geo = if let (Some(g), Some(pbf)) = (generated, &args.extract.osm_pbf) {
+        fsio::load_scenario_text(&g.text, generated_name(pbf), Path::new("."), budget)
+    } else if let Some(dir) = &args.map {
+        return Ok(pipeline::load_map(dir, budget_or_default())?);
+    } else if let Some(path) = &args.cost_grid {
+        return fsio::load_cost_grid_file(path, budget_or_default()).class(ExitClass::BadInput);
     } else {
-        None
+        fsio::load_scenario(args.scenario.as_deref(), budget)
     };
-    let (name, sidecar_name) = (
-        path.display().to_string(),
-        sidecar_path.display().to_string(),
-    );
-    let sidecar = sidecar_text.as_deref().map(|text| SidecarText {
-        name: &sidecar_name,
-        text,
-    });
-    let map = load_cost_grid(std::io::BufReader::new(file), &name, sidecar, budget)
-        .map_err(|e| anyhow::Error::new(PipelineError::from(e)))?;
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "cost-grid".into());
-    Ok(MapContext::from_cost_grid(map, stem))
+    Ok(pipeline::prepare(geo.class(ExitClass::BadInput)?))
 }
 
 /// Run `plan`.
@@ -348,10 +307,7 @@ pub fn run(args: PlanArgs) -> Result<()> {
     let mut outcome = pipeline::plan(&ctx, &req).map_err(cli_error)?;
     let mut written = Vec::new();
     if let Some(dir) = &args.out {
-        let mut out = OutputSet::new();
-        for f in outcome.take_files() {
-            out.add(f.name, f.bytes);
-        }
+        let mut out: OutputSet = outcome.take_files().into_iter().collect();
         if let Some(g) = &generated {
             // The scenario planned on, to edit and plan again with --scenario.
             out.add("scenario.toml", g.text.clone());

@@ -1,10 +1,9 @@
 //! `riskroute risk-map`: build the risk map of a scenario and write it out.
 
-use super::io::OutputSet;
-use super::scenario_input;
 use super::{ClassExt, ExitClass};
 use anyhow::Result;
 use clap::Args;
+use riskroute::fsio::{self, OutputSet};
 use riskroute::pipeline::layer_stats;
 use riskroute::risk::RiskMap;
 use std::fmt::Write as _;
@@ -29,14 +28,12 @@ pub struct RiskMapArgs {
 
 /// Run `risk-map`.
 pub fn run(args: RiskMapArgs) -> Result<()> {
-    let geo = scenario_input::load(args.scenario.as_deref(), args.memory_budget_mib)?;
+    let geo = fsio::load_scenario(args.scenario.as_deref(), args.memory_budget_mib)
+        .class(ExitClass::BadInput)?;
     let t = std::time::Instant::now();
     let ctx = riskroute::pipeline::prepare(geo);
     let build_ms = t.elapsed().as_secs_f64() * 1e3;
-    let mut out = OutputSet::new();
-    for f in ctx.risk_map_files()? {
-        out.add(f.name, f.bytes);
-    }
+    let out: OutputSet = ctx.risk_map_files()?.into_iter().collect();
     out.commit(&args.out).class(ExitClass::BadInput)?;
     let map = ctx.map();
     print!("{}", summary_table(map));

@@ -5,6 +5,7 @@
 use anyhow::Context;
 use clap::{ArgGroup, Args};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use riskroute::fsio::{self, MissionFile};
 use riskroute::link::driver::{Link, LinkConfig};
 use riskroute::link::proto::{self, ItemInt, MissionType};
 use riskroute::link::storage;
@@ -182,17 +183,15 @@ pub struct DownloadArgs {
 }
 
 fn read_mission(args: &UploadArgs) -> Result<Mission, LinkError> {
-    if let Some(p) = &args.mission_json {
-        let text = std::fs::read_to_string(p)
-            .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())))?;
-        return riskroute::export::mission_json::from_json(&text)
-            .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())));
-    }
-    let p = args.plan.as_deref().unwrap_or(Path::new("-"));
-    let text = std::fs::read_to_string(p)
-        .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())))?;
-    riskroute::export::plan_file::read_plan(&text)
-        .map_err(|e| LinkError::BadInput(format!("{}: {e}", p.display())))
+    let (path, kind) = match &args.mission_json {
+        Some(p) => (p.as_path(), MissionFile::Json),
+        None => (
+            args.plan.as_deref().unwrap_or(Path::new("-")),
+            MissionFile::Plan,
+        ),
+    };
+    fsio::read_mission(path, kind)
+        .map_err(|e| LinkError::BadInput(format!("{:#}", anyhow::Error::new(e))))
 }
 
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
@@ -345,8 +344,7 @@ pub fn run_download(args: DownloadArgs) -> anyhow::Result<()> {
         riskroute::export::mission_json::to_json(&mission)?
     };
     // An output file that cannot be written is a bad --out (exit 2), as for `plan`.
-    std::fs::write(&args.out, text)
-        .with_context(|| format!("writing {}", args.out.display()))
+    fsio::write_file(&args.out, text.as_bytes())
         .map_err(|e| super::classify(e, super::ExitClass::BadInput))?;
     println!(
         "downloaded mission ({} items), fence ({} items), rally ({} items) from system {} \

@@ -3,7 +3,7 @@
 //! The `to_*` writers are pure functions of a [`Mission`] returning the file text; they do not
 //! check anything, so tests can write broken files on purpose. Programs go through [`render`],
 //! which runs [`check_mission`] first and refuses a mission with any violation; the CLI writes the
-//! files atomically (`app::io::OutputSet`). No file I/O here.
+//! files atomically (`fsio::OutputSet`). No file I/O here.
 
 pub mod geojson_path;
 pub mod mission_json;

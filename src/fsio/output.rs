@@ -1,17 +1,18 @@
-//! File output that is never half-written: every output is computed in memory first, then the
-//! whole set is committed. A new folder is staged beside the target (`.NAME.partial-PID`) and
+//! Output that is never half-written: every output is computed in memory first, then the whole
+//! set is committed. A new folder is staged beside the target (`.NAME.partial-PID`) and
 //! renamed into place in one step; into an existing folder each file is written to a temporary
 //! name (`.FILE.tmp-PID`) and renamed. A run killed while writing leaves its staging folder or
 //! temporary file behind; the next commit into the same place removes those whose process is
-//! gone ([`remove_debris`]). Also the size-limited reading of the inputs that are read whole.
+//! gone ([`remove_debris`]).
 
-use anyhow::{Context, Result};
+use super::FsError;
+use crate::pipeline::NamedFile;
 use std::path::{Path, PathBuf};
 
 /// A set of files to write into one folder.
 #[derive(Debug, Default)]
 pub struct OutputSet {
-    files: Vec<(String, Vec<u8>)>,
+    files: Vec<NamedFile>,
 }
 
 impl OutputSet {
@@ -22,23 +23,23 @@ impl OutputSet {
 
     /// Add a file (name relative to the folder, no subfolders).
     pub fn add(&mut self, name: impl Into<String>, bytes: impl Into<Vec<u8>>) {
-        self.files.push((name.into(), bytes.into()));
+        self.files.push(NamedFile::new(name, bytes));
     }
 
     /// Names in the order they were added.
     pub fn names(&self) -> impl Iterator<Item = &str> {
-        self.files.iter().map(|(n, _)| n.as_str())
+        self.files.iter().map(|f| f.name.as_str())
     }
 
     /// Write everything into `dir`.
-    pub fn commit(&self, dir: &Path) -> Result<()> {
+    pub fn commit(&self, dir: &Path) -> Result<(), FsError> {
         if dir.exists() {
             if !dir.is_dir() {
-                anyhow::bail!("{}: exists and is not a folder", dir.display());
+                return Err(FsError::NotAFolder(dir.to_path_buf()));
             }
             remove_debris(dir, Debris::TempFile);
-            for (name, bytes) in &self.files {
-                write_atomic(&dir.join(name), bytes)?;
+            for f in &self.files {
+                write_atomic(&dir.join(&f.name), &f.bytes)?;
             }
             return Ok(());
         }
@@ -46,8 +47,11 @@ impl OutputSet {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        std::fs::create_dir_all(&parent)
-            .with_context(|| format!("{}: cannot create folder", parent.display()))?;
+        std::fs::create_dir_all(&parent).map_err(|source| FsError::CreateFolder {
+            path: parent.clone(),
+            what: "folder",
+            source,
+        })?;
         remove_debris(&parent, Debris::StagingFolder);
         let stage = parent.join(format!(
             ".{}.partial-{}",
@@ -56,24 +60,39 @@ impl OutputSet {
                 .unwrap_or_else(|| "out".into()),
             std::process::id()
         ));
-        let result = (|| -> Result<()> {
-            std::fs::create_dir(&stage)
-                .with_context(|| format!("{}: cannot create folder", stage.display()))?;
-            for (name, bytes) in &self.files {
-                write_synced(&stage.join(name), bytes)
-                    .with_context(|| format!("{}: cannot write", dir.join(name).display()))?;
+        let result = (|| -> Result<(), FsError> {
+            std::fs::create_dir(&stage).map_err(|source| FsError::CreateFolder {
+                path: stage.clone(),
+                what: "folder",
+                source,
+            })?;
+            for f in &self.files {
+                write_synced(&stage.join(&f.name), &f.bytes)
+                    .map_err(FsError::write(&dir.join(&f.name)))?;
             }
-            std::fs::rename(&stage, dir).with_context(|| {
-                format!(
-                    "{}: cannot move the finished output into place",
-                    dir.display()
-                )
+            std::fs::rename(&stage, dir).map_err(|source| FsError::Commit {
+                path: dir.to_path_buf(),
+                source,
             })
         })();
         if result.is_err() {
             let _ = std::fs::remove_dir_all(&stage);
         }
         result
+    }
+}
+
+impl Extend<NamedFile> for OutputSet {
+    fn extend<I: IntoIterator<Item = NamedFile>>(&mut self, files: I) {
+        self.files.extend(files);
+    }
+}
+
+impl FromIterator<NamedFile> for OutputSet {
+    fn from_iter<I: IntoIterator<Item = NamedFile>>(files: I) -> Self {
+        OutputSet {
+            files: files.into_iter().collect(),
+        }
     }
 }
 
@@ -148,7 +167,7 @@ pub fn remove_debris(dir: &Path, kind: Debris) {
 }
 
 /// Write one file atomically (temporary file in the same folder, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FsError> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -158,75 +177,29 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    write_synced(&tmp, bytes).with_context(|| format!("{}: cannot write", path.display()))?;
+    write_synced(&tmp, bytes).map_err(FsError::write(path))?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        anyhow::anyhow!("{}: cannot write: {e}", path.display())
+        FsError::write(path)(e)
     })
 }
 
-/// Size limits of the inputs that are necessarily read whole (docs/EXIT_CODES.md): anything
-/// larger is refused from its size before a byte is read. Large inputs that can be streamed
-/// (`.osm.pbf`, GeoTIFF terrain, the `.npy` data after its header) are not read this way.
-pub mod limits {
-    const MIB: u64 = 1024 * 1024;
-    /// GeoJSON city and no-fly files (a JSON document parses whole): 2 GiB.
-    pub const GEOJSON_BYTES: u64 = 2048 * MIB;
-    /// Scenario TOML files: 16 MiB.
-    pub const SCENARIO_BYTES: u64 = 16 * MIB;
-    /// QGroundControl `.plan` files for `check`: 256 MiB.
-    pub const PLAN_BYTES: u64 = 256 * MIB;
-    /// Small JSON sidecars (`.npy` cell sizes): 16 MiB.
-    pub const SIDECAR_BYTES: u64 = 16 * MIB;
-    /// Batch requests files (`plan --requests`): 64 MiB (about a million flights).
-    pub const REQUESTS_BYTES: u64 = 64 * MIB;
+/// Create the output folder `dir` (and its parents) for outputs committed one by one into it.
+pub fn create_output_folder(dir: &Path) -> Result<(), FsError> {
+    std::fs::create_dir_all(dir).map_err(|source| FsError::CreateFolder {
+        path: dir.to_path_buf(),
+        what: "the output folder",
+        source,
+    })
 }
 
-fn human(bytes: u64) -> String {
-    const MIB: u64 = 1024 * 1024;
-    if bytes >= 1024 * MIB && bytes.is_multiple_of(1024 * MIB) {
-        format!("{} GiB", bytes / (1024 * MIB))
-    } else {
-        format!("{} MiB", bytes / MIB)
-    }
-}
-
-/// Read a whole input file of at most `max_bytes` (`what` names the kind of input in the error),
-/// naming the file in every error. The size is checked before reading, and again while reading
-/// (a file that grows, or a device, cannot slip past the limit).
-pub fn read_file_limited(path: &Path, max_bytes: u64, what: &str) -> Result<Vec<u8>> {
-    use std::io::Read;
-    let f =
-        std::fs::File::open(path).with_context(|| format!("{}: cannot read", path.display()))?;
-    let len = f
-        .metadata()
-        .with_context(|| format!("{}: cannot read", path.display()))?
-        .len();
-    let too_big = |n: u64| {
-        anyhow::anyhow!(
-            "{}: {what} file is {n} bytes, over the {} limit for {what} input",
-            path.display(),
-            human(max_bytes)
-        )
-    };
-    if len > max_bytes {
-        return Err(too_big(len));
-    }
-    let mut buf = Vec::with_capacity(len as usize);
-    f.take(max_bytes + 1)
-        .read_to_end(&mut buf)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    if buf.len() as u64 > max_bytes {
-        return Err(too_big(buf.len() as u64));
-    }
-    Ok(buf)
-}
-
-/// Read a text input file of at most `max_bytes`, naming it in the error.
-pub fn read_text_limited(path: &Path, max_bytes: u64, what: &str) -> Result<String> {
-    let bytes = read_file_limited(path, max_bytes, what)?;
-    String::from_utf8(bytes)
-        .map_err(|_| anyhow::anyhow!("{}: not valid UTF-8 text", path.display()))
+/// Write one file in place, not atomically: for an output that may be a special file
+/// (`/dev/stdout`, a pipe), which a rename cannot replace. A failed write may leave it partial.
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), FsError> {
+    std::fs::write(path, bytes).map_err(|source| FsError::WriteInPlace {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Write and flush to disk, so a rename that follows never exposes a half-written file.
