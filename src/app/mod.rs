@@ -1,8 +1,8 @@
 //! The command line's glue over the library: it parses flags, calls the library
-//! ([`riskroute::pipeline`] for `plan` and `risk-map`, [`riskroute::link`] for `upload` and
-//! `download`, [`riskroute::fsio`] for every file it reads or writes), maps errors to exit codes
-//! ([`EXIT_CODES`]) and prints (the summaries, the progress bars). It opens no file itself. The
-//! only `anyhow` in the crate is here.
+//! ([`riskroute::pipeline`] for `plan` and `risk-map`, [`riskroute::link::session`] for `upload`
+//! and `download`, [`riskroute::fsio`] for every file it reads or writes), maps errors to exit
+//! codes ([`EXIT_CODES`]) and prints (the summaries, the progress bars). It opens no file
+//! itself. The only `anyhow` in the crate is here.
 
 pub mod batch;
 pub mod check;

@@ -1,14 +1,15 @@
-//! CLI glue for `riskroute upload` and `riskroute download` (SPEC §9). All protocol work is in
-//! `riskroute::link`; this file reads inputs, builds the tokio runtime, draws the progress bar and
-//! prints the final line.
+//! CLI glue for `riskroute upload` and `riskroute download` (SPEC §9). The whole session is
+//! [`riskroute::link::session`]'s; this file turns the flags into its options and link settings,
+//! builds the tokio runtime, draws the progress bars and prints.
 
 use anyhow::Context;
 use clap::{ArgGroup, Args};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use riskroute::fsio::{self, MissionFile};
-use riskroute::link::driver::{Link, LinkConfig};
-use riskroute::link::proto::{self, ItemInt, MissionType};
-use riskroute::link::storage;
+use riskroute::link::driver::LinkConfig;
+use riskroute::link::session::{
+    self, Downloaded, PreparedUpload, Step, UploadError, UploadOptions,
+};
 use riskroute::link::transfer::RetryPolicy;
 use riskroute::link::{load_signing_key, LinkError};
 use riskroute::mission::Mission;
@@ -222,122 +223,34 @@ pub fn run_upload(args: UploadArgs) -> anyhow::Result<()> {
 /// Check `mission` with the safety checker, then upload it as `args` say (the `.plan` source
 /// fields of `args` are ignored). Used by `upload` and by `plan --upload`.
 pub fn send(mission: &Mission, args: &UploadArgs) -> anyhow::Result<()> {
-    // Nothing leaves the program without passing the safety checker.
-    riskroute::mission::check::check_mission(mission, None).map_err(|v| {
-        super::classify(
-            anyhow::anyhow!(
-                "mission refused before upload: {}",
-                riskroute::mission::check::Violations(v)
-                    .to_string()
-                    .replace('\n', "; ")
-            ),
-            super::ExitClass::Safety,
-        )
+    let opts = UploadOptions {
+        fence: args.fence,
+        rally: args.rally,
+        clear: args.clear,
+        verify: !args.no_verify,
+        strict_readback: args.strict_readback,
+    };
+    let upload = PreparedUpload::prepare(mission, opts).map_err(|e| match e {
+        UploadError::Refused(_) => super::classify(e, super::ExitClass::Safety),
+        UploadError::Link(e) => e.into(),
     })?;
     let cfg = args.link.config()?;
-    let mission = mission.clone();
-    // Validate everything we can before any I/O: the autopilot is not known yet, so check
-    // with PX4's stricter rules only for what is autopilot-independent.
-    proto::mission_items(&mission, proto::Autopilot::Generic)?;
-    if args.fence {
-        proto::fence_items(&mission, proto::Autopilot::Generic)?;
-    }
-    if args.rally {
-        proto::rally_items(&mission, proto::Autopilot::Generic)?;
-    }
-    runtime()?.block_on(async move {
-        let link = Link::connect(&cfg).await?;
-        let v = link.vehicle();
-        let ap = v.autopilot;
-        let mut lists: Vec<(MissionType, Vec<ItemInt>)> =
-            vec![(MissionType::Mission, proto::mission_items(&mission, ap)?)];
-        if args.fence {
-            lists.push((MissionType::Fence, proto::fence_items(&mission, ap)?));
-        }
-        if args.rally {
-            lists.push((MissionType::Rally, proto::rally_items(&mission, ap)?));
-        }
-        for (_, items) in &lists {
-            storage::check(items, ap)?;
-            for note in storage::notes(items, ap) {
-                eprintln!("warning: {ap}: {note}");
-            }
-        }
-        let mut summary = Vec::new();
-        let mut verified = !args.no_verify;
-        for (ty, items) in &lists {
-            if args.clear {
-                link.clear(*ty, 250).await?;
-            }
-            let pb = progress_bar(&ty.to_string(), items.len() as u64);
-            let r = link
-                .upload_verified(*ty, items, !args.no_verify, &mut |d, _| {
-                    pb.set_position(d as u64)
-                })
-                .await;
-            pb.finish_and_clear();
-            let report = r?;
-            if args.strict_readback {
-                let back = link.download(*ty, &mut |_, _| {}).await?;
-                storage::compare_strict(items, &back, ap).map_err(LinkError::VerifyMismatch)?;
-            }
-            verified &= report.verified;
-            let home = if *ty == MissionType::Mission && ap == proto::Autopilot::ArduPilot {
-                " incl. home"
-            } else {
-                ""
-            };
-            println!("{report}");
-            summary.push(format!("{ty} ({} items{home})", items.len()));
-        }
-        println!(
-            "uploaded {} to system {} component {} ({}) via {}: {}",
-            summary.join(", "),
-            v.system,
-            v.component,
-            ap,
-            cfg.address,
-            if verified {
-                "verified by read-back"
-            } else {
-                "NOT verified (--no-verify)"
-            }
-        );
-        Ok::<(), anyhow::Error>(())
-    })
+    let mut bar = Bar::default();
+    let uploaded = runtime()?.block_on(upload.send(&cfg, &mut |step| bar.show(step)))?;
+    println!("{uploaded}");
+    Ok(())
 }
 
 /// Runs `riskroute download`.
 pub fn run_download(args: DownloadArgs) -> anyhow::Result<()> {
     let cfg = args.link.config()?;
     let is_plan = args.out.extension().is_some_and(|e| e == "plan");
-    let (mission, v, counts) = runtime()?.block_on(async {
-        let link = Link::connect(&cfg).await?;
-        let v = link.vehicle();
-        let mut lists = Vec::new();
-        for ty in [MissionType::Mission, MissionType::Fence, MissionType::Rally] {
-            let pb = progress_bar(&ty.to_string(), 0);
-            let r = link
-                .download(ty, &mut |d, t| {
-                    pb.set_length(t as u64);
-                    pb.set_position(d as u64)
-                })
-                .await;
-            pb.finish_and_clear();
-            match r {
-                Ok(items) => lists.push(items),
-                // Vehicles without fence/rally support refuse those types.
-                Err(LinkError::Nack(e)) if ty != MissionType::Mission => {
-                    eprintln!("note: {e}; treating the {ty} list as empty");
-                    lists.push(Vec::new());
-                }
-                Err(e) => return Err(e),
-            }
-        }
-        let counts = [lists[0].len(), lists[1].len(), lists[2].len()];
-        let m = proto::items_to_mission(&lists[0], &lists[1], &lists[2], v.autopilot);
-        Ok::<_, LinkError>((m, v, counts))
-    })?;
+    let mut bar = Bar::default();
+    let Downloaded {
+        mission,
+        vehicle: v,
+        counts,
+    } = runtime()?.block_on(session::download(&cfg, &mut |step| bar.show(step)))?;
     let text = if is_plan {
         riskroute::export::plan_file::to_plan_json(&mission)
     } else {
@@ -358,4 +271,36 @@ pub fn run_download(args: DownloadArgs) -> anyhow::Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+/// The progress bar of the list being moved, on stderr when it is a terminal, and the notes.
+#[derive(Default)]
+struct Bar {
+    bar: Option<ProgressBar>,
+}
+
+impl Bar {
+    fn show(&mut self, step: Step<'_>) {
+        match step {
+            Step::StorageNote { autopilot, note } => eprintln!("warning: {autopilot}: {note}"),
+            Step::Begin { ty, items } => {
+                self.bar = Some(progress_bar(&ty.to_string(), items as u64))
+            }
+            Step::Progress { done, total } => {
+                if let Some(b) = &self.bar {
+                    b.set_length(total as u64);
+                    b.set_position(done as u64);
+                }
+            }
+            Step::End => {
+                if let Some(b) = self.bar.take() {
+                    b.finish_and_clear();
+                }
+            }
+            Step::Uploaded(report) => println!("{report}"),
+            Step::Empty { ty, refusal } => {
+                eprintln!("note: {refusal}; treating the {ty} list as empty")
+            }
+        }
+    }
 }

@@ -10,6 +10,8 @@
 //! - [`driver`]: tokio and sockets: connects, waits for the vehicle's HEARTBEAT, sends ours at
 //!   1 Hz, signs, and runs the state machines; [`udp`] is its datagram-at-a-time UDP transport.
 //! - [`outcome`]: what an upload achieved (ACCEPTED, verified, unclear, read-back failed).
+//! - [`session`]: a whole upload or download over a [`Link`] as the commands run it: the safety
+//!   check first, then per list clear, upload, verify, strict read-back; progress as [`Step`]s.
 //! - [`error`]: [`LinkError`] and its exit codes; [`types`]: [`MissionType`] and [`Autopilot`],
 //!   shared by all of the above.
 //!
@@ -25,6 +27,7 @@ pub mod fake;
 pub mod monitor;
 pub mod outcome;
 pub mod proto;
+pub mod session;
 pub mod storage;
 pub mod transfer;
 pub mod types;
@@ -34,5 +37,6 @@ pub use driver::{load_signing_key, Conn, Link, LinkConfig, MavTransport, Vehicle
 pub use error::{IoCause, LinkError, TransferError};
 pub use outcome::{Ack, UploadReport};
 pub use proto::ItemInt;
+pub use session::{Downloaded, PreparedUpload, Step, UploadError, UploadOptions, Uploaded};
 pub use transfer::{Action, Event, Ids, Outcome, Received, RetryPolicy, Transfer};
 pub use types::{Autopilot, MissionType};
