@@ -5,29 +5,9 @@
 use super::plan::cli_error;
 use super::{classify, ClassExt, ExitClass};
 use anyhow::Result;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use riskroute::fsio::{limits, plan_batch_into, read_text_limited, BatchError, BatchWritten};
 use riskroute::pipeline::{parse_requests, MapContext, PlanRequest};
-use std::io::IsTerminal;
 use std::path::Path;
-
-/// A progress bar of `len` flights on stderr, hidden when stderr is not a terminal.
-fn bar(len: u64) -> ProgressBar {
-    let target = if std::io::stderr().is_terminal() {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    };
-    let pb = ProgressBar::with_draw_target(Some(len), target);
-    pb.set_style(
-        ProgressStyle::with_template(
-            "flights [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    pb
-}
 
 /// Plan every flight of `requests` on `ctx` with the settings of `base`, into `out`.
 pub fn run(ctx: &MapContext, base: PlanRequest, requests: &Path, out: &Path) -> Result<()> {
@@ -36,7 +16,10 @@ pub fn run(ctx: &MapContext, base: PlanRequest, requests: &Path, out: &Path) -> 
     let flights = parse_requests(&text)
         .map_err(|e| anyhow::anyhow!("{}: {e}", requests.display()))
         .class(ExitClass::BadInput)?;
-    let pb = bar(flights.len() as u64);
+    let pb = super::progress_bar(
+        flights.len() as u64,
+        "flights [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
+    );
     let BatchWritten { rows, summary } = plan_batch_into(ctx, base, &flights, out, || pb.inc(1))
         .map_err(|e| match e {
             BatchError::Plan(e) => cli_error(e),

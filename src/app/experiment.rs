@@ -6,7 +6,7 @@
 use super::{classify, ClassExt, ExitClass};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::ProgressBar;
 use riskroute::experiment::run::{PlannerConfig, PAPER_MOVES};
 use riskroute::experiment::{self, ExperimentError, Progress};
 use riskroute::fsio::{self, OutputSet};
@@ -16,7 +16,6 @@ use riskroute::planner::eda::EdaParams;
 use riskroute::planner::fra::FraParams;
 use riskroute::planner::kind::PlannerParams;
 use riskroute::planner::Moves;
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// Which experiment.
@@ -220,18 +219,9 @@ impl Bars {
     fn show(&mut self, p: Progress) {
         match p {
             Progress::Begin { experiment, steps } => {
-                let target = if std::io::stderr().is_terminal() {
-                    ProgressDrawTarget::stderr()
-                } else {
-                    ProgressDrawTarget::hidden()
-                };
-                let pb = ProgressBar::with_draw_target(Some(steps as u64), target);
-                pb.set_style(
-                    ProgressStyle::with_template(
-                        "{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
-                    )
-                    .expect("valid template")
-                    .progress_chars("=> "),
+                let pb = super::progress_bar(
+                    steps as u64,
+                    "{msg:>10} [{bar:40}] {pos}/{len} {elapsed_precise} (eta {eta})",
                 );
                 pb.set_message(experiment.to_string());
                 self.bar = Some(pb);

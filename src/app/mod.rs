@@ -14,7 +14,9 @@ pub mod risk_map;
 pub mod upload;
 
 use crate::cli::{Cli, Command};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use riskroute::pipeline::ErrorKind;
+use std::io::IsTerminal;
 
 /// One exit code and what it means.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -173,6 +175,23 @@ pub fn exit_code(err: &anyhow::Error) -> u8 {
         }
     }
     1
+}
+
+/// A progress bar of `len` steps drawn with `template` on stderr, hidden when stderr is not a
+/// terminal.
+pub fn progress_bar(len: u64, template: &str) -> ProgressBar {
+    let target = if std::io::stderr().is_terminal() {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    };
+    let pb = ProgressBar::with_draw_target(Some(len), target);
+    pb.set_style(
+        ProgressStyle::with_template(template)
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    pb
 }
 
 /// Logging to stderr, controlled by -v and RUST_LOG.

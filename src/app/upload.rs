@@ -4,7 +4,7 @@
 
 use anyhow::Context;
 use clap::{ArgGroup, Args};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::ProgressBar;
 use riskroute::fsio::{self, MissionFile};
 use riskroute::link::driver::LinkConfig;
 use riskroute::link::session::{
@@ -13,7 +13,6 @@ use riskroute::link::session::{
 use riskroute::link::transfer::RetryPolicy;
 use riskroute::link::{load_signing_key, LinkError};
 use riskroute::mission::Mission;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// The exit codes `upload` can end with (the table is [`super::EXIT_CODES`]).
@@ -202,18 +201,6 @@ fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
         .context("starting the tokio runtime")
 }
 
-fn progress_bar(label: &str, total: u64) -> ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let pb = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
-    if let Ok(style) = ProgressStyle::with_template("{prefix:>8} [{bar:30}] {pos}/{len} items") {
-        pb.set_style(style.progress_chars("=> "));
-    }
-    pb.set_prefix(label.to_string());
-    pb
-}
-
 /// Runs `riskroute upload`.
 pub fn run_upload(args: UploadArgs) -> anyhow::Result<()> {
     let mission = read_mission(&args)?;
@@ -284,7 +271,10 @@ impl Bar {
         match step {
             Step::StorageNote { autopilot, note } => eprintln!("warning: {autopilot}: {note}"),
             Step::Begin { ty, items } => {
-                self.bar = Some(progress_bar(&ty.to_string(), items as u64))
+                let pb =
+                    super::progress_bar(items as u64, "{prefix:>8} [{bar:30}] {pos}/{len} items");
+                pb.set_prefix(ty.to_string());
+                self.bar = Some(pb);
             }
             Step::Progress { done, total } => {
                 if let Some(b) = &self.bar {
