@@ -346,3 +346,70 @@ impl PlanSource for FolderSource<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chain(e: &InputError, dir: &Path) -> String {
+        crate::error_chain(e).replace(&dir.display().to_string(), "D")
+    }
+
+    #[test]
+    fn mission_files_name_the_file_in_every_refusal() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("m.plan");
+        let e = read_mission(&p, MissionFile::Plan).unwrap_err();
+        assert_eq!(
+            chain(&e, d.path()),
+            "D/m.plan: No such file or directory (os error 2)"
+        );
+        std::fs::write(&p, "{").unwrap();
+        let e = read_mission(&p, MissionFile::Plan).unwrap_err();
+        assert!(
+            chain(&e, d.path()).starts_with("D/m.plan: not valid JSON: "),
+            "{e}"
+        );
+        let e = read_mission(&p, MissionFile::Json).unwrap_err();
+        assert!(
+            chain(&e, d.path()).starts_with("D/m.plan: EOF while parsing"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_no_fly_file_without_zones_and_a_missing_extract_are_refused() {
+        let d = tempfile::tempdir().unwrap();
+        let empty = r#"{"type": "FeatureCollection", "features": []}"#;
+        std::fs::write(d.path().join("zones.geojson"), empty).unwrap();
+        let none = CityFiles {
+            geojson: vec![],
+            osm_pbf: None,
+            no_fly: vec![],
+            terrain: None,
+            population: None,
+            population_unit: None,
+            default_building_height_m: crate::scenario::DEFAULT_BUILDING_HEIGHT_M,
+        };
+        let files = CityFiles {
+            no_fly: vec!["zones.geojson".into()],
+            ..none.clone()
+        };
+        let s = Scenario::parse_with_budget(DEFAULT_SCENARIO, "s", None).unwrap();
+        let frame = GeoFrame::new(s.origin);
+        let e = load_city_files(&files, d.path(), &frame, &s).unwrap_err();
+        assert_eq!(
+            chain(&e, d.path()),
+            "D/zones.geojson: no no-fly zone found (polygons need riskroute:no_fly=true)"
+        );
+        let files = CityFiles {
+            osm_pbf: Some("city.osm.pbf".into()),
+            ..none
+        };
+        let e = load_city_files(&files, d.path(), &frame, &s).unwrap_err();
+        assert_eq!(
+            chain(&e, d.path()),
+            "D/city.osm.pbf: cannot read: no such file"
+        );
+    }
+}

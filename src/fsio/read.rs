@@ -60,3 +60,33 @@ pub fn read_text_limited(path: &Path, max_bytes: u64, what: &str) -> Result<Stri
     let bytes = read_file_limited(path, max_bytes, what)?;
     String::from_utf8(bytes).map_err(|_| FsError::NotUtf8(path.to_path_buf()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The messages name the file first and say what is wrong (the chain as the CLI prints it).
+    #[test]
+    fn refusals_name_the_file_and_the_limit() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("x.toml");
+        let dir = d.path().display().to_string();
+        let chain = |e: FsError| crate::error_chain(&e).replace(&dir, "D");
+        assert_eq!(
+            chain(read_text_limited(&p, 10, "scenario").unwrap_err()),
+            "D/x.toml: cannot read: No such file or directory (os error 2)"
+        );
+        std::fs::write(&p, b"0123456789\xff").unwrap();
+        assert_eq!(
+            chain(read_text_limited(&p, 1024, "scenario").unwrap_err()),
+            "D/x.toml: not valid UTF-8 text"
+        );
+        assert_eq!(
+            chain(read_file_limited(&p, 10, "scenario").unwrap_err()),
+            "D/x.toml: scenario file is 11 bytes, over the 0 MiB limit for scenario input"
+        );
+        assert_eq!(read_file_limited(&p, 11, "scenario").unwrap().len(), 11);
+        assert_eq!(human(limits::GEOJSON_BYTES), "2 GiB");
+        assert_eq!(human(limits::SCENARIO_BYTES), "16 MiB");
+    }
+}

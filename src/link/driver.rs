@@ -489,4 +489,4 @@ impl<T: MavTransport> Link<T> {
 
 #[cfg(test)]
 #[path = "driver_tests.rs"]
-mod tests;
+pub(crate) mod tests;

@@ -8,7 +8,7 @@ use crate::link::proto::tests::sample_mission;
 use tokio::sync::{mpsc, Mutex};
 
 /// In-memory transport to an in-process [`FakeAutopilot`] task.
-struct ChanTransport {
+pub(crate) struct ChanTransport {
     to_vehicle: mpsc::UnboundedSender<MavMessage>,
     from_vehicle: Mutex<mpsc::UnboundedReceiver<(u8, u8, MavMessage)>>,
     /// What [`MavTransport::signed_frames_seen`] reports.
@@ -35,7 +35,7 @@ impl MavTransport for ChanTransport {
 }
 
 /// Spawns a fake vehicle task (heartbeat at 1 Hz unless `heartbeat` is false).
-fn spawn_vehicle(
+pub(crate) fn spawn_vehicle(
     cfg: FakeConfig,
     heartbeat: bool,
 ) -> (ChanTransport, tokio::sync::oneshot::Receiver<FakeAutopilot>) {

@@ -6,7 +6,7 @@
 //! leaves the program without passing it. What happens as it goes (storage notes, each list's
 //! progress and report) is told through [`Step`]s, for the caller to print.
 
-use super::driver::{Link, LinkConfig, Vehicle};
+use super::driver::{Link, LinkConfig, MavTransport, Vehicle};
 use super::error::LinkError;
 use super::outcome::UploadReport;
 use super::proto::{self, ItemInt};
@@ -174,10 +174,9 @@ impl PreparedUpload {
     }
 
     /// Converts the lists the options select with the autopilot-independent rules (nothing is
-    /// sent to a mission that cannot be), connects as `cfg` says, converts them for the
-    /// vehicle's autopilot and checks them against its storage, then per list: clears it (if
-    /// asked), uploads it, verifies it by read-back (if asked) and reads it back strictly (if
-    /// asked).
+    /// sent to a mission that cannot be), connects as `cfg` says and [`send_over`]s.
+    ///
+    /// [`send_over`]: PreparedUpload::send_over
     pub async fn send(
         &self,
         cfg: &LinkConfig,
@@ -185,6 +184,18 @@ impl PreparedUpload {
     ) -> Result<Uploaded, LinkError> {
         lists(&self.mission, &self.opts, Autopilot::Generic)?;
         let link = Link::connect(cfg).await?;
+        self.send_over(&link, &cfg.address, on).await
+    }
+
+    /// Over `link` (reached at `address`): converts the lists for the vehicle's autopilot and
+    /// checks them against its storage, then per list clears it (if asked), uploads it,
+    /// verifies it by read-back (if asked) and reads it back strictly (if asked).
+    pub async fn send_over<T: MavTransport>(
+        &self,
+        link: &Link<T>,
+        address: &str,
+        on: &mut dyn FnMut(Step<'_>),
+    ) -> Result<Uploaded, LinkError> {
         let vehicle = link.vehicle();
         let ap = vehicle.autopilot;
         let lists = lists(&self.mission, &self.opts, ap)?;
@@ -225,7 +236,7 @@ impl PreparedUpload {
         }
         Ok(Uploaded {
             vehicle,
-            address: cfg.address.clone(),
+            address: address.to_string(),
             lists: lists.iter().map(|(ty, items)| (*ty, items.len())).collect(),
             verified,
         })
@@ -249,7 +260,14 @@ pub async fn download(
     cfg: &LinkConfig,
     on: &mut dyn FnMut(Step<'_>),
 ) -> Result<Downloaded, LinkError> {
-    let link = Link::connect(cfg).await?;
+    download_over(&Link::connect(cfg).await?, on).await
+}
+
+/// [`download`] over `link`.
+pub async fn download_over<T: MavTransport>(
+    link: &Link<T>,
+    on: &mut dyn FnMut(Step<'_>),
+) -> Result<Downloaded, LinkError> {
     let vehicle = link.vehicle();
     let mut lists = Vec::new();
     for ty in [MissionType::Mission, MissionType::Fence, MissionType::Rally] {
@@ -277,4 +295,88 @@ pub async fn download(
         vehicle,
         counts: [lists[0].len(), lists[1].len(), lists[2].len()],
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::link::driver::tests::spawn_vehicle;
+    use crate::link::fake::FakeConfig;
+    use crate::link::proto::tests::sample_mission;
+
+    /// What the steps said, one word each.
+    fn record(log: &mut Vec<String>) -> impl FnMut(Step<'_>) + '_ {
+        |step| {
+            log.push(match step {
+                Step::StorageNote { note, .. } => format!("note {note}"),
+                Step::Begin { ty, items } => format!("begin {ty} {items}"),
+                Step::Progress { .. } => "progress".into(),
+                Step::End => "end".into(),
+                Step::Uploaded(r) => format!("uploaded {r}"),
+                Step::Empty { ty, .. } => format!("empty {ty}"),
+            })
+        }
+    }
+
+    #[tokio::test(start_paused = true)]
+    async fn uploads_each_list_verified_then_downloads_them_back() {
+        let (t, _done) = spawn_vehicle(FakeConfig::new(Autopilot::ArduPilot), true);
+        let link = Link::over(t, &LinkConfig::new("mem")).await.unwrap();
+        let m = sample_mission(5);
+        let opts = UploadOptions {
+            fence: true,
+            rally: true,
+            ..UploadOptions::default()
+        };
+        let mut log = Vec::new();
+        let up = PreparedUpload::prepare(&m, opts).unwrap();
+        let done = up
+            .send_over(&link, "mem", &mut record(&mut log))
+            .await
+            .unwrap();
+        log.retain(|l| l != "progress");
+        let verified = "uploaded and ACCEPTED, read-back verified";
+        assert_eq!(
+            log,
+            [
+                "note NAV_WAYPOINT param2 (2 on 3 items) is not stored by the vehicle; ArduCopter \
+                 uses its WPNAV_RADIUS parameter (cm, default 200) as the acceptance radius of \
+                 every waypoint"
+                    .to_string(),
+                "begin mission 6".into(),
+                "end".into(),
+                format!("uploaded mission: 6 items {verified}"),
+                "begin fence 7".into(),
+                "end".into(),
+                format!("uploaded fence: 7 items {verified}"),
+                "begin rally 1".into(),
+                "end".into(),
+                format!("uploaded rally: 1 items {verified}"),
+            ]
+        );
+        assert!(done.verified);
+        assert_eq!(
+            done.to_string(),
+            "uploaded mission (6 items incl. home), fence (7 items), rally (1 items) to system 1 \
+             component 1 (ArduPilot) via mem: verified by read-back"
+        );
+
+        let mut log = Vec::new();
+        let back = download_over(&link, &mut record(&mut log)).await.unwrap();
+        assert_eq!(back.counts, [6, 7, 1]);
+        assert_eq!(back.mission.items.len(), m.items.len());
+        assert!(log.iter().all(|l| !l.starts_with("empty")), "{log:?}");
+    }
+
+    #[test]
+    fn an_unsafe_mission_is_refused_before_anything_is_sent() {
+        let mut m = sample_mission(5);
+        m.items[1].alt_m = 500.0;
+        let e = PreparedUpload::prepare(&m, UploadOptions::default()).unwrap_err();
+        assert!(matches!(e, UploadError::Refused(_)), "{e}");
+        assert!(
+            e.to_string().starts_with("mission refused before upload: "),
+            "{e}"
+        );
+    }
 }
