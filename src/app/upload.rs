@@ -191,7 +191,7 @@ fn read_mission(args: &UploadArgs) -> Result<Mission, LinkError> {
         ),
     };
     fsio::read_mission(path, kind)
-        .map_err(|e| LinkError::BadInput(format!("{:#}", anyhow::Error::new(e))))
+        .map_err(|e| LinkError::BadInput(riskroute::error_chain(&e)))
 }
 
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {
