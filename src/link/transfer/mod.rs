@@ -7,7 +7,7 @@
 //! The three machines share one [`Core`] for what they have in common: the gate that keeps only
 //! mission messages from the target, addressed to us, for the transfer's mission type; the retry
 //! counter and deadline; giving up and cancelling with `MISSION_ACK(OPERATION_CANCELLED)`. Each
-//! machine supplies only its own steps ([`Steps`]: its opening message, what it re-sends, how it
+//! machine supplies only its own steps (`Steps`: its opening message, what it re-sends, how it
 //! answers a message); the one [`Transfer`] impl over them runs the rest.
 //!
 //! Protocol (mavlink-devguide `services/mission.md`), with these decisions:
