@@ -1,16 +1,24 @@
 //! A fleet's day (issue 15 point 4): the 48 M-voxel city of `benches/city-20km.toml` built once,
-//! then seeded flights from 10 depots to random free destinations, each planned, built into a
-//! mission and checked by `pipeline::plan` on the shared `MapContext`, in parallel on every core
-//! (one flight per task; no search is shared between flights). Prints the wall time, flights per
-//! second, peak memory and the share of flights refused and why.
+//! then seeded flights from 10 depots to random free ground voxels, planned as a batch
+//! (`pipeline::plan_batch`, what `plan --map DIR --requests flights.csv` runs): one Dijkstra tree
+//! per depot answers all of its flights, then every flight's mission is built and checked, in
+//! parallel on every core. Prints the wall time, flights per second, peak memory and the share of
+//! flights refused and why.
+//!
+//! Baseline in the same process: the first `FLEET_ALONE` flights (default 3) are also planned one
+//! by one with `pipeline::plan` (a search of their own each, as before batch planning), and their
+//! missions are asserted identical to the batch's; the table gives the ratio.
 //!
 //! Run: `cargo bench --bench fleet`. Environment: `FLEET_FLIGHTS=N` (default 1000),
-//! `FLEET_SEED=S` (default 1), `FLEET_SIMPLIFY=collinear` (waypoints by collinear merging
-//! instead of the default line of sight, to see what the waypoint search costs per flight).
+//! `FLEET_SEED=S` (default 1), `FLEET_ALONE=N` (default 3, 0 skips the baseline),
+//! `FLEET_SIMPLIFY=collinear` (waypoints by collinear merging instead of the default line of
+//! sight, to see what the waypoint search costs per flight).
 
 use rand::SeedableRng;
-use rayon::prelude::*;
-use riskroute::pipeline::{self, Geography, MissionRequest, Place, PlanRequest, SimplifyKind};
+use riskroute::pipeline::{
+    self, Flight, Geography, MissionRequest, PipelineError, PlanOutput, PlanRequest, Place,
+    SimplifyKind,
+};
 use riskroute::scenario::Scenario;
 use riskroute::seeded::StableDraws;
 use std::collections::BTreeMap;
@@ -27,7 +35,7 @@ fn env_or(key: &str, default: u64) -> u64 {
 }
 
 /// Why a flight was refused, as a short label: the error's kind and its variant.
-fn reason(e: &pipeline::PipelineError) -> String {
+fn reason(e: &PipelineError) -> String {
     let debug = format!("{e:?}");
     let variant = debug
         .split(|c: char| !c.is_alphanumeric())
@@ -36,9 +44,37 @@ fn reason(e: &pipeline::PipelineError) -> String {
     format!("{:?}: {variant}", e.kind())
 }
 
+/// What the bench keeps of a planned flight.
+struct Done {
+    outcome: Result<Summary, String>,
+}
+
+struct Summary {
+    distance_km: f64,
+    search_s: f64,
+    mission: riskroute::mission::Mission,
+}
+
+fn keep(r: Result<PlanOutput, PipelineError>) -> Done {
+    Done {
+        outcome: r
+            .map(|o| Summary {
+                distance_km: o.metrics.distance_km,
+                search_s: o.plan_seconds,
+                mission: o.mission.expect("a scenario map builds a mission"),
+            })
+            .map_err(|e| reason(&e)),
+    }
+}
+
+fn row(label: &str, value: String) {
+    println!("{label:<44} {value:>12}");
+}
+
 fn main() {
     let flights = env_or("FLEET_FLIGHTS", 1000) as usize;
     let seed = env_or("FLEET_SEED", 1);
+    let alone = (env_or("FLEET_ALONE", 3) as usize).min(flights);
     let scenario = Scenario::parse(CITY_TOML, "benches/city-20km.toml").expect("bench scenario");
     let t = Instant::now();
     let geo = Geography::synthetic(scenario, "city-20km".into()).unwrap();
@@ -60,20 +96,23 @@ fn main() {
     };
     let depots: Vec<Place> = (0..10).map(|_| free_ground()).collect();
     let collinear = std::env::var("FLEET_SIMPLIFY").is_ok_and(|v| v == "collinear");
-    let mission = MissionRequest {
-        simplify: if collinear {
-            SimplifyKind::Collinear
-        } else {
-            MissionRequest::default().simplify
+    let base = PlanRequest {
+        mission: MissionRequest {
+            simplify: if collinear {
+                SimplifyKind::Collinear
+            } else {
+                MissionRequest::default().simplify
+            },
+            ..MissionRequest::default()
         },
-        ..MissionRequest::default()
+        ..PlanRequest::default()
     };
-    let requests: Vec<PlanRequest> = (0..flights)
-        .map(|n| PlanRequest {
-            from: Some(depots[n % depots.len()]),
-            to: Some(free_ground()),
-            mission,
-            ..PlanRequest::default()
+    let fleet: Vec<Flight> = (0..flights)
+        .map(|n| Flight {
+            id: format!("f{n:04}"),
+            from: depots[n % depots.len()],
+            to: free_ground(),
+            end: None,
         })
         .collect();
     println!(
@@ -86,70 +125,94 @@ fn main() {
         rayon::current_num_threads(),
         if collinear { "collinear merging" } else { "line of sight (default)" }
     );
+
+    // The baseline: a few flights, each with a search of its own.
+    let t = Instant::now();
+    let baseline: Vec<Done> = fleet[..alone]
+        .iter()
+        .map(|f| keep(pipeline::plan(&ctx, &f.request(&base))))
+        .collect();
+    let alone_s = t.elapsed().as_secs_f64();
+
     let _ = std::fs::write("/proc/self/clear_refs", "5");
     let rss_before = status_kib("VmRSS:");
     let t = Instant::now();
-    let outcomes: Vec<(Result<f64, String>, usize)> = requests
-        .par_iter()
-        .map(|req| match pipeline::plan(&ctx, req) {
-            Ok(out) => (Ok(out.metrics.distance_km), out.result.expanded),
-            Err(e) => (Err(reason(&e)), 0),
-        })
-        .collect();
+    let done = pipeline::plan_batch(&ctx, &base, &fleet, |_, r| keep(r)).expect("batch settings");
     let wall_s = t.elapsed().as_secs_f64();
     let peak_kib = status_kib("VmHWM:");
-    let ok = outcomes.iter().filter(|(r, _)| r.is_ok()).count();
-    let mut refused: BTreeMap<String, usize> = BTreeMap::new();
-    for (r, _) in &outcomes {
-        if let Err(why) = r {
-            *refused.entry(why.clone()).or_default() += 1;
+
+    for (n, (a, b)) in baseline.iter().zip(&done).enumerate() {
+        match (&a.outcome, &b.outcome) {
+            // Debug text: NaN parameters compare equal as text, not as f64.
+            (Ok(a), Ok(b)) => assert!(
+                format!("{:?}", a.mission) == format!("{:?}", b.mission),
+                "flight {n}: the batch's mission differs from planning it alone"
+            ),
+            (Err(a), Err(b)) => assert_eq!(a, b, "flight {n}: refused for another reason"),
+            _ => panic!("flight {n}: the batch and planning alone disagree on refusing it"),
         }
     }
-    let expanded: usize = outcomes.iter().map(|(_, e)| e).sum();
-    let km: f64 = outcomes.iter().filter_map(|(r, _)| r.as_ref().ok()).sum();
-    println!(
-        "{:<40} {:>12}",
-        "flights planned, built and checked", flights
-    );
-    println!("{:<40} {:>12.1}", "wall time, s", wall_s);
-    println!(
-        "{:<40} {:>12.2}",
-        "flights per second",
-        flights as f64 / wall_s
-    );
-    println!(
-        "{:<40} {:>12.0}",
+    let ok: Vec<&Summary> = done.iter().filter_map(|d| d.outcome.as_ref().ok()).collect();
+    let mut refused: BTreeMap<&str, usize> = BTreeMap::new();
+    for d in &done {
+        if let Err(why) = &d.outcome {
+            *refused.entry(why.as_str()).or_default() += 1;
+        }
+    }
+    // Each depot's flights carry their shared search's time: one figure per depot.
+    let mut searches: BTreeMap<u64, ()> = BTreeMap::new();
+    for s in &ok {
+        searches.insert(s.search_s.to_bits(), ());
+    }
+    let search_total_s: f64 = searches.keys().map(|b| f64::from_bits(*b)).sum();
+
+    row("flights planned, built and checked", flights.to_string());
+    row("wall time, s", format!("{wall_s:.1}"));
+    row("flights per second", format!("{:.2}", flights as f64 / wall_s));
+    row(
         "projected wall time for 1000 flights, s",
-        1000.0 * wall_s / flights as f64
+        format!("{:.0}", 1000.0 * wall_s / flights as f64),
     );
-    println!(
-        "{:<40} {:>12.1}",
+    row(
+        "searches (one tree per depot), total s",
+        format!("{} / {search_total_s:.1}", searches.len()),
+    );
+    if alone > 0 {
+        let per_alone = alone_s / alone as f64;
+        row(
+            &format!("baseline: {alone} flights alone, s per flight"),
+            format!("{per_alone:.2}"),
+        );
+        row(
+            "batch s per flight (ratio to baseline)",
+            format!(
+                "{:.3} ({:.1}×)",
+                wall_s / flights as f64,
+                per_alone / (wall_s / flights as f64)
+            ),
+        );
+        row("baseline missions identical to batch", "yes".into());
+    }
+    row(
         "peak RSS, GiB (map included)",
-        peak_kib as f64 / 1048576.0
+        format!("{:.1}", peak_kib as f64 / 1048576.0),
     );
-    println!(
-        "{:<40} {:>12.1}",
+    row(
         "  of which while planning, GiB",
-        peak_kib.saturating_sub(rss_before) as f64 / 1048576.0
+        format!("{:.1}", peak_kib.saturating_sub(rss_before) as f64 / 1048576.0),
     );
-    println!(
-        "{:<40} {:>12.1}",
-        "mean voxels expanded per flight, M",
-        expanded as f64 / flights as f64 / 1e6
-    );
-    println!(
-        "{:<40} {:>11.1}%",
+    row(
         "missions accepted",
-        100.0 * ok as f64 / flights as f64
+        format!("{:.1}%", 100.0 * ok.len() as f64 / flights as f64),
     );
-    if ok > 0 {
-        println!("{:<40} {:>12.2}", "  mean path length, km", km / ok as f64);
+    if !ok.is_empty() {
+        let km: f64 = ok.iter().map(|s| s.distance_km).sum();
+        row("  mean path length, km", format!("{:.2}", km / ok.len() as f64));
     }
     for (why, n) in &refused {
-        println!(
-            "  refused ({why}) {:>w$.1}%",
-            100.0 * *n as f64 / flights as f64,
-            w = 38usize.saturating_sub(why.len() + 11)
+        row(
+            &format!("  refused ({why})"),
+            format!("{:.1}%", 100.0 * *n as f64 / flights as f64),
         );
     }
 }

@@ -417,15 +417,20 @@ where
     // One tree per origin answers what Dijkstra would for each flight: for the Dijkstra planner,
     // and for `auto` where it would run Dijkstra (its choice depends on the map and the
     // objective, not on the endpoints).
+    // The cost field (validation, near-obstacle bits: a pass over the whole map) is built once
+    // and shared by every tree. A map it refuses leaves every flight to plan alone, which reports
+    // the refusal.
+    let field = CostField::new(&map.grid, &map.total).ok();
     let dijkstra = match base.planner {
         PlannerKind::Dijkstra => true,
-        PlannerKind::Auto => CostField::new(&map.grid, &map.total).is_ok_and(|f| {
+        PlannerKind::Auto => field.as_ref().is_some_and(|f| {
             let v = crate::grid::Voxel::new(0, 0, 0);
-            planner::kind::auto_choice(&f, &query(ctx, base, v, v)) == PlannerKind::Dijkstra
+            planner::kind::auto_choice(f, &query(ctx, base, v, v)) == PlannerKind::Dijkstra
         }),
         _ => false,
     };
     let shared = dijkstra
+        && field.is_some()
         && !matches!(
             base.objective.objective(1.0, base.tie),
             Objective::Distance { .. }
@@ -456,19 +461,16 @@ where
         Job::Shared(group) => {
             let req = &requests[group[0]];
             let start = resolved[group[0]].as_ref().expect("resolved").0.voxel;
+            let field = field.as_ref().expect("shared searches need the cost field");
             let t = Instant::now();
-            let field = match CostField::new(&map.grid, &map.total) {
-                Ok(f) => f,
-                Err(_) => return group.into_par_iter().for_each(alone),
-            };
             let q = query(ctx, req, start, start);
-            let tree = dijkstra_tree(&field, start, q.objective, q.distance_weight, q.moves);
+            let tree = dijkstra_tree(field, start, q.objective, q.distance_weight, q.moves);
             let seconds = t.elapsed().as_secs_f64();
             match tree {
                 Ok(Some(tree)) => group.into_par_iter().for_each(|n| {
                     let ends = resolved[n].expect("resolved");
                     let outcome = tree
-                        .path_to(&field, ends.1.voxel)
+                        .path_to(field, ends.1.voxel)
                         .map_err(|e| plan_error(ctx, e))
                         .and_then(|plan| {
                             let run = PlannerRun {

@@ -105,6 +105,60 @@ fn closed_cells(x: f64) -> ([i64; 2], usize) {
     }
 }
 
+/// The parameters `t` in (0, 1) at which `p + d·t` crosses a whole number (a grid boundary of
+/// one axis, in grid units), in increasing `t`: each is `(m − p) / d` for its boundary `m`.
+struct Crossings {
+    p: f64,
+    d: f64,
+    /// First and last boundary strictly inside the segment's span of the axis.
+    first: f64,
+    last: f64,
+    n: usize,
+    count: usize,
+}
+
+impl Crossings {
+    fn new(p: f64, d: f64) -> Crossings {
+        let end = p + d;
+        let (lo, hi) = (p.min(end), p.max(end));
+        let (first, last) = (lo.floor() + 1.0, hi.ceil() - 1.0);
+        let count = if d != 0.0 && last >= first {
+            (last - first) as usize + 1
+        } else {
+            0
+        };
+        Crossings {
+            p,
+            d,
+            first,
+            last,
+            n: 0,
+            count,
+        }
+    }
+}
+
+impl Iterator for Crossings {
+    type Item = f64;
+
+    fn next(&mut self) -> Option<f64> {
+        while self.n < self.count {
+            let n = self.n as f64;
+            self.n += 1;
+            let m = if self.d > 0.0 {
+                self.first + n
+            } else {
+                self.last - n
+            };
+            let t = (m - self.p) / self.d;
+            if t > 0.0 && t < 1.0 {
+                return Some(t);
+            }
+        }
+        None
+    }
+}
+
 /// Visit the grid columns the 2D projection of `a → b` (local metres) meets, each with its
 /// parameter interval (see the module docs), until `f` breaks. Spans come in order of entry;
 /// in closed mode every crossing point (and the endpoints) is also visited as a point span
@@ -121,53 +175,18 @@ pub fn walk_columns(
     let (du, dv) = (b.0 / grid.l_xy_m - u0, b.1 / grid.l_xy_m - v0);
     let at = |t: f64| (u0 + du * t, v0 + dv * t);
     // Crossing parameters, per axis, computed freshly from the boundary index (no accumulated
-    // tDelta), so equal rationals give equal floats.
-    // Each axis's crossings in increasing t (ascending boundaries when moving up the axis,
-    // descending otherwise), then merged.
-    let axis = |p: f64, d: f64| -> Vec<f64> {
-        let mut out = Vec::new();
-        if d == 0.0 {
-            return out;
+    // tDelta), so equal rationals give equal floats; each axis's crossings come in increasing t
+    // and the two are merged as the walk goes, so a walk that stops early computes only the
+    // crossings it passed.
+    let (mut tu, mut tv) = (Crossings::new(u0, du).peekable(), Crossings::new(v0, dv).peekable());
+    let mut next_t = move || -> Option<f64> {
+        match (tu.peek(), tv.peek()) {
+            (None, None) => None,
+            (Some(&a), Some(&b)) if a <= b => tu.next(),
+            (Some(_), None) => tu.next(),
+            _ => tv.next(),
         }
-        let end = p + d;
-        let (lo, hi) = (p.min(end), p.max(end));
-        let (first, last) = (lo.floor() + 1.0, hi.ceil() - 1.0);
-        let count = if last >= first {
-            (last - first) as usize + 1
-        } else {
-            0
-        };
-        out.reserve(count);
-        for n in 0..count {
-            let m = if d > 0.0 {
-                first + n as f64
-            } else {
-                last - n as f64
-            };
-            let t = (m - p) / d;
-            if t > 0.0 && t < 1.0 {
-                out.push(t);
-            }
-        }
-        out
     };
-    let (tu, tv) = (axis(u0, du), axis(v0, dv));
-    let mut ts = Vec::with_capacity(tu.len() + tv.len() + 2);
-    ts.push(0.0);
-    let (mut x, mut y) = (0, 0);
-    while x < tu.len() || y < tv.len() {
-        let t = if y == tv.len() || (x < tu.len() && tu[x] <= tv[y]) {
-            x += 1;
-            tu[x - 1]
-        } else {
-            y += 1;
-            tv[y - 1]
-        };
-        if ts.last() != Some(&t) {
-            ts.push(t);
-        }
-    }
-    ts.push(1.0);
     let len_units = (du * du + dv * dv).sqrt();
     let (nx, ny) = (grid.nx as i64, grid.ny as i64);
     let mut emit = |u: f64, v: f64, t0: f64, t1: f64| -> ControlFlow<()> {
@@ -187,8 +206,21 @@ pub fn walk_columns(
         }
         ControlFlow::Continue(())
     };
-    for w in ts.windows(2) {
-        let (ta, tb) = (w[0], w[1]);
+    let mut ta = 0.0;
+    let mut done = false;
+    while !done {
+        // The next distinct crossing, or the end of the segment.
+        let tb = loop {
+            match next_t() {
+                Some(t) if t == ta => continue,
+                Some(t) => break t,
+                None => {
+                    done = true;
+                    break 1.0;
+                }
+            }
+        };
+        let ta = std::mem::replace(&mut ta, tb);
         if touch == Touch::Open && (tb - ta) * len_units < TOUCH_EPS && len_units > 0.0 {
             continue; // a sliver through an edge or corner: not the interior
         }
