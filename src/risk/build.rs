@@ -98,6 +98,15 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
     let c = &p.constants;
     {
         use rayon::prelude::*;
+        // Per column, the property density with its floored σ, e^μ and the density there
+        // computed once: every layer at or below e^μ has that value, the layers above cost one
+        // `exp` per voxel (and no `ln`).
+        let densities: Vec<model::PropertyDensity> = (0..nc)
+            .into_par_iter()
+            .map(|col| {
+                model::PropertyDensity::new(cols.mu[col], cols.sigma_ln[col], p.sigma_ln_min)
+            })
+            .collect();
         fatality
             .par_chunks_mut(nc)
             .zip(property.par_chunks_mut(nc))
@@ -105,6 +114,7 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
             .enumerate()
             .for_each(|(k, ((fat, prop), noi))| {
                 let h = grid.layer_altitude(k);
+                let ln_h = h.ln();
                 let e_imp = model::impact_energy(&p.uav, c, h);
                 let noise_k = model::noise_cost(c, h);
                 // R_f^p depends on the column only through S_c, which takes few values
@@ -117,17 +127,14 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
                     }
                     fat[col] = model::people_cost(&p.uav, cols.population_per_km2[col], memo.1)
                         + model::vehicle_cost(&p.uav, c, cols.traffic_per_km2[col]);
-                    prop[col] = model::property_cost(
-                        cols.coverage[col],
-                        h,
-                        cols.mu[col],
-                        cols.sigma_ln[col],
-                        p.sigma_ln_min,
-                    );
+                    // = model::property_cost(coverage, h, μ, σ_ln, σ_min), bit for bit.
+                    prop[col] = cols.coverage[col] * densities[col].at(h, ln_h);
                     noi[col] = noise_k;
                 }
             });
     }
+    // The column fields are not needed for the total: free them before it is allocated.
+    drop(cols);
     RiskMap::from_categories(grid, fatality, property, noise, obstacle, p.weights)
 }
 

@@ -174,6 +174,43 @@ pub fn property_cost(coverage: f64, h_m: f64, mu: f64, sigma_ln: f64, sigma_ln_m
     coverage * property_density(h_m, mu, sigma_ln.max(sigma_ln_min))
 }
 
+/// The property density of one column (μ and floored σ fixed) at many altitudes (the risk map,
+/// layer by layer): f(e^μ) is computed once, so an altitude at or below e^μ costs nothing and one
+/// above it a single `exp` given ln h. [`PropertyDensity::at`] equals [`property_density`] with
+/// σ = max(σ_ln, σ_min) bit for bit (a test).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PropertyDensity {
+    mu: f64,
+    sigma: f64,
+    exp_mu: f64,
+    at_exp_mu: f64,
+}
+
+impl PropertyDensity {
+    /// The density of a fit (μ, σ_ln before the floor), with σ floored at `sigma_ln_min`.
+    pub fn new(mu: f64, sigma_ln: f64, sigma_ln_min: f64) -> PropertyDensity {
+        let sigma = sigma_ln.max(sigma_ln_min);
+        let exp_mu = mu.exp();
+        PropertyDensity {
+            mu,
+            sigma,
+            exp_mu,
+            at_exp_mu: lognormal_pdf(exp_mu, mu, sigma),
+        }
+    }
+
+    /// f(max(h, e^μ); μ, σ), with `ln_h` = `h_m.ln()`.
+    #[inline]
+    pub fn at(&self, h_m: f64, ln_h: f64) -> f64 {
+        // `h_m.max(exp_mu)` is h when e^μ is NaN or below h, else e^μ (also when h is NaN).
+        if self.exp_mu.is_nan() || h_m > self.exp_mu {
+            lognormal_pdf_ln(h_m, ln_h, self.mu, self.sigma)
+        } else {
+            self.at_exp_mu
+        }
+    }
+}
+
 /// The noise weight ϖ such that the level at h_thr equals `noise_at_threshold_db`.
 pub fn noise_weight(c: &Constants) -> f64 {
     c.noise_at_threshold_db * (c.noise_threshold_m.powi(2) + c.noise_offset_m.powi(2))
@@ -270,5 +307,38 @@ mod tests {
             .map(|i| lognormal_pdf(i as f64 * dx, mu, s) * dx)
             .sum();
         assert_relative_eq!(total, 1.0, epsilon = 1e-3);
+    }
+
+    /// The per-column density equals `property_cost` (with coverage 1) bit for bit, at layer
+    /// altitudes around e^μ, for σ_ln below and above the floor, and for odd μ.
+    #[test]
+    fn property_density_column_is_property_cost() {
+        let mus = [
+            3.0467,
+            18f64.ln(),
+            0.0,
+            -2.0,
+            1e-300,
+            45f64.ln(),
+            700.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut hs: Vec<f64> = (0..200).map(|k| 0.5 + 0.75 * k as f64).collect();
+        hs.extend([45.0, 18.0, 1e-9, f64::NAN, f64::INFINITY]);
+        for mu in mus {
+            for sigma_ln in [0.0, 0.004, 0.1, 0.5, 2.0] {
+                let d = PropertyDensity::new(mu, sigma_ln, 0.1);
+                for &h in &hs {
+                    let want = property_cost(1.0, h, mu, sigma_ln, 0.1);
+                    let got = d.at(h, h.ln());
+                    assert!(
+                        got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                        "mu {mu} sigma {sigma_ln} h {h}: {got} vs {want}"
+                    );
+                }
+            }
+        }
     }
 }

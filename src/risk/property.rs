@@ -44,6 +44,27 @@ pub fn city_wide_fit(city: &City, p: &RiskParams) -> (f64, f64) {
 
 /// The local fit and coverage of every column (see the module documentation).
 pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
+    local_fits_with(grid, city, p, BinGeometry::PerRow)
+}
+
+/// How a column finds the bins its disc meets: the same bins, so the same fits bit for bit (a
+/// test); [`BinGeometry::PerRow`] is several times faster.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum BinGeometry {
+    /// Each column computes its own bin ranges with floors of its centroid's coordinates.
+    #[cfg_attr(not(test), allow(dead_code))]
+    PerColumn,
+    /// The ranges are computed once per grid row as integer shifts ([`bin_shifts`]) of the
+    /// column index, falling back to the per-column floors where a shift is not provably exact.
+    PerRow,
+}
+
+fn local_fits_with(
+    grid: &GridSpec,
+    city: &City,
+    p: &RiskParams,
+    geometry: BinGeometry,
+) -> LocalFits {
     use geo::{Area, Centroid};
     let nc = grid.columns();
     let (nx, ny, l) = (grid.nx, grid.ny, grid.l_xy_m);
@@ -108,11 +129,13 @@ pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
         }
     }
     let r2 = r * r;
-    let column_stats = |i: usize, j: usize| -> (LnMoments, f64) {
-        let (cx, cy) = grid.column_centroid(i, j);
-        let (mut m, mut area) = (LnMoments::default(), 0.0f64);
-        let bj0 = (((cy - r) / l).floor() as i64 + margin).max(0);
-        let bj1 = (((cy + r) / l).floor() as i64 + margin).min(bh - 1);
+    // The rows of bins that the discs of one grid row's columns meet, and the disc's x
+    // half-widths on them, depend on the row only (the centroids' y): computed once per grid
+    // row, not once per column.
+    let row_geometry = |cy: f64| -> Vec<BinRow> {
+        let bj0 = (floor_i64((cy - r) / l) + margin).max(0);
+        let bj1 = (floor_i64((cy + r) / l) + margin).min(bh - 1);
+        let mut rows = Vec::new();
         for bj in bj0..=bj1 {
             let y0 = (bj - margin) as f64 * l;
             let y1 = y0 + l;
@@ -127,17 +150,50 @@ pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
                 continue;
             }
             let dy_far = (cy - y0).abs().max((cy - y1).abs());
-            // Bins of this row that meet the disc at all.
             let half_out = (r2 - dy_near * dy_near).sqrt();
-            let bi0 = (((cx - half_out) / l).floor() as i64 + margin).max(0);
-            let bi1 = (((cx + half_out) / l).floor() as i64 + margin).min(bw - 1);
-            // Wholly-inside bins of this row form a contiguous range around cx:
-            // bin [x0, x0 + l] is inside iff cx − half_in ≤ x0 and x0 + l ≤ cx + half_in.
-            let (mut in0, mut in1) = (i64::MAX, i64::MIN);
-            if dy_far * dy_far <= r2 {
-                let half_in = (r2 - dy_far * dy_far).sqrt();
-                in0 = (((cx - half_in) / l).ceil() as i64 + margin).max(bi0);
-                in1 = (((cx + half_in) / l).floor() as i64 - 1 + margin).min(bi1);
+            let half_in = (dy_far * dy_far <= r2).then(|| (r2 - dy_far * dy_far).sqrt());
+            rows.push(BinRow {
+                bj,
+                half_out,
+                half_in,
+                // The shifts' error bound holds for rows of fewer than 10⁶ bins.
+                shifts: bin_shifts(half_out, half_in, l)
+                    .filter(|_| geometry == BinGeometry::PerRow && bw < 1_000_000),
+            });
+        }
+        rows
+    };
+    let column_stats = |i: usize, cx: f64, cy: f64, rows: &[BinRow]| -> (LnMoments, f64) {
+        let (mut m, mut area) = (LnMoments::default(), 0.0f64);
+        for &BinRow {
+            bj,
+            half_out,
+            half_in,
+            shifts,
+        } in rows
+        {
+            // Bins of this row that meet the disc: [bi0, bi1]; wholly-inside bins form a
+            // contiguous range [in0, in1] around cx: bin [x0, x0 + l] is inside iff
+            // cx − half_in ≤ x0 and x0 + l ≤ cx + half_in.
+            let (bi0, bi1, in0, in1);
+            if let Some([o0, o1, n0, n1]) = shifts {
+                let i = i as i64 + margin;
+                bi0 = (i + o0).max(0);
+                bi1 = (i + o1).min(bw - 1);
+                (in0, in1) = match half_in {
+                    Some(_) => ((i + n0).max(bi0), (i + n1).min(bi1)),
+                    None => (i64::MAX, i64::MIN),
+                };
+            } else {
+                bi0 = (floor_i64((cx - half_out) / l) + margin).max(0);
+                bi1 = (floor_i64((cx + half_out) / l) + margin).min(bw - 1);
+                (in0, in1) = match half_in {
+                    Some(half_in) => (
+                        (ceil_i64((cx - half_in) / l) + margin).max(bi0),
+                        (floor_i64((cx + half_in) / l) - 1 + margin).min(bi1),
+                    ),
+                    None => (i64::MAX, i64::MIN),
+                };
             }
             let row = bj as usize * stride;
             if in0 <= in1 {
@@ -150,7 +206,12 @@ pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
             } else {
                 [(bi0, bi1), (1, 0)]
             };
-            for bi in rim.iter().flat_map(|&(a, b)| a..=b) {
+            // A rim stretch without buildings (the row prefix counts, exact integers, say so)
+            // is skipped without visiting its bins.
+            let occupied = |&&(a, b): &&(i64, i64)| {
+                a <= b && pre_m[row + b as usize + 1].n != pre_m[row + a as usize].n
+            };
+            for bi in rim.iter().filter(occupied).flat_map(|&(a, b)| a..=b) {
                 for b in bin(bj as usize * bw as usize + bi as usize) {
                     let (dx, dy) = (b.x - cx, b.y - cy);
                     if dx * dx + dy * dy <= r2 {
@@ -176,8 +237,10 @@ pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
             .zip(out.coverage.par_chunks_mut(nx))
             .enumerate()
             .for_each(|(j, ((mu, sigma), cov))| {
+                let cy = grid.column_centroid(0, j).1;
+                let rows = row_geometry(cy);
                 for i in 0..nx {
-                    let (m, area) = column_stats(i, j);
+                    let (m, area) = column_stats(i, grid.column_centroid(i, j).0, cy, &rows);
                     if m.n >= p.min_fit_buildings as u64 {
                         let f = m.fit(scale).expect("n > 0");
                         mu[i] = f.mu;
@@ -189,6 +252,62 @@ pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
     }
     debug_assert_eq!(out.mu.len(), nx * ny);
     out
+}
+
+/// One row of bins that the discs of a grid row's columns meet: its index, the disc's half-width
+/// at the row's nearest edge and, when the row's far edge is inside the disc too, the half-width
+/// there.
+#[derive(Clone, Copy)]
+struct BinRow {
+    bj: i64,
+    half_out: f64,
+    half_in: Option<f64>,
+    /// [`bin_shifts`] of the half-widths, when exact.
+    shifts: Option<[i64; 4]>,
+}
+
+/// The bin ranges of a row relative to the column: for the column of centroid cx = (i + ½)·l,
+/// ⌊(cx ∓ half_out)/l⌋ = i + ⌊½ ∓ half_out/l⌋, ⌈(cx − half_in)/l⌉ = i + ⌈½ − half_in/l⌉ and
+/// ⌊(cx + half_in)/l⌋ − 1 = i + ⌊½ + half_in/l⌋ − 1 in exact arithmetic. The floating-point
+/// quotients the per-column formulas compute are within ~1e-10 bins of the exact ones (three
+/// correctly rounded operations on values below 10⁶ bins), so the shifts give the same integers
+/// whenever each exact value is more than 1e-6 from an integer; `None` when one is not (then
+/// every column of the row computes its own). Returns [out_lo, out_hi, in_lo, in_hi].
+fn bin_shifts(half_out: f64, half_in: Option<f64>, l: f64) -> Option<[i64; 4]> {
+    let clear = |t: f64| t.is_finite() && (t - t.round()).abs() > 1e-6;
+    let (a, b) = (0.5 - half_out / l, 0.5 + half_out / l);
+    let (c, d) = match half_in {
+        Some(h) => (0.5 - h / l, 0.5 + h / l),
+        None => (0.25, 0.25),
+    };
+    [a, b, c, d]
+        .into_iter()
+        .all(clear)
+        .then(|| [floor_i64(a), floor_i64(b), ceil_i64(c), floor_i64(d) - 1])
+}
+
+/// `x.floor() as i64`, exactly (the same value for every f64, NaN and out-of-range included),
+/// without the `floor` library call that targets without SSE4.1 make (the per-column geometry
+/// makes four per bin row per column).
+#[inline]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
+/// `x.ceil() as i64`, exactly (see [`floor_i64`]).
+#[inline]
+fn ceil_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) < x {
+        t.saturating_add(1)
+    } else {
+        t
+    }
 }
 
 #[cfg(test)]
@@ -369,6 +488,104 @@ mod tests {
             .chain(&f.sigma_ln)
             .chain(&f.coverage)
             .all(|v| v.is_finite()));
+    }
+
+    /// The per-row bin shifts give the per-column geometry's fits bit for bit, on cell sizes
+    /// whose centroids are exact binary fractions and on ones that are not, with storey-quantised
+    /// (many equal) heights and free ones.
+    #[test]
+    fn bin_shifts_change_no_bit() {
+        use crate::seeded::StableDraws;
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for (l, radius) in [
+            (10.0, 300.0),
+            (100.0, 300.0),
+            (100.0 / 3.0, 250.0),
+            (7.3, 41.0),
+            (10.0, 45.0),
+        ] {
+            let g = GridSpec::from_extent(60.0 * l, 45.0 * l, l, 30.0, 120.0, 1024).unwrap();
+            let bs = (0..400)
+                .map(|k| {
+                    let x = rng.uniform_f64(-radius..g.x_m() + radius);
+                    let y = rng.uniform_f64(-radius..g.y_m() + radius);
+                    let h = if k % 2 == 0 {
+                        3.0 * (1.0 + (rng.unit_f64() * 8.0).floor())
+                    } else {
+                        rng.uniform_f64(5.0..80.0)
+                    };
+                    building(x, y, 3.0, 4.0, h)
+                })
+                .collect();
+            let c = city(bs);
+            let p = RiskParams {
+                property_radius_m: radius,
+                ..RiskParams::default()
+            };
+            let fast = local_fits_with(&g, &c, &p, BinGeometry::PerRow);
+            let slow = local_fits_with(&g, &c, &p, BinGeometry::PerColumn);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast.mu), bits(&slow.mu), "mu, l = {l}");
+            assert_eq!(bits(&fast.sigma_ln), bits(&slow.sigma_ln), "sigma, l = {l}");
+            assert_eq!(
+                bits(&fast.coverage),
+                bits(&slow.coverage),
+                "coverage, l = {l}"
+            );
+        }
+    }
+
+    /// The shifts are refused where a bound lands within 1e-6 of an integer (the per-column
+    /// floors decide there) and equal the floors of the column formula elsewhere.
+    #[test]
+    fn bin_shifts_refuse_near_integers() {
+        // half_out / l = 4.5: ½ − 4.5 = −4 exactly.
+        assert_eq!(bin_shifts(45.0, None, 10.0), None);
+        assert_eq!(bin_shifts(44.0, Some(45.0), 10.0), None);
+        let l = 10.0;
+        let (half_out, half_in) = (43.0, 21.0);
+        let [o0, o1, n0, n1] = bin_shifts(half_out, Some(half_in), l).unwrap();
+        for i in 0..50i64 {
+            let cx = (i as f64 + 0.5) * l;
+            assert_eq!(i + o0, ((cx - half_out) / l).floor() as i64);
+            assert_eq!(i + o1, ((cx + half_out) / l).floor() as i64);
+            assert_eq!(i + n0, ((cx - half_in) / l).ceil() as i64);
+            assert_eq!(i + n1, ((cx + half_in) / l).floor() as i64 - 1);
+        }
+    }
+
+    #[test]
+    fn fast_floor_and_ceil_are_exact() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.5,
+            -2.5,
+            1e-300,
+            -1e-300,
+            4503599627370495.5,
+            -4503599627370495.5,
+            9007199254740993.0,
+            9.3e18,
+            -9.3e18,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MAX,
+            f64::MIN,
+        ];
+        xs.extend((-2000..2000).map(|k| k as f64 * 0.37 - 0.001));
+        for x in xs {
+            assert_eq!(floor_i64(x), x.floor() as i64, "floor {x}");
+            assert_eq!(ceil_i64(x), x.ceil() as i64, "ceil {x}");
+        }
     }
 
     proptest! {
