@@ -44,7 +44,27 @@ pub fn city_wide_fit(city: &City, p: &RiskParams) -> (f64, f64) {
 
 /// The local fit and coverage of every column (see the module documentation).
 pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
-    local_fits_with(grid, city, p, BinGeometry::PerRow)
+    local_fits_with(grid, city, p, Walk::FAST)
+}
+
+/// How the column pass walks the columns. Every walk gives each column the same bins and the
+/// same sums in the same order, so the same fits bit for bit (a test); [`Walk::FAST`] is several
+/// times faster than a plain walk, row by row with per-column geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Walk {
+    geometry: BinGeometry,
+    /// Grid rows per parallel task.
+    band_rows: usize,
+    /// Columns per tile (see [`local_fits_with`]); `None`: as many as fit [`TILE_BYTES`].
+    tile_columns: Option<usize>,
+}
+
+impl Walk {
+    const FAST: Walk = Walk {
+        geometry: BinGeometry::PerRow,
+        band_rows: BAND_ROWS,
+        tile_columns: None,
+    };
 }
 
 /// How a column finds the bins its disc meets: the same bins, so the same fits bit for bit (a
@@ -59,12 +79,7 @@ enum BinGeometry {
     PerRow,
 }
 
-fn local_fits_with(
-    grid: &GridSpec,
-    city: &City,
-    p: &RiskParams,
-    geometry: BinGeometry,
-) -> LocalFits {
+fn local_fits_with(grid: &GridSpec, city: &City, p: &RiskParams, walk: Walk) -> LocalFits {
     use geo::{Area, Centroid};
     let nc = grid.columns();
     let (nx, ny, l) = (grid.nx, grid.ny, grid.l_xy_m);
@@ -158,7 +173,7 @@ fn local_fits_with(
                 half_in,
                 // The shifts' error bound holds for rows of fewer than 10⁶ bins.
                 shifts: bin_shifts(half_out, half_in, l)
-                    .filter(|_| geometry == BinGeometry::PerRow && bw < 1_000_000),
+                    .filter(|_| walk.geometry == BinGeometry::PerRow && bw < 1_000_000),
             });
         }
         rows
@@ -195,8 +210,18 @@ fn local_fits_with(
                     None => (i64::MAX, i64::MIN),
                 };
             }
-            let row = bj as usize * stride;
-            if in0 <= in1 {
+            // `offsets` counts the buildings before each bin, so a stretch of bins [a, b] of
+            // this row holds items[offsets[base + a]..offsets[base + b + 1]], in bin order. A
+            // stretch without buildings adds exactly nothing (its prefix differences are 0 and
+            // +0.0) and is skipped without reading the prefix sums; so is a row without any.
+            let base = bj as usize * bw as usize;
+            let items_in =
+                |a: i64, b: i64| offsets[base + a as usize]..offsets[base + b as usize + 1];
+            if bi0 > bi1 || items_in(bi0, bi1).is_empty() {
+                continue;
+            }
+            if in0 <= in1 && !items_in(in0, in1).is_empty() {
+                let row = bj as usize * stride;
                 let (a, b) = (row + in0 as usize, row + in1 as usize + 1);
                 m = m.plus(&pre_m[b].minus(&pre_m[a]));
                 area += pre_area[b] - pre_area[a];
@@ -206,13 +231,11 @@ fn local_fits_with(
             } else {
                 [(bi0, bi1), (1, 0)]
             };
-            // A rim stretch without buildings (the row prefix counts, exact integers, say so)
-            // is skipped without visiting its bins.
-            let occupied = |&&(a, b): &&(i64, i64)| {
-                a <= b && pre_m[row + b as usize + 1].n != pre_m[row + a as usize].n
-            };
-            for bi in rim.iter().filter(occupied).flat_map(|&(a, b)| a..=b) {
-                for b in bin(bj as usize * bw as usize + bi as usize) {
+            for &(a, b) in &rim {
+                if a > b {
+                    continue;
+                }
+                for b in &items[items_in(a, b)] {
                     let (dx, dy) = (b.x - cx, b.y - cy);
                     if dx * dx + dy * dy <= r2 {
                         m.push_q(b.q, b.q2);
@@ -229,30 +252,61 @@ fn local_fits_with(
         coverage: vec![0.0; nc],
     };
     let disc = std::f64::consts::PI * r * r;
+    // Cache blocking: a column reads the prefix sums of every bin row its disc meets (about
+    // 2·r/l rows) around its own bin. A whole grid row at a time, those bin rows span the grid's
+    // width (6 MB at 10 m cells and r = 300 m, more than a core's cache), so every grid row would
+    // read them again from memory. Instead, bands of grid rows are cut into tiles of columns
+    // narrow enough that a tile's stretch of those bin rows stays in cache while the band's grid
+    // rows are done one after the other (each column's result does not depend on the order).
+    let bin_rows = (2 * margin + 1) as usize;
+    let tile = walk.tile_columns.unwrap_or_else(|| {
+        (TILE_BYTES / (bin_rows * (std::mem::size_of::<LnMoments>() + 8)))
+            .saturating_sub(2 * margin as usize)
+            .max(MIN_TILE_COLUMNS)
+    });
     {
         use rayon::prelude::*;
+        let band = walk.band_rows * nx;
         out.mu
-            .par_chunks_mut(nx)
-            .zip(out.sigma_ln.par_chunks_mut(nx))
-            .zip(out.coverage.par_chunks_mut(nx))
+            .par_chunks_mut(band)
+            .zip(out.sigma_ln.par_chunks_mut(band))
+            .zip(out.coverage.par_chunks_mut(band))
             .enumerate()
-            .for_each(|(j, ((mu, sigma), cov))| {
-                let cy = grid.column_centroid(0, j).1;
-                let rows = row_geometry(cy);
-                for i in 0..nx {
-                    let (m, area) = column_stats(i, grid.column_centroid(i, j).0, cy, &rows);
-                    if m.n >= p.min_fit_buildings as u64 {
-                        let f = m.fit(scale).expect("n > 0");
-                        mu[i] = f.mu;
-                        sigma[i] = f.sigma_ln;
+            .for_each(|(b, ((mu, sigma), cov))| {
+                let j0 = b * walk.band_rows;
+                let geometry: Vec<(f64, Vec<BinRow>)> = (j0..j0 + mu.len() / nx)
+                    .map(|j| {
+                        let cy = grid.column_centroid(0, j).1;
+                        (cy, row_geometry(cy))
+                    })
+                    .collect();
+                for i0 in (0..nx).step_by(tile) {
+                    for (dj, (cy, rows)) in geometry.iter().enumerate() {
+                        for i in i0..(i0 + tile).min(nx) {
+                            let cx = grid.column_centroid(i, j0 + dj).0;
+                            let (m, area) = column_stats(i, cx, *cy, rows);
+                            let at = dj * nx + i;
+                            if m.n >= p.min_fit_buildings as u64 {
+                                let f = m.fit(scale).expect("n > 0");
+                                mu[at] = f.mu;
+                                sigma[at] = f.sigma_ln;
+                            }
+                            cov[at] = (area / disc).min(1.0);
+                        }
                     }
-                    cov[i] = (area / disc).min(1.0);
                 }
             });
     }
     debug_assert_eq!(out.mu.len(), nx * ny);
     out
 }
+
+/// Grid rows per parallel task of the column pass.
+const BAND_ROWS: usize = 32;
+/// The bytes of prefix sums one tile of columns reads: well inside a core's L2 cache.
+const TILE_BYTES: usize = 1 << 20;
+/// The narrowest tile, columns.
+const MIN_TILE_COLUMNS: usize = 64;
 
 /// One row of bins that the discs of a grid row's columns meet: its index, the disc's half-width
 /// at the row's nearest edge and, when the row's far edge is inside the disc too, the half-width
@@ -490,9 +544,9 @@ mod tests {
             .all(|v| v.is_finite()));
     }
 
-    /// The per-row bin shifts give the per-column geometry's fits bit for bit, on cell sizes
-    /// whose centroids are exact binary fractions and on ones that are not, with storey-quantised
-    /// (many equal) heights and free ones.
+    /// The fast walk (per-row bin shifts, bands and tiles) gives the plain walk's fits bit for
+    /// bit, on cell sizes whose centroids are exact binary fractions and on ones that are not,
+    /// with storey-quantised (many equal) heights and free ones.
     #[test]
     fn bin_shifts_change_no_bit() {
         use crate::seeded::StableDraws;
@@ -523,16 +577,30 @@ mod tests {
                 property_radius_m: radius,
                 ..RiskParams::default()
             };
-            let fast = local_fits_with(&g, &c, &p, BinGeometry::PerRow);
-            let slow = local_fits_with(&g, &c, &p, BinGeometry::PerColumn);
+            // The plain walk: row by row, every column its own floors.
+            let plain = Walk {
+                geometry: BinGeometry::PerColumn,
+                band_rows: 1,
+                tile_columns: Some(g.nx),
+            };
+            let slow = local_fits_with(&g, &c, &p, plain);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&fast.mu), bits(&slow.mu), "mu, l = {l}");
-            assert_eq!(bits(&fast.sigma_ln), bits(&slow.sigma_ln), "sigma, l = {l}");
-            assert_eq!(
-                bits(&fast.coverage),
-                bits(&slow.coverage),
-                "coverage, l = {l}"
-            );
+            // The fast walk, and small bands and tiles that do not divide the grid.
+            let small = Walk {
+                geometry: BinGeometry::PerRow,
+                band_rows: 7,
+                tile_columns: Some(11),
+            };
+            for walk in [Walk::FAST, small] {
+                let fast = local_fits_with(&g, &c, &p, walk);
+                assert_eq!(bits(&fast.mu), bits(&slow.mu), "mu, l = {l}, {walk:?}");
+                assert_eq!(bits(&fast.sigma_ln), bits(&slow.sigma_ln), "sigma, l = {l}");
+                assert_eq!(
+                    bits(&fast.coverage),
+                    bits(&slow.coverage),
+                    "coverage, l = {l}"
+                );
+            }
         }
     }
 
