@@ -178,73 +178,111 @@ fn local_fits_with(grid: &GridSpec, city: &City, p: &RiskParams, walk: Walk) -> 
         }
         rows
     };
-    let column_stats = |i: usize, cx: f64, cy: f64, rows: &[BinRow]| -> (LnMoments, f64) {
-        let (mut m, mut area) = (LnMoments::default(), 0.0f64);
-        for &BinRow {
-            bj,
-            half_out,
-            half_in,
-            shifts,
-        } in rows
-        {
-            // Bins of this row that meet the disc: [bi0, bi1]; wholly-inside bins form a
-            // contiguous range [in0, in1] around cx: bin [x0, x0 + l] is inside iff
-            // cx − half_in ≤ x0 and x0 + l ≤ cx + half_in.
-            let (bi0, bi1, in0, in1);
-            if let Some([o0, o1, n0, n1]) = shifts {
-                let i = i as i64 + margin;
-                bi0 = (i + o0).max(0);
-                bi1 = (i + o1).min(bw - 1);
-                (in0, in1) = match half_in {
-                    Some(_) => ((i + n0).max(bi0), (i + n1).min(bi1)),
-                    None => (i64::MAX, i64::MIN),
-                };
-            } else {
-                bi0 = (floor_i64((cx - half_out) / l) + margin).max(0);
-                bi1 = (floor_i64((cx + half_out) / l) + margin).min(bw - 1);
-                (in0, in1) = match half_in {
-                    Some(half_in) => (
-                        (ceil_i64((cx - half_in) / l) + margin).max(bi0),
-                        (floor_i64((cx + half_in) / l) - 1 + margin).min(bi1),
-                    ),
-                    None => (i64::MAX, i64::MIN),
-                };
+    // The buildings of bins [a, b] of bin row `bj`: `offsets` counts the buildings before each
+    // bin, so they are one slice of `items`, in bin order.
+    let stretch = |bj: i64, a: i64, b: i64| {
+        let base = (bj * bw) as usize;
+        &items[offsets[base + a as usize]..offsets[base + b as usize + 1]]
+    };
+    // Add the buildings of `stretch` whose centroid is within the radius of (cx, cy).
+    let add_near = |m: &mut LnMoments, area: &mut f64, cx: f64, cy: f64, near: &[Binned]| {
+        for b in near {
+            let (dx, dy) = (b.x - cx, b.y - cy);
+            if dx * dx + dy * dy <= r2 {
+                m.push_q(b.q, b.q2);
+                *area += b.area_m2;
             }
-            // `offsets` counts the buildings before each bin, so a stretch of bins [a, b] of
-            // this row holds items[offsets[base + a]..offsets[base + b + 1]], in bin order. A
-            // stretch without buildings adds exactly nothing (its prefix differences are 0 and
-            // +0.0) and is skipped without reading the prefix sums; so is a row without any.
-            let base = bj as usize * bw as usize;
-            let items_in =
-                |a: i64, b: i64| offsets[base + a as usize]..offsets[base + b as usize + 1];
-            if bi0 > bi1 || items_in(bi0, bi1).is_empty() {
-                continue;
+        }
+    };
+    // One column's sums from one bin row, its bin ranges computed from its own centroid: the
+    // bins that meet the disc, [bi0, bi1], and the wholly-inside ones, a contiguous range
+    // [in0, in1] around cx (bin [x0, x0 + l] is inside iff cx − half_in ≤ x0 and
+    // x0 + l ≤ cx + half_in). First the inside bins from the prefix sums, then the rim's
+    // buildings one by one, left, then right.
+    let add_row_one = |m: &mut LnMoments, area: &mut f64, cx: f64, cy: f64, row: &BinRow| {
+        let bi0 = (floor_i64((cx - row.half_out) / l) + margin).max(0);
+        let bi1 = (floor_i64((cx + row.half_out) / l) + margin).min(bw - 1);
+        let (in0, in1) = match row.half_in {
+            Some(half_in) => (
+                (ceil_i64((cx - half_in) / l) + margin).max(bi0),
+                (floor_i64((cx + half_in) / l) - 1 + margin).min(bi1),
+            ),
+            None => (i64::MAX, i64::MIN),
+        };
+        if bi0 > bi1 {
+            return;
+        }
+        if in0 <= in1 {
+            let pre = row.bj as usize * stride;
+            let (a, b) = (pre + in0 as usize, pre + in1 as usize + 1);
+            *m = m.plus(&pre_m[b].minus(&pre_m[a]));
+            *area += pre_area[b] - pre_area[a];
+            add_near(m, area, cx, cy, stretch(row.bj, bi0, in0 - 1));
+            add_near(m, area, cx, cy, stretch(row.bj, in1 + 1, bi1));
+        } else {
+            add_near(m, area, cx, cy, stretch(row.bj, bi0, bi1));
+        }
+    };
+    // The same for the columns i0, i0 + 1, … of one grid row (centroid y `cy`), each into its own
+    // sums (`ms[k]`, `areas[k]` for column i0 + k), so each column's additions come in the same
+    // order as [`add_row_one`]'s. With the row's shifts every column's ranges are its index plus
+    // constants: the inside bins of consecutive columns are consecutive prefix differences.
+    let add_row = |ms: &mut [LnMoments], areas: &mut [f64], i0: usize, cy: f64, row: &BinRow| {
+        let n = ms.len() as i64;
+        let c0 = i0 as i64 + margin;
+        // With shifts the clamps of `add_row_one` change nothing (the margin is wider than the
+        // radius); checked at the tile's two ends, else every column computes its own.
+        let shifts = row
+            .shifts
+            .filter(|&[o0, o1, _, _]| c0 + o0 >= 0 && c0 + n - 1 + o1 <= bw - 1);
+        let Some([o0, o1, n0, n1]) = shifts else {
+            for (k, (m, area)) in ms.iter_mut().zip(areas.iter_mut()).enumerate() {
+                let cx = grid.column_centroid(i0 + k, 0).0;
+                add_row_one(m, area, cx, cy, row);
             }
-            if in0 <= in1 && !items_in(in0, in1).is_empty() {
-                let row = bj as usize * stride;
-                let (a, b) = (row + in0 as usize, row + in1 as usize + 1);
-                m = m.plus(&pre_m[b].minus(&pre_m[a]));
-                area += pre_area[b] - pre_area[a];
+            return;
+        };
+        let cx = |k: usize| grid.column_centroid(i0 + k, 0).0;
+        if row.half_in.is_some() && n0 <= n1 {
+            let pre = row.bj * stride as i64 + c0;
+            let (a, b) = ((pre + n0) as usize, (pre + n1 + 1) as usize);
+            let (hi, lo) = (&pre_m[b..b + ms.len()], &pre_m[a..a + ms.len()]);
+            for ((m, h), o) in ms.iter_mut().zip(hi).zip(lo) {
+                *m = m.plus(&h.minus(o));
             }
-            let rim: [(i64, i64); 2] = if in0 <= in1 {
-                [(bi0, in0 - 1), (in1 + 1, bi1)]
-            } else {
-                [(bi0, bi1), (1, 0)]
-            };
-            for &(a, b) in &rim {
-                if a > b {
-                    continue;
+            let (hi, lo) = (&pre_area[b..b + ms.len()], &pre_area[a..a + ms.len()]);
+            for ((area, h), o) in areas.iter_mut().zip(hi).zip(lo) {
+                *area += h - o;
+            }
+            // The rims: bins [c + o0, c + n0) on the left and (c + n1, c + o1] on the right of
+            // column c; their buildings' slices start and end at these offsets.
+            let off = &offsets[(row.bj * bw + c0 + o0) as usize..];
+            let ends = |d: i64| &off[d as usize..d as usize + ms.len()];
+            let rims = ends(0)
+                .iter()
+                .zip(ends(n0 - o0))
+                .zip(ends(n1 + 1 - o0))
+                .zip(ends(o1 + 1 - o0));
+            for (k, ((m, area), (((&l0, &l1), &r0), &r1))) in
+                ms.iter_mut().zip(areas.iter_mut()).zip(rims).enumerate()
+            {
+                if l0 != l1 || r0 != r1 {
+                    add_near(m, area, cx(k), cy, &items[l0..l1]);
+                    add_near(m, area, cx(k), cy, &items[r0..r1]);
                 }
-                for b in &items[items_in(a, b)] {
-                    let (dx, dy) = (b.x - cx, b.y - cy);
-                    if dx * dx + dy * dy <= r2 {
-                        m.push_q(b.q, b.q2);
-                        area += b.area_m2;
-                    }
+            }
+        } else {
+            let off = &offsets[(row.bj * bw + c0 + o0) as usize..];
+            let ends = |d: i64| &off[d as usize..d as usize + ms.len()];
+            let rims = ends(0).iter().zip(ends(o1 + 1 - o0));
+            for (k, ((m, area), (&s0, &s1))) in
+                ms.iter_mut().zip(areas.iter_mut()).zip(rims).enumerate()
+            {
+                if s0 != s1 {
+                    add_near(m, area, cx(k), cy, &items[s0..s1]);
                 }
             }
         }
-        (m, area)
     };
     let mut out = LocalFits {
         mu: vec![gmu; nc],
@@ -280,12 +318,19 @@ fn local_fits_with(grid: &GridSpec, city: &City, p: &RiskParams, walk: Walk) -> 
                         (cy, row_geometry(cy))
                     })
                     .collect();
+                let mut ms = vec![LnMoments::default(); tile.min(nx)];
+                let mut areas = vec![0.0f64; tile.min(nx)];
                 for i0 in (0..nx).step_by(tile) {
+                    let w = tile.min(nx - i0);
                     for (dj, (cy, rows)) in geometry.iter().enumerate() {
-                        for i in i0..(i0 + tile).min(nx) {
-                            let cx = grid.column_centroid(i, j0 + dj).0;
-                            let (m, area) = column_stats(i, cx, *cy, rows);
-                            let at = dj * nx + i;
+                        let (ms, areas) = (&mut ms[..w], &mut areas[..w]);
+                        ms.fill(LnMoments::default());
+                        areas.fill(0.0);
+                        for row in rows {
+                            add_row(ms, areas, i0, *cy, row);
+                        }
+                        for (k, (m, area)) in ms.iter().zip(areas.iter()).enumerate() {
+                            let at = dj * nx + i0 + k;
                             if m.n >= p.min_fit_buildings as u64 {
                                 let f = m.fit(scale).expect("n > 0");
                                 mu[at] = f.mu;
