@@ -44,6 +44,42 @@ pub fn city_wide_fit(city: &City, p: &RiskParams) -> (f64, f64) {
 
 /// The local fit and coverage of every column (see the module documentation).
 pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
+    local_fits_with(grid, city, p, Walk::FAST)
+}
+
+/// How the column pass walks the columns. Every walk gives each column the same bins and the
+/// same sums in the same order, so the same fits bit for bit (a test); [`Walk::FAST`] is several
+/// times faster than a plain walk, row by row with per-column geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Walk {
+    geometry: BinGeometry,
+    /// Grid rows per parallel task.
+    band_rows: usize,
+    /// Columns per tile (see [`local_fits_with`]); `None`: as many as fit [`TILE_BYTES`].
+    tile_columns: Option<usize>,
+}
+
+impl Walk {
+    const FAST: Walk = Walk {
+        geometry: BinGeometry::PerRow,
+        band_rows: BAND_ROWS,
+        tile_columns: None,
+    };
+}
+
+/// How a column finds the bins its disc meets: the same bins, so the same fits bit for bit (a
+/// test); [`BinGeometry::PerRow`] is several times faster.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum BinGeometry {
+    /// Each column computes its own bin ranges with floors of its centroid's coordinates.
+    #[cfg_attr(not(test), allow(dead_code))]
+    PerColumn,
+    /// The ranges are computed once per grid row as integer shifts ([`bin_shifts`]) of the
+    /// column index, falling back to the per-column floors where a shift is not provably exact.
+    PerRow,
+}
+
+fn local_fits_with(grid: &GridSpec, city: &City, p: &RiskParams, walk: Walk) -> LocalFits {
     use geo::{Area, Centroid};
     let nc = grid.columns();
     let (nx, ny, l) = (grid.nx, grid.ny, grid.l_xy_m);
@@ -108,11 +144,13 @@ pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
         }
     }
     let r2 = r * r;
-    let column_stats = |i: usize, j: usize| -> (LnMoments, f64) {
-        let (cx, cy) = grid.column_centroid(i, j);
-        let (mut m, mut area) = (LnMoments::default(), 0.0f64);
-        let bj0 = (((cy - r) / l).floor() as i64 + margin).max(0);
-        let bj1 = (((cy + r) / l).floor() as i64 + margin).min(bh - 1);
+    // The rows of bins that the discs of one grid row's columns meet, and the disc's x
+    // half-widths on them, depend on the row only (the centroids' y): computed once per grid
+    // row, not once per column.
+    let row_geometry = |cy: f64| -> Vec<BinRow> {
+        let bj0 = (floor_i64((cy - r) / l) + margin).max(0);
+        let bj1 = (floor_i64((cy + r) / l) + margin).min(bh - 1);
+        let mut rows = Vec::new();
         for bj in bj0..=bj1 {
             let y0 = (bj - margin) as f64 * l;
             let y1 = y0 + l;
@@ -127,40 +165,124 @@ pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
                 continue;
             }
             let dy_far = (cy - y0).abs().max((cy - y1).abs());
-            // Bins of this row that meet the disc at all.
             let half_out = (r2 - dy_near * dy_near).sqrt();
-            let bi0 = (((cx - half_out) / l).floor() as i64 + margin).max(0);
-            let bi1 = (((cx + half_out) / l).floor() as i64 + margin).min(bw - 1);
-            // Wholly-inside bins of this row form a contiguous range around cx:
-            // bin [x0, x0 + l] is inside iff cx − half_in ≤ x0 and x0 + l ≤ cx + half_in.
-            let (mut in0, mut in1) = (i64::MAX, i64::MIN);
-            if dy_far * dy_far <= r2 {
-                let half_in = (r2 - dy_far * dy_far).sqrt();
-                in0 = (((cx - half_in) / l).ceil() as i64 + margin).max(bi0);
-                in1 = (((cx + half_in) / l).floor() as i64 - 1 + margin).min(bi1);
+            let half_in = (dy_far * dy_far <= r2).then(|| (r2 - dy_far * dy_far).sqrt());
+            rows.push(BinRow {
+                bj,
+                half_out,
+                half_in,
+                // The shifts' error bound holds for rows of fewer than 10⁶ bins.
+                shifts: bin_shifts(half_out, half_in, l)
+                    .filter(|_| walk.geometry == BinGeometry::PerRow && bw < 1_000_000),
+            });
+        }
+        rows
+    };
+    // The buildings of bins [a, b] of bin row `bj`: `offsets` counts the buildings before each
+    // bin, so they are one slice of `items`, in bin order.
+    let stretch = |bj: i64, a: i64, b: i64| {
+        let base = (bj * bw) as usize;
+        &items[offsets[base + a as usize]..offsets[base + b as usize + 1]]
+    };
+    // Add the buildings of `stretch` whose centroid is within the radius of (cx, cy).
+    let add_near = |m: &mut LnMoments, area: &mut f64, cx: f64, cy: f64, near: &[Binned]| {
+        for b in near {
+            let (dx, dy) = (b.x - cx, b.y - cy);
+            if dx * dx + dy * dy <= r2 {
+                m.push_q(b.q, b.q2);
+                *area += b.area_m2;
             }
-            let row = bj as usize * stride;
-            if in0 <= in1 {
-                let (a, b) = (row + in0 as usize, row + in1 as usize + 1);
-                m = m.plus(&pre_m[b].minus(&pre_m[a]));
-                area += pre_area[b] - pre_area[a];
+        }
+    };
+    // One column's sums from one bin row, its bin ranges computed from its own centroid: the
+    // bins that meet the disc, [bi0, bi1], and the wholly-inside ones, a contiguous range
+    // [in0, in1] around cx (bin [x0, x0 + l] is inside iff cx − half_in ≤ x0 and
+    // x0 + l ≤ cx + half_in). First the inside bins from the prefix sums, then the rim's
+    // buildings one by one, left, then right.
+    let add_row_one = |m: &mut LnMoments, area: &mut f64, cx: f64, cy: f64, row: &BinRow| {
+        let bi0 = (floor_i64((cx - row.half_out) / l) + margin).max(0);
+        let bi1 = (floor_i64((cx + row.half_out) / l) + margin).min(bw - 1);
+        let (in0, in1) = match row.half_in {
+            Some(half_in) => (
+                (ceil_i64((cx - half_in) / l) + margin).max(bi0),
+                (floor_i64((cx + half_in) / l) - 1 + margin).min(bi1),
+            ),
+            None => (i64::MAX, i64::MIN),
+        };
+        if bi0 > bi1 {
+            return;
+        }
+        if in0 <= in1 {
+            let pre = row.bj as usize * stride;
+            let (a, b) = (pre + in0 as usize, pre + in1 as usize + 1);
+            *m = m.plus(&pre_m[b].minus(&pre_m[a]));
+            *area += pre_area[b] - pre_area[a];
+            add_near(m, area, cx, cy, stretch(row.bj, bi0, in0 - 1));
+            add_near(m, area, cx, cy, stretch(row.bj, in1 + 1, bi1));
+        } else {
+            add_near(m, area, cx, cy, stretch(row.bj, bi0, bi1));
+        }
+    };
+    // The same for the columns i0, i0 + 1, … of one grid row (centroid y `cy`), each into its own
+    // sums (`ms[k]`, `areas[k]` for column i0 + k), so each column's additions come in the same
+    // order as [`add_row_one`]'s. With the row's shifts every column's ranges are its index plus
+    // constants: the inside bins of consecutive columns are consecutive prefix differences.
+    let add_row = |ms: &mut [LnMoments], areas: &mut [f64], i0: usize, cy: f64, row: &BinRow| {
+        let n = ms.len() as i64;
+        let c0 = i0 as i64 + margin;
+        // With shifts the clamps of `add_row_one` change nothing (the margin is wider than the
+        // radius); checked at the tile's two ends, else every column computes its own.
+        let shifts = row
+            .shifts
+            .filter(|&[o0, o1, _, _]| c0 + o0 >= 0 && c0 + n - 1 + o1 <= bw - 1);
+        let Some([o0, o1, n0, n1]) = shifts else {
+            for (k, (m, area)) in ms.iter_mut().zip(areas.iter_mut()).enumerate() {
+                let cx = grid.column_centroid(i0 + k, 0).0;
+                add_row_one(m, area, cx, cy, row);
             }
-            let rim: [(i64, i64); 2] = if in0 <= in1 {
-                [(bi0, in0 - 1), (in1 + 1, bi1)]
-            } else {
-                [(bi0, bi1), (1, 0)]
-            };
-            for bi in rim.iter().flat_map(|&(a, b)| a..=b) {
-                for b in bin(bj as usize * bw as usize + bi as usize) {
-                    let (dx, dy) = (b.x - cx, b.y - cy);
-                    if dx * dx + dy * dy <= r2 {
-                        m.push_q(b.q, b.q2);
-                        area += b.area_m2;
-                    }
+            return;
+        };
+        let cx = |k: usize| grid.column_centroid(i0 + k, 0).0;
+        if row.half_in.is_some() && n0 <= n1 {
+            let pre = row.bj * stride as i64 + c0;
+            let (a, b) = ((pre + n0) as usize, (pre + n1 + 1) as usize);
+            let (hi, lo) = (&pre_m[b..b + ms.len()], &pre_m[a..a + ms.len()]);
+            for ((m, h), o) in ms.iter_mut().zip(hi).zip(lo) {
+                *m = m.plus(&h.minus(o));
+            }
+            let (hi, lo) = (&pre_area[b..b + ms.len()], &pre_area[a..a + ms.len()]);
+            for ((area, h), o) in areas.iter_mut().zip(hi).zip(lo) {
+                *area += h - o;
+            }
+            // The rims: bins [c + o0, c + n0) on the left and (c + n1, c + o1] on the right of
+            // column c; their buildings' slices start and end at these offsets.
+            let off = &offsets[(row.bj * bw + c0 + o0) as usize..];
+            let ends = |d: i64| &off[d as usize..d as usize + ms.len()];
+            let rims = ends(0)
+                .iter()
+                .zip(ends(n0 - o0))
+                .zip(ends(n1 + 1 - o0))
+                .zip(ends(o1 + 1 - o0));
+            for (k, ((m, area), (((&l0, &l1), &r0), &r1))) in
+                ms.iter_mut().zip(areas.iter_mut()).zip(rims).enumerate()
+            {
+                if l0 != l1 || r0 != r1 {
+                    add_near(m, area, cx(k), cy, &items[l0..l1]);
+                    add_near(m, area, cx(k), cy, &items[r0..r1]);
+                }
+            }
+        } else {
+            let off = &offsets[(row.bj * bw + c0 + o0) as usize..];
+            let ends = |d: i64| &off[d as usize..d as usize + ms.len()];
+            let rims = ends(0).iter().zip(ends(o1 + 1 - o0));
+            for (k, ((m, area), (&s0, &s1))) in
+                ms.iter_mut().zip(areas.iter_mut()).zip(rims).enumerate()
+            {
+                if s0 != s1 {
+                    add_near(m, area, cx(k), cy, &items[s0..s1]);
                 }
             }
         }
-        (m, area)
     };
     let mut out = LocalFits {
         mu: vec![gmu; nc],
@@ -168,27 +290,123 @@ pub fn local_fits(grid: &GridSpec, city: &City, p: &RiskParams) -> LocalFits {
         coverage: vec![0.0; nc],
     };
     let disc = std::f64::consts::PI * r * r;
+    // Cache blocking: a column reads the prefix sums of every bin row its disc meets (about
+    // 2·r/l rows) around its own bin. A whole grid row at a time, those bin rows span the grid's
+    // width (6 MB at 10 m cells and r = 300 m, more than a core's cache), so every grid row would
+    // read them again from memory. Instead, bands of grid rows are cut into tiles of columns
+    // narrow enough that a tile's stretch of those bin rows stays in cache while the band's grid
+    // rows are done one after the other (each column's result does not depend on the order).
+    let bin_rows = (2 * margin + 1) as usize;
+    let tile = walk.tile_columns.unwrap_or_else(|| {
+        (TILE_BYTES / (bin_rows * (std::mem::size_of::<LnMoments>() + 8)))
+            .saturating_sub(2 * margin as usize)
+            .max(MIN_TILE_COLUMNS)
+    });
     {
         use rayon::prelude::*;
+        let band = walk.band_rows * nx;
         out.mu
-            .par_chunks_mut(nx)
-            .zip(out.sigma_ln.par_chunks_mut(nx))
-            .zip(out.coverage.par_chunks_mut(nx))
+            .par_chunks_mut(band)
+            .zip(out.sigma_ln.par_chunks_mut(band))
+            .zip(out.coverage.par_chunks_mut(band))
             .enumerate()
-            .for_each(|(j, ((mu, sigma), cov))| {
-                for i in 0..nx {
-                    let (m, area) = column_stats(i, j);
-                    if m.n >= p.min_fit_buildings as u64 {
-                        let f = m.fit(scale).expect("n > 0");
-                        mu[i] = f.mu;
-                        sigma[i] = f.sigma_ln;
+            .for_each(|(b, ((mu, sigma), cov))| {
+                let j0 = b * walk.band_rows;
+                let geometry: Vec<(f64, Vec<BinRow>)> = (j0..j0 + mu.len() / nx)
+                    .map(|j| {
+                        let cy = grid.column_centroid(0, j).1;
+                        (cy, row_geometry(cy))
+                    })
+                    .collect();
+                let mut ms = vec![LnMoments::default(); tile.min(nx)];
+                let mut areas = vec![0.0f64; tile.min(nx)];
+                for i0 in (0..nx).step_by(tile) {
+                    let w = tile.min(nx - i0);
+                    for (dj, (cy, rows)) in geometry.iter().enumerate() {
+                        let (ms, areas) = (&mut ms[..w], &mut areas[..w]);
+                        ms.fill(LnMoments::default());
+                        areas.fill(0.0);
+                        for row in rows {
+                            add_row(ms, areas, i0, *cy, row);
+                        }
+                        for (k, (m, area)) in ms.iter().zip(areas.iter()).enumerate() {
+                            let at = dj * nx + i0 + k;
+                            if m.n >= p.min_fit_buildings as u64 {
+                                let f = m.fit(scale).expect("n > 0");
+                                mu[at] = f.mu;
+                                sigma[at] = f.sigma_ln;
+                            }
+                            cov[at] = (area / disc).min(1.0);
+                        }
                     }
-                    cov[i] = (area / disc).min(1.0);
                 }
             });
     }
     debug_assert_eq!(out.mu.len(), nx * ny);
     out
+}
+
+/// Grid rows per parallel task of the column pass.
+const BAND_ROWS: usize = 32;
+/// The bytes of prefix sums one tile of columns reads: well inside a core's L2 cache.
+const TILE_BYTES: usize = 1 << 20;
+/// The narrowest tile, columns.
+const MIN_TILE_COLUMNS: usize = 64;
+
+/// One row of bins that the discs of a grid row's columns meet: its index, the disc's half-width
+/// at the row's nearest edge and, when the row's far edge is inside the disc too, the half-width
+/// there.
+#[derive(Clone, Copy)]
+struct BinRow {
+    bj: i64,
+    half_out: f64,
+    half_in: Option<f64>,
+    /// [`bin_shifts`] of the half-widths, when exact.
+    shifts: Option<[i64; 4]>,
+}
+
+/// The bin ranges of a row relative to the column: for the column of centroid cx = (i + ½)·l,
+/// ⌊(cx ∓ half_out)/l⌋ = i + ⌊½ ∓ half_out/l⌋, ⌈(cx − half_in)/l⌉ = i + ⌈½ − half_in/l⌉ and
+/// ⌊(cx + half_in)/l⌋ − 1 = i + ⌊½ + half_in/l⌋ − 1 in exact arithmetic. The floating-point
+/// quotients the per-column formulas compute are within ~1e-10 bins of the exact ones (three
+/// correctly rounded operations on values below 10⁶ bins), so the shifts give the same integers
+/// whenever each exact value is more than 1e-6 from an integer; `None` when one is not (then
+/// every column of the row computes its own). Returns [out_lo, out_hi, in_lo, in_hi].
+fn bin_shifts(half_out: f64, half_in: Option<f64>, l: f64) -> Option<[i64; 4]> {
+    let clear = |t: f64| t.is_finite() && (t - t.round()).abs() > 1e-6;
+    let (a, b) = (0.5 - half_out / l, 0.5 + half_out / l);
+    let (c, d) = match half_in {
+        Some(h) => (0.5 - h / l, 0.5 + h / l),
+        None => (0.25, 0.25),
+    };
+    [a, b, c, d]
+        .into_iter()
+        .all(clear)
+        .then(|| [floor_i64(a), floor_i64(b), ceil_i64(c), floor_i64(d) - 1])
+}
+
+/// `x.floor() as i64`, exactly (the same value for every f64, NaN and out-of-range included),
+/// without the `floor` library call that targets without SSE4.1 make (the per-column geometry
+/// makes four per bin row per column).
+#[inline]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
+/// `x.ceil() as i64`, exactly (see [`floor_i64`]).
+#[inline]
+fn ceil_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) < x {
+        t.saturating_add(1)
+    } else {
+        t
+    }
 }
 
 #[cfg(test)]
@@ -369,6 +587,118 @@ mod tests {
             .chain(&f.sigma_ln)
             .chain(&f.coverage)
             .all(|v| v.is_finite()));
+    }
+
+    /// The fast walk (per-row bin shifts, bands and tiles) gives the plain walk's fits bit for
+    /// bit, on cell sizes whose centroids are exact binary fractions and on ones that are not,
+    /// with storey-quantised (many equal) heights and free ones.
+    #[test]
+    fn bin_shifts_change_no_bit() {
+        use crate::seeded::StableDraws;
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for (l, radius) in [
+            (10.0, 300.0),
+            (100.0, 300.0),
+            (100.0 / 3.0, 250.0),
+            (7.3, 41.0),
+            (10.0, 45.0),
+        ] {
+            let g = GridSpec::from_extent(60.0 * l, 45.0 * l, l, 30.0, 120.0, 1024).unwrap();
+            let bs = (0..400)
+                .map(|k| {
+                    let x = rng.uniform_f64(-radius..g.x_m() + radius);
+                    let y = rng.uniform_f64(-radius..g.y_m() + radius);
+                    let h = if k % 2 == 0 {
+                        3.0 * (1.0 + (rng.unit_f64() * 8.0).floor())
+                    } else {
+                        rng.uniform_f64(5.0..80.0)
+                    };
+                    building(x, y, 3.0, 4.0, h)
+                })
+                .collect();
+            let c = city(bs);
+            let p = RiskParams {
+                property_radius_m: radius,
+                ..RiskParams::default()
+            };
+            // The plain walk: row by row, every column its own floors.
+            let plain = Walk {
+                geometry: BinGeometry::PerColumn,
+                band_rows: 1,
+                tile_columns: Some(g.nx),
+            };
+            let slow = local_fits_with(&g, &c, &p, plain);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            // The fast walk, and small bands and tiles that do not divide the grid.
+            let small = Walk {
+                geometry: BinGeometry::PerRow,
+                band_rows: 7,
+                tile_columns: Some(11),
+            };
+            for walk in [Walk::FAST, small] {
+                let fast = local_fits_with(&g, &c, &p, walk);
+                assert_eq!(bits(&fast.mu), bits(&slow.mu), "mu, l = {l}, {walk:?}");
+                assert_eq!(bits(&fast.sigma_ln), bits(&slow.sigma_ln), "sigma, l = {l}");
+                assert_eq!(
+                    bits(&fast.coverage),
+                    bits(&slow.coverage),
+                    "coverage, l = {l}"
+                );
+            }
+        }
+    }
+
+    /// The shifts are refused where a bound lands within 1e-6 of an integer (the per-column
+    /// floors decide there) and equal the floors of the column formula elsewhere.
+    #[test]
+    fn bin_shifts_refuse_near_integers() {
+        // half_out / l = 4.5: ½ − 4.5 = −4 exactly.
+        assert_eq!(bin_shifts(45.0, None, 10.0), None);
+        assert_eq!(bin_shifts(44.0, Some(45.0), 10.0), None);
+        let l = 10.0;
+        let (half_out, half_in) = (43.0, 21.0);
+        let [o0, o1, n0, n1] = bin_shifts(half_out, Some(half_in), l).unwrap();
+        for i in 0..50i64 {
+            let cx = (i as f64 + 0.5) * l;
+            assert_eq!(i + o0, ((cx - half_out) / l).floor() as i64);
+            assert_eq!(i + o1, ((cx + half_out) / l).floor() as i64);
+            assert_eq!(i + n0, ((cx - half_in) / l).ceil() as i64);
+            assert_eq!(i + n1, ((cx + half_in) / l).floor() as i64 - 1);
+        }
+    }
+
+    #[test]
+    fn fast_floor_and_ceil_are_exact() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.5,
+            -2.5,
+            1e-300,
+            -1e-300,
+            4503599627370495.5,
+            -4503599627370495.5,
+            9007199254740993.0,
+            9.3e18,
+            -9.3e18,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MAX,
+            f64::MIN,
+        ];
+        xs.extend((-2000..2000).map(|k| k as f64 * 0.37 - 0.001));
+        for x in xs {
+            assert_eq!(floor_i64(x), x.floor() as i64, "floor {x}");
+            assert_eq!(ceil_i64(x), x.ceil() as i64, "ceil {x}");
+        }
     }
 
     proptest! {
