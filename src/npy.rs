@@ -184,8 +184,11 @@ fn screen_header<R: std::io::Read>(mut reader: R) -> Result<(Vec<u8>, R), NpyErr
             }
         }
         if product.is_none() {
+            // Escaped: the header is the file's text and may hold line breaks (fuzz finding);
+            // an error is one line.
             return Err(NpyError::Format(format!(
-                "shape ({dims}) has more elements than fit in 64 bits"
+                "shape ({}) has more elements than fit in 64 bits",
+                dims.escape_debug()
             )));
         }
     }
@@ -312,6 +315,10 @@ mod tests {
         let b = header_only("100000, 100000, 100000100000, 0");
         let e = decode_cost_grid(&b).unwrap_err().to_string();
         assert!(e.contains("more elements than fit in 64 bits"), "{e}");
+        // The same with line breaks inside the shape: still one line (fuzz finding).
+        let b = header_only("100000, 100000,\r\n100000100000, 0");
+        let e = decode_cost_grid(&b).unwrap_err().to_string();
+        assert!(e.contains("more elements") && !e.contains('\n'), "{e}");
         // ')' before '(' (fuzz finding against the screen itself): an error, not a panic.
         let b = header_raw("{'descr': '<f8', 'fortran_order': False, 'shape':  2), ( }");
         assert!(decode_cost_grid(&b).is_err());
