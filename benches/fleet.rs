@@ -16,7 +16,7 @@
 
 use rand::SeedableRng;
 use riskroute::pipeline::{
-    self, Flight, Geography, MissionRequest, PipelineError, PlanOutput, PlanRequest, Place,
+    self, Flight, Geography, MissionRequest, PipelineError, Place, PlanOutput, PlanRequest,
     SimplifyKind,
 };
 use riskroute::scenario::Scenario;
@@ -152,7 +152,10 @@ fn main() {
             _ => panic!("flight {n}: the batch and planning alone disagree on refusing it"),
         }
     }
-    let ok: Vec<&Summary> = done.iter().filter_map(|d| d.outcome.as_ref().ok()).collect();
+    let ok: Vec<&Summary> = done
+        .iter()
+        .filter_map(|d| d.outcome.as_ref().ok())
+        .collect();
     let mut refused: BTreeMap<&str, usize> = BTreeMap::new();
     for d in &done {
         if let Err(why) = &d.outcome {
@@ -168,7 +171,10 @@ fn main() {
 
     row("flights planned, built and checked", flights.to_string());
     row("wall time, s", format!("{wall_s:.1}"));
-    row("flights per second", format!("{:.2}", flights as f64 / wall_s));
+    row(
+        "flights per second",
+        format!("{:.2}", flights as f64 / wall_s),
+    );
     row(
         "projected wall time for 1000 flights, s",
         format!("{:.0}", 1000.0 * wall_s / flights as f64),
@@ -199,7 +205,10 @@ fn main() {
     );
     row(
         "  of which while planning, GiB",
-        format!("{:.1}", peak_kib.saturating_sub(rss_before) as f64 / 1048576.0),
+        format!(
+            "{:.1}",
+            peak_kib.saturating_sub(rss_before) as f64 / 1048576.0
+        ),
     );
     row(
         "missions accepted",
@@ -207,7 +216,10 @@ fn main() {
     );
     if !ok.is_empty() {
         let km: f64 = ok.iter().map(|s| s.distance_km).sum();
-        row("  mean path length, km", format!("{:.2}", km / ok.len() as f64));
+        row(
+            "  mean path length, km",
+            format!("{:.2}", km / ok.len() as f64),
+        );
     }
     for (why, n) in &refused {
         row(

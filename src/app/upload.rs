@@ -190,8 +190,7 @@ fn read_mission(args: &UploadArgs) -> Result<Mission, LinkError> {
             MissionFile::Plan,
         ),
     };
-    fsio::read_mission(path, kind)
-        .map_err(|e| LinkError::BadInput(riskroute::error_chain(&e)))
+    fsio::read_mission(path, kind).map_err(|e| LinkError::BadInput(riskroute::error_chain(&e)))
 }
 
 fn runtime() -> anyhow::Result<tokio::runtime::Runtime> {

@@ -178,7 +178,10 @@ pub fn walk_columns(
     // tDelta), so equal rationals give equal floats; each axis's crossings come in increasing t
     // and the two are merged as the walk goes, so a walk that stops early computes only the
     // crossings it passed.
-    let (mut tu, mut tv) = (Crossings::new(u0, du).peekable(), Crossings::new(v0, dv).peekable());
+    let (mut tu, mut tv) = (
+        Crossings::new(u0, du).peekable(),
+        Crossings::new(v0, dv).peekable(),
+    );
     let mut next_t = move || -> Option<f64> {
         match (tu.peek(), tv.peek()) {
             (None, None) => None,
