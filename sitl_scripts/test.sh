@@ -16,6 +16,13 @@ if [ ! -x "$VENV/bin/python" ] || [ "$(cat "$STAMP" 2>/dev/null)" != "$want" ]; 
   echo "$want" > "$STAMP"
 fi
 
+echo "== cargo fmt --check"
+if cargo fmt --version >/dev/null 2>&1; then
+  cargo fmt --check
+else
+  echo "skipped: rustfmt is not installed (rustup component add rustfmt)"
+fi
+
 echo "== cargo test"
 cargo test --quiet 2>&1
 
