@@ -21,7 +21,7 @@ use riskroute::pipeline::{
 };
 use riskroute::scenario::Scenario;
 use riskroute::seeded::StableDraws;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::time::Instant;
 
 mod common;
@@ -45,26 +45,19 @@ fn reason(e: &PipelineError) -> String {
 }
 
 /// What the bench keeps of a planned flight.
-struct Done {
-    outcome: Result<Summary, String>,
-}
-
 struct Summary {
     distance_km: f64,
     search_s: f64,
     mission: riskroute::mission::Mission,
 }
 
-fn keep(r: Result<PlanOutput, PipelineError>) -> Done {
-    Done {
-        outcome: r
-            .map(|o| Summary {
-                distance_km: o.metrics.distance_km,
-                search_s: o.plan_seconds,
-                mission: o.mission.expect("a scenario map builds a mission"),
-            })
-            .map_err(|e| reason(&e)),
-    }
+fn keep(r: Result<PlanOutput, PipelineError>) -> Result<Summary, String> {
+    r.map(|o| Summary {
+        distance_km: o.metrics.distance_km,
+        search_s: o.plan_seconds,
+        mission: o.mission.expect("a scenario map builds a mission"),
+    })
+    .map_err(|e| reason(&e))
 }
 
 fn row(label: &str, value: String) {
@@ -128,7 +121,7 @@ fn main() {
 
     // The baseline: a few flights, each with a search of its own.
     let t = Instant::now();
-    let baseline: Vec<Done> = fleet[..alone]
+    let baseline: Vec<Result<Summary, String>> = fleet[..alone]
         .iter()
         .map(|f| keep(pipeline::plan(&ctx, &f.request(&base))))
         .collect();
@@ -142,7 +135,7 @@ fn main() {
     let peak_kib = status_kib("VmHWM:");
 
     for (n, (a, b)) in baseline.iter().zip(&done).enumerate() {
-        match (&a.outcome, &b.outcome) {
+        match (a, b) {
             // Debug text: NaN parameters compare equal as text, not as f64.
             (Ok(a), Ok(b)) => assert!(
                 format!("{:?}", a.mission) == format!("{:?}", b.mission),
@@ -152,22 +145,16 @@ fn main() {
             _ => panic!("flight {n}: the batch and planning alone disagree on refusing it"),
         }
     }
-    let ok: Vec<&Summary> = done
-        .iter()
-        .filter_map(|d| d.outcome.as_ref().ok())
-        .collect();
+    let ok: Vec<&Summary> = done.iter().filter_map(|d| d.as_ref().ok()).collect();
     let mut refused: BTreeMap<&str, usize> = BTreeMap::new();
     for d in &done {
-        if let Err(why) = &d.outcome {
+        if let Err(why) = d {
             *refused.entry(why.as_str()).or_default() += 1;
         }
     }
     // Each depot's flights carry their shared search's time: one figure per depot.
-    let mut searches: BTreeMap<u64, ()> = BTreeMap::new();
-    for s in &ok {
-        searches.insert(s.search_s.to_bits(), ());
-    }
-    let search_total_s: f64 = searches.keys().map(|b| f64::from_bits(*b)).sum();
+    let searches: BTreeSet<u64> = ok.iter().map(|s| s.search_s.to_bits()).collect();
+    let search_total_s: f64 = searches.iter().map(|b| f64::from_bits(*b)).sum();
 
     row("flights planned, built and checked", flights.to_string());
     row("wall time, s", format!("{wall_s:.1}"));
