@@ -90,8 +90,13 @@ pub fn risk_map_files(
     ] {
         pictures.push((file.into(), a, 0, format!("{name}: {what}"), label));
     }
-    // Every file is independent of the others: encoded and rendered in parallel, listed in
-    // the fixed order below.
+    // Every file is independent of the others: encoded (and the data files hashed for
+    // risk.json, each on the worker that encoded it) and rendered in parallel, listed in the
+    // fixed order below.
+    let hashed = |f: NamedFile| {
+        let sha = sha256_hex(&f.bytes);
+        (f, sha)
+    };
     let arrays: [(&str, &[f64]); 4] = [
         ("risk.npy", &map.total),
         ("risk_fatality.npy", &map.fatality),
@@ -104,7 +109,9 @@ pub fn risk_map_files(
                 || {
                     arrays
                         .par_iter()
-                        .map(|&(file, values)| NamedFile::new(file, encode_f64(&shape, values)))
+                        .map(|&(file, values)| {
+                            hashed(NamedFile::new(file, encode_f64(&shape, values)))
+                        })
                         .collect::<Vec<_>>()
                 },
                 || {
@@ -112,7 +119,10 @@ pub fn risk_map_files(
                         || {
                             let obstacles: Vec<u8> =
                                 map.obstacle.iter().map(|&o| o as u8).collect();
-                            NamedFile::new("obstacles.npy", encode_u8(&shape, &obstacles))
+                            hashed(NamedFile::new(
+                                "obstacles.npy",
+                                encode_u8(&shape, &obstacles),
+                            ))
                         },
                         || {
                             crate::city::geojson_out::city_to_geojson(
@@ -146,29 +156,30 @@ pub fn risk_map_files(
         },
     );
     // The data files `plan --map` reads back, each recorded in risk.json with its SHA-256.
-    let mut out = npys;
-    out.push(obstacles);
+    let mut data = npys;
+    data.push(obstacles);
     if let Some(p) = &geo.city.population {
-        out.push(NamedFile::new(
+        data.push(hashed(NamedFile::new(
             POPULATION_FILE,
             encode_f64(&[1, g.ny as u64, g.nx as u64], &population_array(p)),
-        ));
+        )));
     }
     if let Some(t) = &geo.city.terrain {
-        out.push(NamedFile::new(
+        data.push(hashed(NamedFile::new(
             TERRAIN_FILE,
             encode_f64(&[3, g.ny as u64, g.nx as u64], &terrain_array(t)),
-        ));
+        )));
     }
-    out.push(NamedFile::new(
+    data.push(hashed(NamedFile::new(
         CITY_LOCAL_FILE,
         city_to_local_json(&geo.city),
-    ));
+    )));
     let mut sidecar = RiskSidecar::new(&geo.sidecar_source(), map);
-    sidecar.sha256 = out
+    sidecar.sha256 = data
         .iter()
-        .map(|f| (f.name.clone(), sha256_hex(&f.bytes)))
+        .map(|(f, sha)| (f.name.clone(), sha.clone()))
         .collect();
+    let mut out: Vec<NamedFile> = data.into_iter().map(|(f, _)| f).collect();
     let sidecar = sidecar.to_json().map_err(|source| PipelineError::Json {
         what: "risk.json",
         source,
