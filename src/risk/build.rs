@@ -96,47 +96,92 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
     let mut property = vec![0.0; n];
     let mut noise = vec![0.0; n];
     let c = &p.constants;
+    // Per layer: altitude h, ln h, impact energy and noise cost.
+    let layers: Vec<(f64, f64, f64, f64)> = (0..grid.nz)
+        .map(|k| {
+            let h = grid.layer_altitude(k);
+            let e_imp = model::impact_energy(&p.uav, c, h);
+            (h, h.ln(), e_imp, model::noise_cost(c, h))
+        })
+        .collect();
+    // Blocks of columns, each block's layers in turn: a block's column fields are read from
+    // memory once and stay in cache for its other layers (layer by layer over the whole grid,
+    // they were read once per layer), and each block takes the maxima of its non-obstacle
+    // voxels on the way (exact in any order), so the map needs no pass of its own for them.
+    let mut blocks: Vec<Vec<[&mut [f64]; 3]>> = (0..nc.div_ceil(COLUMN_BLOCK))
+        .map(|_| Vec::with_capacity(grid.nz))
+        .collect();
+    for ((fat, prop), noi) in fatality
+        .chunks_mut(nc)
+        .zip(property.chunks_mut(nc))
+        .zip(noise.chunks_mut(nc))
     {
-        use rayon::prelude::*;
-        // Per column, the property density with its floored σ, e^μ and the density there
-        // computed once: every layer at or below e^μ has that value, the layers above cost one
-        // `exp` per voxel (and no `ln`).
-        let densities: Vec<model::PropertyDensity> = (0..nc)
-            .into_par_iter()
-            .map(|col| {
-                model::PropertyDensity::new(cols.mu[col], cols.sigma_ln[col], p.sigma_ln_min)
-            })
-            .collect();
-        fatality
-            .par_chunks_mut(nc)
-            .zip(property.par_chunks_mut(nc))
-            .zip(noise.par_chunks_mut(nc))
-            .enumerate()
-            .for_each(|(k, ((fat, prop), noi))| {
-                let h = grid.layer_altitude(k);
-                let ln_h = h.ln();
-                let e_imp = model::impact_energy(&p.uav, c, h);
-                let noise_k = model::noise_cost(c, h);
-                // R_f^p depends on the column only through S_c, which takes few values
-                // (one per district): remember the last one instead of a powf per voxel.
-                let mut memo = (f64::NAN, 0.0);
-                for col in 0..nc {
-                    let sc = cols.sheltering[col];
-                    if sc != memo.0 {
-                        memo = (sc, model::fatality_probability(c, e_imp, sc));
-                    }
-                    fat[col] = model::people_cost(&p.uav, cols.population_per_km2[col], memo.1)
-                        + model::vehicle_cost(&p.uav, c, cols.traffic_per_km2[col]);
-                    // = model::property_cost(coverage, h, μ, σ_ln, σ_min), bit for bit.
-                    prop[col] = cols.coverage[col] * densities[col].at(h, ln_h);
-                    noi[col] = noise_k;
-                }
-            });
+        let parts = fat
+            .chunks_mut(COLUMN_BLOCK)
+            .zip(prop.chunks_mut(COLUMN_BLOCK))
+            .zip(noi.chunks_mut(COLUMN_BLOCK));
+        for (block, ((f, pr), no)) in blocks.iter_mut().zip(parts) {
+            block.push([f, pr, no]);
+        }
     }
+    let maxima = {
+        use rayon::prelude::*;
+        blocks
+            .into_par_iter()
+            .enumerate()
+            .map(|(b, block)| {
+                let c0 = b * COLUMN_BLOCK;
+                let width = block[0][0].len();
+                // The property density with its floored σ, e^μ and the density there computed
+                // once per column: every layer at or below e^μ has that value, the layers above
+                // cost one `exp` per voxel (and no `ln`).
+                let densities: Vec<model::PropertyDensity> = (c0..c0 + width)
+                    .map(|col| {
+                        model::PropertyDensity::new(
+                            cols.mu[col],
+                            cols.sigma_ln[col],
+                            p.sigma_ln_min,
+                        )
+                    })
+                    .collect();
+                let mut max = [0.0f64; 3];
+                for (k, [fat, prop, noi]) in block.into_iter().enumerate() {
+                    let (h, ln_h, e_imp, noise_k) = layers[k];
+                    let obst = &obstacle[k * nc + c0..k * nc + c0 + width];
+                    // R_f^p depends on the column only through S_c, which takes few values
+                    // (one per district): remember the last one instead of a powf per voxel.
+                    let mut memo = (f64::NAN, 0.0);
+                    for (i, col) in (c0..c0 + width).enumerate() {
+                        let sc = cols.sheltering[col];
+                        if sc != memo.0 {
+                            memo = (sc, model::fatality_probability(c, e_imp, sc));
+                        }
+                        fat[i] = model::people_cost(&p.uav, cols.population_per_km2[col], memo.1)
+                            + model::vehicle_cost(&p.uav, c, cols.traffic_per_km2[col]);
+                        // = model::property_cost(coverage, h, μ, σ_ln, σ_min), bit for bit.
+                        prop[i] = cols.coverage[col] * densities[i].at(h, ln_h);
+                        noi[i] = noise_k;
+                        if !obst[i] {
+                            max[0] = max[0].max(fat[i]);
+                            max[1] = max[1].max(prop[i]);
+                            max[2] = max[2].max(noise_k);
+                        }
+                    }
+                }
+                max
+            })
+            .reduce(|| [0.0f64; 3], super::map::max_each)
+    };
     // The column fields are not needed for the total: free them before it is allocated.
     drop(cols);
-    RiskMap::from_categories(grid, fatality, property, noise, obstacle, p.weights)
+    RiskMap::from_categories_and_maxima(
+        grid, fatality, property, noise, obstacle, p.weights, maxima,
+    )
 }
+
+/// Columns per block of the per-voxel pass of [`build_risk_map`]: the block's column fields
+/// (about 64 bytes a column) stay in a core's L2 cache while its layers are computed.
+const COLUMN_BLOCK: usize = 4096;
 
 /// Compute the altitude-independent per-column fields.
 pub fn column_fields(grid: &GridSpec, city: &City, p: &RiskParams) -> ColumnFields {
@@ -547,6 +592,46 @@ pub(crate) mod tests {
         let c = g.columns();
         assert!(m.fatality[3 * c] > m.fatality[0]);
         assert!(m.noise[0] > 0.0 && m.noise[c] == 0.0);
+    }
+
+    /// The per-voxel pass's maxima (taken block by block on the way) and total are those
+    /// `RiskMap::from_categories` takes from the same categories, bit for bit; on a grid of
+    /// several column blocks with obstacles and districts.
+    #[test]
+    fn maxima_on_the_way_are_from_categories() {
+        let g = GridSpec::from_extent(4000.0, 1000.0, 20.0, 30.0, 120.0, 1024).unwrap();
+        assert!(g.columns() > 2 * COLUMN_BLOCK);
+        let p = crate::city::synthetic::SyntheticParams {
+            seed: 3,
+            buildings: 400,
+            amenities: 6,
+            amenity_centres: 2,
+            ..Default::default()
+        };
+        let city = crate::city::synthetic::generate(&g, &p, &[(0, 0)]);
+        let airspace = Airspace {
+            grid: g,
+            frame: crate::geo::GeoFrame::new(crate::geo::LatLonAlt {
+                lat_deg: 1.27,
+                lon_deg: 103.8,
+                alt_m: 0.0,
+            }),
+            ceiling_m: 120.0,
+            terrain: None,
+        };
+        let m = build_risk_map(&airspace, &city, &RiskParams::default());
+        assert!(m.obstacle.iter().any(|&o| o));
+        let again = RiskMap::from_categories(
+            g,
+            m.fatality.clone(),
+            m.property.clone(),
+            m.noise.clone(),
+            m.obstacle.clone(),
+            m.weights,
+        );
+        assert_eq!(m.maxima.map(f64::to_bits), again.maxima.map(f64::to_bits));
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&m.total), bits(&again.total));
     }
 
     mod props {

@@ -73,6 +73,11 @@ pub enum WeightsError {
     },
 }
 
+/// The maxima of two sets of voxels, category by category.
+pub(crate) fn max_each(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])]
+}
+
 /// Per-voxel risk: the normalised weighted total and the unnormalised categories.
 ///
 /// All vectors have `grid.len()` entries in the grid's flat (nz, ny, nx) C order.
@@ -128,10 +133,26 @@ impl RiskMap {
                 }
                 m
             })
-            .reduce(
-                || [0.0f64; 3],
-                |a, b| [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])],
-            );
+            .reduce(|| [0.0f64; 3], max_each);
+        Self::from_categories_and_maxima(grid, fatality, property, noise, obstacle, weights, maxima)
+    }
+
+    /// [`RiskMap::from_categories`] with the maxima already taken (by a caller that computed
+    /// the categories and took them on the way): `maxima` must be, per category, the maximum
+    /// over non-obstacle voxels, starting from 0, as `from_categories` takes them.
+    pub(crate) fn from_categories_and_maxima(
+        grid: GridSpec,
+        fatality: Vec<f64>,
+        property: Vec<f64>,
+        noise: Vec<f64>,
+        obstacle: Vec<bool>,
+        weights: Weights,
+        maxima: [f64; 3],
+    ) -> RiskMap {
+        let n = grid.len();
+        assert!(
+            fatality.len() == n && property.len() == n && noise.len() == n && obstacle.len() == n
+        );
         let mut map = RiskMap {
             grid,
             total: Vec::new(),
