@@ -174,9 +174,13 @@ pub fn build_risk_map(airspace: &Airspace, city: &City, p: &RiskParams) -> RiskM
     };
     // The column fields are not needed for the total: free them before it is allocated.
     drop(cols);
-    RiskMap::from_categories_and_maxima(
-        grid, fatality, property, noise, obstacle, p.weights, maxima,
-    )
+    let categories = super::map::Categories {
+        fatality,
+        property,
+        noise,
+        obstacle,
+    };
+    RiskMap::from_categories_and_maxima(grid, categories, p.weights, maxima)
 }
 
 /// Columns per block of the per-voxel pass of [`build_risk_map`]: the block's column fields
@@ -458,6 +462,20 @@ pub(crate) mod tests {
         }
     }
 
+    /// The airspace of a grid at an arbitrary place, flat, ceiling 120 m.
+    fn airspace_on(g: GridSpec) -> Airspace {
+        Airspace {
+            grid: g,
+            frame: crate::geo::GeoFrame::new(crate::geo::LatLonAlt {
+                lat_deg: 1.27,
+                lon_deg: 103.8,
+                alt_m: 0.0,
+            }),
+            ceiling_m: 120.0,
+            terrain: None,
+        }
+    }
+
     fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> MultiPolygon<f64> {
         MultiPolygon(vec![Rect::new((x0, y0), (x1, y1)).to_polygon()])
     }
@@ -563,16 +581,7 @@ pub(crate) mod tests {
     #[test]
     fn full_map_is_finite_and_normalised() {
         let g = grid();
-        let airspace = Airspace {
-            grid: g,
-            frame: crate::geo::GeoFrame::new(crate::geo::LatLonAlt {
-                lat_deg: 1.27,
-                lon_deg: 103.8,
-                alt_m: 0.0,
-            }),
-            ceiling_m: 120.0,
-            terrain: None,
-        };
+        let airspace = airspace_on(g);
         let mut city = empty_city();
         city.buildings.push(Building {
             footprint: rect(410.0, 410.0, 480.0, 480.0),
@@ -609,16 +618,7 @@ pub(crate) mod tests {
             ..Default::default()
         };
         let city = crate::city::synthetic::generate(&g, &p, &[(0, 0)]);
-        let airspace = Airspace {
-            grid: g,
-            frame: crate::geo::GeoFrame::new(crate::geo::LatLonAlt {
-                lat_deg: 1.27,
-                lon_deg: 103.8,
-                alt_m: 0.0,
-            }),
-            ceiling_m: 120.0,
-            terrain: None,
-        };
+        let airspace = airspace_on(g);
         let m = build_risk_map(&airspace, &city, &RiskParams::default());
         assert!(m.obstacle.iter().any(|&o| o));
         let again = RiskMap::from_categories(
@@ -697,13 +697,7 @@ pub(crate) mod tests {
                 let g = GridSpec::from_extent(1500.0, 1500.0, 100.0, 30.0, 120.0, 64).unwrap();
                 let p = crate::city::synthetic::SyntheticParams { seed, buildings: nb, amenities: na, amenity_centres: 2, ..Default::default() };
                 let city = crate::city::synthetic::generate(&g, &p, &[(0, 0)]);
-                let airspace = Airspace {
-                    grid: g,
-                    frame: crate::geo::GeoFrame::new(crate::geo::LatLonAlt { lat_deg: 1.27, lon_deg: 103.8, alt_m: 0.0 }),
-                    ceiling_m: 120.0,
-                    terrain: None,
-                };
-                let m = build_risk_map(&airspace, &city, &RiskParams::default());
+                let m = build_risk_map(&airspace_on(g), &city, &RiskParams::default());
                 for idx in 0..g.len() {
                     if m.obstacle[idx] {
                         prop_assert!(m.total[idx].is_infinite());

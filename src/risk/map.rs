@@ -73,6 +73,14 @@ pub enum WeightsError {
     },
 }
 
+/// A map's unnormalised categories and obstacles, before its total (each `grid.len()` long).
+pub(crate) struct Categories {
+    pub(crate) fatality: Vec<f64>,
+    pub(crate) property: Vec<f64>,
+    pub(crate) noise: Vec<f64>,
+    pub(crate) obstacle: Vec<bool>,
+}
+
 /// The maxima of two sets of voxels, category by category.
 pub(crate) fn max_each(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0].max(b[0]), a[1].max(b[1]), a[2].max(b[2])]
@@ -134,7 +142,13 @@ impl RiskMap {
                 m
             })
             .reduce(|| [0.0f64; 3], max_each);
-        Self::from_categories_and_maxima(grid, fatality, property, noise, obstacle, weights, maxima)
+        let categories = Categories {
+            fatality,
+            property,
+            noise,
+            obstacle,
+        };
+        Self::from_categories_and_maxima(grid, categories, weights, maxima)
     }
 
     /// [`RiskMap::from_categories`] with the maxima already taken (by a caller that computed
@@ -142,24 +156,28 @@ impl RiskMap {
     /// over non-obstacle voxels, starting from 0, as `from_categories` takes them.
     pub(crate) fn from_categories_and_maxima(
         grid: GridSpec,
-        fatality: Vec<f64>,
-        property: Vec<f64>,
-        noise: Vec<f64>,
-        obstacle: Vec<bool>,
+        c: Categories,
         weights: Weights,
         maxima: [f64; 3],
     ) -> RiskMap {
         let n = grid.len();
+        let lengths = [
+            c.fatality.len(),
+            c.property.len(),
+            c.noise.len(),
+            c.obstacle.len(),
+        ];
         assert!(
-            fatality.len() == n && property.len() == n && noise.len() == n && obstacle.len() == n
+            lengths.iter().all(|&l| l == n),
+            "arrays of {lengths:?} for {n} voxels"
         );
         let mut map = RiskMap {
             grid,
             total: Vec::new(),
-            fatality,
-            property,
-            noise,
-            obstacle,
+            fatality: c.fatality,
+            property: c.property,
+            noise: c.noise,
+            obstacle: c.obstacle,
             weights,
             maxima,
         };
