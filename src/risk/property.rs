@@ -7,6 +7,12 @@
 //! integers ([`super::fit`]), so prefix differences lose nothing and equal heights give σ_ln = 0
 //! exactly. Buildings whose height has no logarithm (0 m, which GeoJSON and OSM tags allow) take
 //! part in neither the fit nor the coverage.
+//!
+//! Speed (the 4 M columns of a 20 km city at 10 m cells): the bin ranges of a row are integer
+//! shifts of the column index, computed once per grid row; columns are walked in tiles whose
+//! prefix sums stay in cache, bin row by bin row across a tile's columns. Each column's sums
+//! still come in the same order (the coverage is a floating-point sum), so every walk gives the
+//! same bits (`Walk`, tested against the plain per-column walk).
 
 use super::build::RiskParams;
 use super::fit::{self, LnMoments, LnScale};
@@ -234,7 +240,7 @@ fn local_fits_with(grid: &GridSpec, city: &City, p: &RiskParams, walk: Walk) -> 
         // radius); checked at the tile's two ends, else every column computes its own.
         let shifts = row
             .shifts
-            .filter(|&[o0, o1, _, _]| c0 + o0 >= 0 && c0 + n - 1 + o1 <= bw - 1);
+            .filter(|&[o0, o1, _, _]| c0 + o0 >= 0 && c0 + n - 1 + o1 < bw);
         let Some([o0, o1, n0, n1]) = shifts else {
             for (k, (m, area)) in ms.iter_mut().zip(areas.iter_mut()).enumerate() {
                 let cx = grid.column_centroid(i0 + k, 0).0;
@@ -292,7 +298,7 @@ fn local_fits_with(grid: &GridSpec, city: &City, p: &RiskParams, walk: Walk) -> 
     let disc = std::f64::consts::PI * r * r;
     // Cache blocking: a column reads the prefix sums of every bin row its disc meets (about
     // 2·r/l rows) around its own bin. A whole grid row at a time, those bin rows span the grid's
-    // width (6 MB at 10 m cells and r = 300 m, more than a core's cache), so every grid row would
+    // width (7 MB at 10 m cells and r = 300 m, more than a core's cache), so every grid row would
     // read them again from memory. Instead, bands of grid rows are cut into tiles of columns
     // narrow enough that a tile's stretch of those bin rows stays in cache while the band's grid
     // rows are done one after the other (each column's result does not depend on the order).
