@@ -6,7 +6,9 @@
 //! cut back to the extract's data bounds where they are nearer, but never closer than one whole
 //! cell beyond the cells holding the points (so an endpoint is never on the grid's edge). The
 //! frame depends on the corner it is anchored at, so the choice is repeated in the frame of the
-//! corner it found until the corner no longer moves (twice or three times in practice).
+//! corner it found until the corner no longer moves (twice or three times in practice); from the
+//! third round on a corner up to one cell west or south of the wanted one is kept, since the
+//! origin's rounding could otherwise flip a side across a cell boundary and back forever.
 
 use crate::airspace::{column_at, OutsideBy};
 use crate::geo::{GeoFrame, LatLonAlt, LatLonBox};
@@ -195,10 +197,15 @@ pub fn choose_grid(req: &AreaRequest, bounds: &LatLonBox) -> Result<GridChoice, 
         .unwrap_or_else(|| default_margin_m(od_distance_m));
 
     let mut frame = mid;
-    for _ in 0..8 {
+    for round in 0..8 {
         let (a, b) = (local(&frame, req.from), local(&frame, req.to));
         let (sides, clipped) = rectangle(a, b, margin_m, c, &inner_rect(&frame, bounds));
-        if sides.w != 0.0 || sides.s != 0.0 {
+        // From the third round on, a corner up to one cell west or south of the wanted one is
+        // kept: the origin's rounding (1e-7°, ≤ 1.1 cm) can put a side just across a cell
+        // boundary in one frame and back in the next, and moving east again would oscillate
+        // between the two frames forever. The kept grid is one cell larger on that side.
+        let settled = |side: f64| side == 0.0 || (round >= 2 && side > 0.0 && side <= c);
+        if !settled(sides.w) || !settled(sides.s) {
             let (lon, lat) = frame.local_to_lonlat(sides.w, sides.s);
             frame = GeoFrame::new(LatLonAlt {
                 lat_deg: round_deg(lat),
@@ -490,6 +497,33 @@ pub(super) mod tests {
             matches!(e, AreaError::Grid(GridError::TooLarge { .. })),
             "{e}"
         );
+    }
+
+    /// Found by the property test below (it failed with `Unstable`): with 2 m cells the rounded
+    /// origin put the west side just across a cell boundary in one frame and back in the next.
+    #[test]
+    fn a_corner_that_flips_across_a_cell_boundary_settles() {
+        let (lat, lon) = (19.649018567888472, 74.24309381786647);
+        let b = LatLonBox {
+            south_deg: lat,
+            west_deg: lon,
+            north_deg: lat + 0.05,
+            east_deg: lon + 0.05,
+        };
+        let r = AreaRequest {
+            from: (lat, lon + 0.05 * 0.48060181230308224),
+            to: (lat, lon + 0.05 * 0.2715156494336707),
+            cell_m: 2.0,
+            layer_m: 10.0,
+            margin_m: Some(1678.8735258642107),
+            memory_budget_mib: 1 << 20,
+        };
+        let c = choose_grid(&r, &b).unwrap();
+        let a = airspace(&c);
+        for (la, lo) in [r.from, r.to] {
+            let (i, j) = a.column_of(la, lo).unwrap();
+            assert!(i >= 1 && j >= 1 && i + 2 <= c.grid.nx && j + 2 <= c.grid.ny);
+        }
     }
 
     proptest! {
