@@ -15,12 +15,14 @@
 //! sight, to see what the waypoint search costs per flight).
 
 use rand::SeedableRng;
+use riskroute::mission::AltFrame;
 use riskroute::pipeline::{
     self, Flight, Geography, MissionRequest, PipelineError, Place, PlanOutput, PlanRequest,
     SimplifyKind,
 };
 use riskroute::scenario::Scenario;
 use riskroute::seeded::StableDraws;
+use riskroute::waypoints::{simplify, Vertical};
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Instant;
 
@@ -49,6 +51,10 @@ struct Summary {
     distance_km: f64,
     search_s: f64,
     mission: riskroute::mission::Mission,
+    /// The voxel path, for timing the waypoint stage alone.
+    path: Vec<riskroute::grid::Voxel>,
+    /// The waypoints the batch chose.
+    waypoints: Vec<riskroute::grid::Voxel>,
 }
 
 fn keep(r: Result<PlanOutput, PipelineError>) -> Result<Summary, String> {
@@ -56,6 +62,8 @@ fn keep(r: Result<PlanOutput, PipelineError>) -> Result<Summary, String> {
         distance_km: o.metrics.distance_km,
         search_s: o.plan_seconds,
         mission: o.mission.expect("a scenario map builds a mission"),
+        path: o.result.path,
+        waypoints: o.waypoints.expect("a mission's waypoints").waypoints,
     })
     .map_err(|e| reason(&e))
 }
@@ -197,6 +205,37 @@ fn main() {
             peak_kib.saturating_sub(rss_before) as f64 / 1048576.0
         ),
     );
+    // The waypoint stage alone (line of sight is where a flight's own time goes): the first
+    // planned paths simplified again one after another, each with every core.
+    let geo = ctx.geography().expect("a scenario map");
+    let opts = base.mission.options(ctx.cruise_speed_mps());
+    let vertical = match opts.frame {
+        AltFrame::Terrain => Vertical::AboveGround,
+        AltFrame::Relative | AltFrame::Amsl => Vertical::Amsl,
+    };
+    let sample: Vec<&Summary> = ok.iter().take(20).copied().collect();
+    if !sample.is_empty() {
+        let t = Instant::now();
+        for s in &sample {
+            let wps = simplify(
+                &geo.airspace,
+                map,
+                &geo.city.no_fly,
+                &s.path,
+                opts.simplify,
+                vertical,
+            )
+            .expect("the batch's settings");
+            assert_eq!(wps, s.waypoints, "the same waypoints as the batch's");
+        }
+        row(
+            &format!("waypoint stage alone, ms per flight ({})", sample.len()),
+            format!(
+                "{:.0}",
+                1e3 * t.elapsed().as_secs_f64() / sample.len() as f64
+            ),
+        );
+    }
     row(
         "missions accepted",
         format!("{:.1}%", 100.0 * ok.len() as f64 / flights as f64),
