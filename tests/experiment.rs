@@ -398,3 +398,27 @@ fn bad_arguments_fail_cleanly() {
     let err = fails(&["experiment", "scaling", "--cells", "70"], 2);
     assert!(err.contains("--cells 70"), "{err}");
 }
+
+#[test]
+fn an_output_folder_that_is_a_file_is_bad_input() {
+    // Exit 2 as for `plan --out` (tests/robustness.rs): the folder is the user's input.
+    let d = Dir::new("exp-out-file");
+    let sc = small_scenario(&d);
+    let f = d.write("taken", "x");
+    let err = fails(
+        &[
+            "experiment",
+            "table1",
+            "--scenario",
+            &sc,
+            "--out",
+            path_str(&f),
+        ],
+        2,
+    );
+    assert!(
+        err.contains("taken") && err.contains("not a folder"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), "x");
+}

@@ -179,7 +179,7 @@ pub fn run(args: ExperimentArgs) -> Result<()> {
     print!("{}\n{}", experiment::moves_line(cfg.moves), report.text);
     if let Some(dir) = &args.out {
         let out: OutputSet = report.files.into_iter().collect();
-        out.commit(dir)?;
+        out.commit(dir).class(ExitClass::BadInput)?;
         println!(
             "wrote {} files to {}: {}",
             out.names().count(),
