@@ -257,6 +257,31 @@ fn oversized_inputs_are_refused_from_their_size() {
         .unwrap();
     let err = plan_fails_cleanly(&d, &["--scenario", path_str(&big)], 2);
     has_all(&err, &["big.toml", "over the 16 MiB limit", "scenario"]);
+    // The mission files `upload` reads (before any connection is made: port 9 is discard).
+    for (flag, name, what) in [
+        ("--plan", "big.plan", ".plan"),
+        ("--mission-json", "big.json", "mission JSON"),
+    ] {
+        let f = d.join(name);
+        std::fs::File::create(&f)
+            .unwrap()
+            .set_len(256 * 1024 * 1024 + 1)
+            .unwrap();
+        let err = fails(
+            &[
+                "upload",
+                flag,
+                path_str(&f),
+                "--connect",
+                "udpout:127.0.0.1:9",
+            ],
+            2,
+        );
+        has_all(
+            &err,
+            &[name, "268435457 bytes", "over the 256 MiB limit", what],
+        );
+    }
 }
 
 #[test]

@@ -43,15 +43,6 @@ pub enum InputError {
     /// The raw cost grid was refused.
     #[error(transparent)]
     CostGrid(#[from] CostGridError),
-    /// A mission file could not be read.
-    #[error("{}", .path.display())]
-    MissionRead {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        #[source]
-        source: std::io::Error,
-    },
     /// A mission JSON file is not a Mission.
     #[error("{}", .path.display())]
     MissionJson {
@@ -308,12 +299,13 @@ pub enum MissionFile {
     Json,
 }
 
-/// Read the mission file `path` of `kind`.
+/// Read the mission file `path` of `kind`, at most [`limits::PLAN_BYTES`] long.
 pub fn read_mission(path: &Path, kind: MissionFile) -> Result<Mission, InputError> {
-    let text = std::fs::read_to_string(path).map_err(|source| InputError::MissionRead {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let what = match kind {
+        MissionFile::Plan => ".plan",
+        MissionFile::Json => "mission JSON",
+    };
+    let text = read_text_limited(path, limits::PLAN_BYTES, what)?;
     let path = path.to_path_buf();
     match kind {
         MissionFile::Json => crate::export::mission_json::from_json(&text)

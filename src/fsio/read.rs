@@ -12,7 +12,8 @@ pub mod limits {
     pub const GEOJSON_BYTES: u64 = 2048 * MIB;
     /// Scenario TOML files: 16 MiB.
     pub const SCENARIO_BYTES: u64 = 16 * MIB;
-    /// QGroundControl `.plan` files for `check`: 256 MiB.
+    /// QGroundControl `.plan` files (`check`, `upload --plan`) and mission JSON files
+    /// (`upload --mission`): 256 MiB.
     pub const PLAN_BYTES: u64 = 256 * MIB;
     /// Small JSON sidecars (`.npy` cell sizes): 16 MiB.
     pub const SIDECAR_BYTES: u64 = 16 * MIB;
