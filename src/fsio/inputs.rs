@@ -354,7 +354,17 @@ mod tests {
         let e = read_mission(&p, MissionFile::Plan).unwrap_err();
         assert_eq!(
             chain(&e, d.path()),
-            "D/m.plan: No such file or directory (os error 2)"
+            "D/m.plan: cannot read: No such file or directory (os error 2)"
+        );
+        // Over the size limit: refused from the size alone (a sparse file).
+        std::fs::File::create(&p)
+            .unwrap()
+            .set_len(limits::PLAN_BYTES + 1)
+            .unwrap();
+        let e = read_mission(&p, MissionFile::Json).unwrap_err();
+        assert_eq!(
+            chain(&e, d.path()),
+            "D/m.plan: mission JSON file is 268435457 bytes, over the 256 MiB limit for mission JSON input"
         );
         std::fs::write(&p, "{").unwrap();
         let e = read_mission(&p, MissionFile::Plan).unwrap_err();
