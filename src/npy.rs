@@ -52,15 +52,28 @@ fn header<T: npyz::AutoSerialize + Copy>(shape: &[u64], capacity: usize) -> Vec<
 /// Encode f64 values of shape `shape` (C order) as `.npy` bytes (`<f8`), in memory: npyz's
 /// header, then the values' little-endian bytes (what npyz writes item by item, as one copy).
 pub fn encode_f64(shape: &[u64], data: &[f64]) -> Vec<u8> {
-    let mut out = header::<f64>(shape, std::mem::size_of_val(data) + 128);
+    let mut out = Vec::with_capacity(f64_npy_len(shape, data));
+    write_f64(shape, data, &mut out).expect("in-memory write");
+    out
+}
+
+/// Length in bytes of [`encode_f64`]`(shape, data)`.
+pub fn f64_npy_len(shape: &[u64], data: &[f64]) -> usize {
+    header::<f64>(shape, 128).len() + std::mem::size_of_val(data)
+}
+
+/// Write the bytes of [`encode_f64`]`(shape, data)` to `w`, 32 KiB at a time, without holding
+/// the encoded array (so a file or a hash can take a large array straight from its values).
+pub fn write_f64(shape: &[u64], data: &[f64], w: &mut impl std::io::Write) -> std::io::Result<()> {
+    w.write_all(&header::<f64>(shape, 128))?;
+    let mut bytes = [0u8; 8 * 4096];
     for chunk in data.chunks(4096) {
-        let mut bytes = [0u8; 8 * 4096];
         for (b, v) in bytes.chunks_exact_mut(8).zip(chunk) {
             b.copy_from_slice(&v.to_le_bytes());
         }
-        out.extend_from_slice(&bytes[..8 * chunk.len()]);
+        w.write_all(&bytes[..8 * chunk.len()])?;
     }
-    out
+    Ok(())
 }
 
 /// Encode u8 values of shape `shape` as `.npy` bytes (`|u1`).
@@ -231,7 +244,9 @@ mod tests {
                     _ => i as f64 * 1.37e-9,
                 })
                 .collect();
-            assert_eq!(encode_f64(&shape, &f), npyz_items(&shape, &f), "{shape:?}");
+            let bytes = npyz_items(&shape, &f);
+            assert_eq!(encode_f64(&shape, &f), bytes, "{shape:?}");
+            assert_eq!(f64_npy_len(&shape, &f), bytes.len(), "{shape:?}");
             let u: Vec<u8> = (0..n).map(|i| (i % 3) as u8).collect();
             assert_eq!(encode_u8(&shape, &u), npyz_items(&shape, &u), "{shape:?}");
         }

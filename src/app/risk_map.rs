@@ -33,7 +33,7 @@ pub fn run(args: RiskMapArgs) -> Result<()> {
     let t = std::time::Instant::now();
     let ctx = riskroute::pipeline::prepare(geo);
     let build_ms = t.elapsed().as_secs_f64() * 1e3;
-    let out: OutputSet = ctx.risk_map_files()?.into_iter().collect();
+    let out: OutputSet = ctx.risk_map_outputs()?.into_iter().collect();
     out.commit(&args.out).class(ExitClass::BadInput)?;
     let map = ctx.map();
     print!("{}", summary_table(map));

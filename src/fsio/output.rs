@@ -6,16 +6,17 @@
 //! gone ([`remove_debris`]).
 
 use super::FsError;
-use crate::pipeline::NamedFile;
+use crate::pipeline::{Contents, NamedFile, OutputFile};
 use std::path::{Path, PathBuf};
 
-/// A set of files to write into one folder.
+/// A set of files to write into one folder. A file's contents may borrow a map's array
+/// ([`Contents::F64Npy`]), encoded as it is written.
 #[derive(Debug, Default)]
-pub struct OutputSet {
-    files: Vec<NamedFile>,
+pub struct OutputSet<'a> {
+    files: Vec<OutputFile<'a>>,
 }
 
-impl OutputSet {
+impl<'a> OutputSet<'a> {
     /// An empty set.
     pub fn new() -> Self {
         Self::default()
@@ -23,7 +24,10 @@ impl OutputSet {
 
     /// Add a file (name relative to the folder, no subfolders).
     pub fn add(&mut self, name: impl Into<String>, bytes: impl Into<Vec<u8>>) {
-        self.files.push(NamedFile::new(name, bytes));
+        self.files.push(OutputFile {
+            name: name.into(),
+            contents: Contents::Bytes(bytes.into()),
+        });
     }
 
     /// Names in the order they were added.
@@ -39,7 +43,7 @@ impl OutputSet {
             }
             remove_debris(dir, Debris::TempFile);
             for f in &self.files {
-                write_atomic(&dir.join(&f.name), &f.bytes)?;
+                write_atomic_contents(&dir.join(&f.name), &f.contents)?;
             }
             return Ok(());
         }
@@ -67,7 +71,7 @@ impl OutputSet {
                 source,
             })?;
             for f in &self.files {
-                write_synced(&stage.join(&f.name), &f.bytes)
+                write_synced(&stage.join(&f.name), &f.contents)
                     .map_err(FsError::write(&dir.join(&f.name)))?;
             }
             std::fs::rename(&stage, dir).map_err(|source| FsError::Commit {
@@ -82,14 +86,26 @@ impl OutputSet {
     }
 }
 
-impl Extend<NamedFile> for OutputSet {
+impl<'a> Extend<NamedFile> for OutputSet<'a> {
     fn extend<I: IntoIterator<Item = NamedFile>>(&mut self, files: I) {
+        self.files.extend(files.into_iter().map(OutputFile::from));
+    }
+}
+
+impl<'a> FromIterator<NamedFile> for OutputSet<'a> {
+    fn from_iter<I: IntoIterator<Item = NamedFile>>(files: I) -> Self {
+        files.into_iter().map(OutputFile::from).collect()
+    }
+}
+
+impl<'a> Extend<OutputFile<'a>> for OutputSet<'a> {
+    fn extend<I: IntoIterator<Item = OutputFile<'a>>>(&mut self, files: I) {
         self.files.extend(files);
     }
 }
 
-impl FromIterator<NamedFile> for OutputSet {
-    fn from_iter<I: IntoIterator<Item = NamedFile>>(files: I) -> Self {
+impl<'a> FromIterator<OutputFile<'a>> for OutputSet<'a> {
+    fn from_iter<I: IntoIterator<Item = OutputFile<'a>>>(files: I) -> Self {
         OutputSet {
             files: files.into_iter().collect(),
         }
@@ -168,6 +184,18 @@ pub fn remove_debris(dir: &Path, kind: Debris) {
 
 /// Write one file atomically (temporary file in the same folder, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FsError> {
+    write_atomic_with(path, |tmp| write_synced_bytes(tmp, bytes))
+}
+
+fn write_atomic_contents(path: &Path, contents: &Contents<'_>) -> Result<(), FsError> {
+    write_atomic_with(path, |tmp| write_synced(tmp, contents))
+}
+
+/// `write` the file under a temporary name beside `path`, then rename it into place.
+fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&Path) -> std::io::Result<()>,
+) -> Result<(), FsError> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -177,7 +205,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FsError> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    write_synced(&tmp, bytes).map_err(FsError::write(path))?;
+    write(&tmp).map_err(FsError::write(path))?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         FsError::write(path)(e)
@@ -203,16 +231,56 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), FsError> {
 }
 
 /// Write and flush to disk, so a rename that follows never exposes a half-written file.
-fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+fn write_synced_bytes(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
     let mut f = std::fs::File::create(path)?;
     f.write_all(bytes)?;
     f.sync_all()
 }
 
+fn write_synced(path: &Path, contents: &Contents<'_>) -> std::io::Result<()> {
+    match contents {
+        Contents::Bytes(b) => write_synced_bytes(path, b),
+        // An array is encoded into the file 1 MiB at a time.
+        Contents::F64Npy { .. } => {
+            let mut w = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path)?);
+            contents.write_to(&mut w)?;
+            w.into_inner().map_err(|e| e.into_error())?.sync_all()
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An array borrowed by the set is written as its `.npy` encoding, in a new folder and into
+    /// an existing one.
+    #[test]
+    fn a_streamed_array_is_written_as_its_encoding() {
+        let d = tempfile::tempdir().unwrap();
+        let values: Vec<f64> = (0..3 * 4 * 70_000).map(|n| n as f64 * 0.25).collect();
+        let shape = [3, 4, 70_000];
+        let set: OutputSet = [
+            OutputFile {
+                name: "a.npy".into(),
+                contents: Contents::F64Npy {
+                    shape,
+                    values: &values,
+                },
+            },
+            OutputFile::from(NamedFile::new("b.txt", "b")),
+        ]
+        .into_iter()
+        .collect();
+        let out = d.path().join("out");
+        set.commit(&out).unwrap();
+        set.commit(&out).unwrap();
+        let want = crate::npy::encode_f64(&shape, &values);
+        assert_eq!(std::fs::read(out.join("a.npy")).unwrap(), want);
+        assert_eq!(std::fs::read(out.join("b.txt")).unwrap(), b"b");
+        assert_eq!(std::fs::read_dir(&out).unwrap().count(), 2);
+    }
 
     #[test]
     fn debris_names_follow_the_exact_pattern() {

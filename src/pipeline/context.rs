@@ -250,6 +250,15 @@ impl MapContext {
             None => Ok(Vec::new()),
         }
     }
+
+    /// The same files as [`Self::risk_map_files`], the f64 arrays borrowed from the map
+    /// ([`files::risk_map_outputs`]): what `risk-map --out` writes.
+    pub fn risk_map_outputs(&self) -> Result<Vec<files::OutputFile<'_>>, PipelineError> {
+        match &self.geography {
+            Some(geo) => files::risk_map_outputs(geo, &self.map, None),
+            None => Ok(Vec::new()),
+        }
+    }
 }
 
 /// `map` with its total rebuilt for `weights`.

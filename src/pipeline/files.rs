@@ -32,6 +32,99 @@ impl NamedFile {
     }
 }
 
+/// What an [`OutputFile`] holds: bytes, or an f64 array that is encoded as `.npy` while it is
+/// written ([`Contents::write_to`]), so a city-scale array is never held twice in memory.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Contents<'a> {
+    /// The file's bytes.
+    Bytes(Vec<u8>),
+    /// The bytes of [`encode_f64`]`(shape, values)`.
+    F64Npy {
+        /// The array's shape (nz, ny, nx).
+        shape: [u64; 3],
+        /// Its values, C order.
+        values: &'a [f64],
+    },
+}
+
+impl Contents<'_> {
+    /// Write the bytes to `w`.
+    pub fn write_to(&self, w: &mut impl std::io::Write) -> std::io::Result<()> {
+        match self {
+            Contents::Bytes(b) => w.write_all(b),
+            Contents::F64Npy { shape, values } => crate::npy::write_f64(shape, values, w),
+        }
+    }
+
+    /// Length of the bytes.
+    pub fn len(&self) -> usize {
+        match self {
+            Contents::Bytes(b) => b.len(),
+            Contents::F64Npy { shape, values } => crate::npy::f64_npy_len(shape, values),
+        }
+    }
+
+    /// True when there are no bytes.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The bytes, in memory.
+    pub fn into_bytes(self) -> Vec<u8> {
+        match self {
+            Contents::Bytes(b) => b,
+            Contents::F64Npy { shape, values } => encode_f64(&shape, values),
+        }
+    }
+
+    /// SHA-256 of the bytes, hex (streamed: an array is not encoded whole).
+    pub fn sha256_hex(&self) -> String {
+        use sha2::Digest;
+        struct Hashing(sha2::Sha256);
+        impl std::io::Write for Hashing {
+            fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+                self.0.update(b);
+                Ok(b.len())
+            }
+            fn flush(&mut self) -> std::io::Result<()> {
+                Ok(())
+            }
+        }
+        match self {
+            Contents::Bytes(b) => sha256_hex(b),
+            Contents::F64Npy { .. } => {
+                let mut h = Hashing(sha2::Sha256::new());
+                self.write_to(&mut h).expect("hashing does not fail");
+                h.0.finalize().iter().map(|b| format!("{b:02x}")).collect()
+            }
+        }
+    }
+}
+
+/// One output file whose contents may borrow from the map ([`Contents`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputFile<'a> {
+    /// File name (relative to the output folder, no subfolders).
+    pub name: String,
+    /// Contents.
+    pub contents: Contents<'a>,
+}
+
+impl From<NamedFile> for OutputFile<'_> {
+    fn from(f: NamedFile) -> Self {
+        OutputFile {
+            name: f.name,
+            contents: Contents::Bytes(f.bytes),
+        }
+    }
+}
+
+impl From<OutputFile<'_>> for NamedFile {
+    fn from(f: OutputFile<'_>) -> Self {
+        NamedFile::new(f.name, f.contents.into_bytes())
+    }
+}
+
 fn render_error(
     what: impl Into<String>,
 ) -> impl FnOnce(crate::render::RenderError) -> PipelineError {
@@ -49,12 +142,29 @@ pub fn local_polyline(g: &GridSpec, pts: &[Voxel]) -> Vec<(f64, f64)> {
 /// `city_local.json`, `risk.json` (with the SHA-256 of each of those), `city.geojson` and the
 /// pictures (one PNG per layer of the total cost, one per category for the lowest layer), with
 /// `path` (local metres) drawn on every picture when given. [`super::load_map`] reads the folder
-/// back.
+/// back. All in memory: [`risk_map_outputs`] gives the same files with the four f64 arrays
+/// borrowed from `map` instead of encoded.
 pub fn risk_map_files(
     geo: &Geography,
     map: &RiskMap,
     path: Option<&[(f64, f64)]>,
 ) -> Result<Vec<NamedFile>, PipelineError> {
+    Ok(risk_map_outputs(geo, map, path)?
+        .into_iter()
+        .map(NamedFile::from)
+        .collect())
+}
+
+/// The files of [`risk_map_files`], in the same order with the same bytes, but `risk.npy` and
+/// its three category siblings as [`Contents::F64Npy`] borrowing `map`'s arrays: their SHA-256
+/// for `risk.json` is taken from the encoding as it streams, and the writer encodes them again
+/// as it writes, so the `risk-map` command never holds the 4 × 8 bytes per voxel of encoded
+/// arrays beside the map.
+pub fn risk_map_outputs<'a>(
+    geo: &Geography,
+    map: &'a RiskMap,
+    path: Option<&[(f64, f64)]>,
+) -> Result<Vec<OutputFile<'a>>, PipelineError> {
     use rayon::prelude::*;
     let g = map.grid;
     let shape = [g.nz as u64, g.ny as u64, g.nx as u64];
@@ -93,9 +203,13 @@ pub fn risk_map_files(
     // Every file is independent of the others: encoded (and the data files hashed for
     // risk.json, each on the worker that encoded it) and rendered in parallel, listed in the
     // fixed order below.
-    let hashed = |f: NamedFile| {
-        let sha = sha256_hex(&f.bytes);
+    let hashed = |f: OutputFile<'a>| {
+        let sha = f.contents.sha256_hex();
         (f, sha)
+    };
+    let bytes = |name: &str, b: Vec<u8>| OutputFile {
+        name: name.to_string(),
+        contents: Contents::Bytes(b),
     };
     let arrays: [(&str, &[f64]); 4] = [
         ("risk.npy", &map.total),
@@ -110,7 +224,10 @@ pub fn risk_map_files(
                     arrays
                         .par_iter()
                         .map(|&(file, values)| {
-                            hashed(NamedFile::new(file, encode_f64(&shape, values)))
+                            hashed(OutputFile {
+                                name: file.to_string(),
+                                contents: Contents::F64Npy { shape, values },
+                            })
                         })
                         .collect::<Vec<_>>()
                 },
@@ -119,10 +236,7 @@ pub fn risk_map_files(
                         || {
                             let obstacles: Vec<u8> =
                                 map.obstacle.iter().map(|&o| o as u8).collect();
-                            hashed(NamedFile::new(
-                                "obstacles.npy",
-                                encode_u8(&shape, &obstacles),
-                            ))
+                            hashed(bytes("obstacles.npy", encode_u8(&shape, &obstacles)))
                         },
                         || {
                             crate::city::geojson_out::city_to_geojson(
@@ -159,34 +273,34 @@ pub fn risk_map_files(
     let mut data = npys;
     data.push(obstacles);
     if let Some(p) = &geo.city.population {
-        data.push(hashed(NamedFile::new(
+        data.push(hashed(bytes(
             POPULATION_FILE,
             encode_f64(&[1, g.ny as u64, g.nx as u64], &population_array(p)),
         )));
     }
     if let Some(t) = &geo.city.terrain {
-        data.push(hashed(NamedFile::new(
+        data.push(hashed(bytes(
             TERRAIN_FILE,
             encode_f64(&[3, g.ny as u64, g.nx as u64], &terrain_array(t)),
         )));
     }
-    data.push(hashed(NamedFile::new(
+    data.push(hashed(bytes(
         CITY_LOCAL_FILE,
-        city_to_local_json(&geo.city),
+        city_to_local_json(&geo.city).into(),
     )));
     let mut sidecar = RiskSidecar::new(&geo.sidecar_source(), map);
     sidecar.sha256 = data
         .iter()
         .map(|(f, sha)| (f.name.clone(), sha.clone()))
         .collect();
-    let mut out: Vec<NamedFile> = data.into_iter().map(|(f, _)| f).collect();
+    let mut out: Vec<OutputFile<'a>> = data.into_iter().map(|(f, _)| f).collect();
     let sidecar = sidecar.to_json().map_err(|source| PipelineError::Json {
         what: "risk.json",
         source,
     })?;
-    out.push(NamedFile::new("risk.json", sidecar));
-    out.push(NamedFile::new("city.geojson", city));
-    out.extend(pngs?);
+    out.push(bytes("risk.json", sidecar.into()));
+    out.push(bytes("city.geojson", city.into()));
+    out.extend(pngs?.into_iter().map(OutputFile::from));
     Ok(out)
 }
 
@@ -271,6 +385,36 @@ pub fn plan_pictures(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The streamed files are the in-memory files: same names, order and bytes, the four f64
+    /// arrays borrowed (not encoded) and their SHA-256 in risk.json taken from the stream.
+    #[test]
+    fn streamed_risk_map_files_are_the_in_memory_ones() {
+        let ctx = super::super::prepare(super::super::context::tests::paper());
+        let streamed = ctx.risk_map_outputs().unwrap();
+        let arrays: Vec<&str> = streamed
+            .iter()
+            .filter(|f| matches!(f.contents, Contents::F64Npy { .. }))
+            .map(|f| f.name.as_str())
+            .collect();
+        assert_eq!(
+            arrays,
+            [
+                "risk.npy",
+                "risk_fatality.npy",
+                "risk_property.npy",
+                "risk_noise.npy"
+            ]
+        );
+        for f in &streamed {
+            let mut written = Vec::new();
+            f.contents.write_to(&mut written).unwrap();
+            assert_eq!(written.len(), f.contents.len(), "{}", f.name);
+            assert_eq!(f.contents.sha256_hex(), sha256_hex(&written), "{}", f.name);
+        }
+        let in_memory: Vec<NamedFile> = streamed.into_iter().map(NamedFile::from).collect();
+        assert_eq!(in_memory, ctx.risk_map_files().unwrap());
+    }
 
     #[test]
     fn side_profile_measures_horizontal_distance() {

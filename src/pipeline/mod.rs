@@ -44,7 +44,10 @@ pub use extract::{
     scenario_toml, CityValues, ExtractScenario, RoutePoint, DEFAULT_POPULATION_DENSITY_PER_KM2,
     DEFAULT_SHELTERING, DEFAULT_TRAFFIC_DENSITY_PER_KM2,
 };
-pub use files::{local_polyline, risk_map_files, side_profile, NamedFile, SideProfile};
+pub use files::{
+    local_polyline, risk_map_files, risk_map_outputs, side_profile, Contents, NamedFile,
+    OutputFile, SideProfile,
+};
 pub use flight::{plan, EndpointInfo, PlanOutput};
 pub use request::{
     tie_label, Choice, FileSet, MissionRequest, ObjectiveKind, Place, PlaceError, PlanRequest,
