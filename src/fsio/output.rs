@@ -1,5 +1,5 @@
-//! Output that is never half-written: every output is computed in memory first, then the whole
-//! set is committed. A new folder is staged beside the target (`.NAME.partial-PID`) and
+//! Output that is never half-written: every output is computed first (in memory, or, for a map's
+//! f64 arrays, borrowed and encoded as they are written), then the whole set is committed. A new folder is staged beside the target (`.NAME.partial-PID`) and
 //! renamed into place in one step; into an existing folder each file is written to a temporary
 //! name (`.FILE.tmp-PID`) and renamed. A run killed while writing leaves its staging folder or
 //! temporary file behind; the next commit into the same place removes those whose process is
