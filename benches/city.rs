@@ -81,22 +81,27 @@ fn main() {
     let map = map.unwrap();
     let ctx = pipeline::MapContext::with_map(geo, map).unwrap();
     let rss_map = status_kib("VmRSS:") * 1024;
-    let (files, s, pk) = measured(|| ctx.risk_map_files().unwrap());
-    row("risk-map files in memory (npy, png, geojson)", s, Some(pk));
-    let dir = std::env::temp_dir().join(format!("riskroute-city-bench-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let (_, s, _) = measured(|| {
-        for f in &files {
-            use std::io::Write;
-            let mut w = std::fs::File::create(dir.join(&f.name)).unwrap();
-            w.write_all(&f.bytes).unwrap();
-            w.sync_all().unwrap();
-        }
-    });
-    row("  writing them (write + fsync)", s, None);
-    let bytes: usize = files.iter().map(|f| f.bytes.len()).sum();
+    // What `risk-map --out` runs: the files prepared (the f64 arrays borrowed from the map and
+    // hashed as their encoding streams, the pictures and GeoJSON in memory), then the folder
+    // committed (arrays encoded into the staging folder as they are written, every file
+    // fsynced, the folder renamed into place).
+    let (files, s, pk) = measured(|| ctx.risk_map_outputs().unwrap());
+    row(
+        "risk-map files prepared (hashes, png, geojson)",
+        s,
+        Some(pk),
+    );
+    let bytes: usize = files.iter().map(|f| f.contents.len()).sum();
     let n_files = files.len();
-    drop(files);
+    let set: riskroute::fsio::OutputSet = files.into_iter().collect();
+    let dir = std::env::temp_dir().join(format!("riskroute-city-bench-{}", std::process::id()));
+    let (_, s, pk) = measured(|| set.commit(&dir).unwrap());
+    row(
+        "  writing them (encode, write + fsync, commit)",
+        s,
+        Some(pk),
+    );
+    drop(set);
     let _ = std::fs::remove_dir_all(&dir);
     println!(
         "  ({:.0} MB in {n_files} files; process RSS with the map {:.1} B/voxel)",
