@@ -24,6 +24,7 @@ pub mod planner;
 pub mod render;
 pub mod report;
 pub mod risk;
+mod rounding;
 pub mod scenario;
 pub mod seeded;
 pub mod waypoints;

@@ -18,6 +18,7 @@ use super::build::RiskParams;
 use super::fit::{self, LnMoments, LnScale};
 use crate::city::City;
 use crate::grid::GridSpec;
+use crate::rounding::{ceil_i64, floor_i64};
 
 /// Per-column results of the local fit, index `j * nx + i`.
 #[derive(Debug, Clone, PartialEq)]
@@ -391,30 +392,6 @@ fn bin_shifts(half_out: f64, half_in: Option<f64>, l: f64) -> Option<[i64; 4]> {
         .then(|| [floor_i64(a), floor_i64(b), ceil_i64(c), floor_i64(d) - 1])
 }
 
-/// `x.floor() as i64`, exactly (the same value for every f64, NaN and out-of-range included),
-/// without the `floor` library call that targets without SSE4.1 make (the per-column geometry
-/// makes four per bin row per column).
-#[inline]
-fn floor_i64(x: f64) -> i64 {
-    let t = x as i64;
-    if (t as f64) > x {
-        t.saturating_sub(1)
-    } else {
-        t
-    }
-}
-
-/// `x.ceil() as i64`, exactly (see [`floor_i64`]).
-#[inline]
-fn ceil_i64(x: f64) -> i64 {
-    let t = x as i64;
-    if (t as f64) < x {
-        t.saturating_add(1)
-    } else {
-        t
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -671,39 +648,6 @@ mod tests {
             assert_eq!(i + o1, ((cx + half_out) / l).floor() as i64);
             assert_eq!(i + n0, ((cx - half_in) / l).ceil() as i64);
             assert_eq!(i + n1, ((cx + half_in) / l).floor() as i64 - 1);
-        }
-    }
-
-    #[test]
-    fn fast_floor_and_ceil_are_exact() {
-        let mut xs = vec![
-            0.0,
-            -0.0,
-            0.5,
-            -0.5,
-            1.0,
-            -1.0,
-            2.5,
-            -2.5,
-            1e-300,
-            -1e-300,
-            4503599627370495.5,
-            -4503599627370495.5,
-            9007199254740993.0,
-            9.3e18,
-            -9.3e18,
-            1e300,
-            -1e300,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-            f64::MAX,
-            f64::MIN,
-        ];
-        xs.extend((-2000..2000).map(|k| k as f64 * 0.37 - 0.001));
-        for x in xs {
-            assert_eq!(floor_i64(x), x.floor() as i64, "floor {x}");
-            assert_eq!(ceil_i64(x), x.ceil() as i64, "ceil {x}");
         }
     }
 

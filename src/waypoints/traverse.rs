@@ -27,6 +27,7 @@
 
 use crate::airspace::Airspace;
 use crate::grid::{GridSpec, Voxel};
+use crate::rounding::{ceil, floor, round};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use std::ops::ControlFlow;
@@ -88,52 +89,6 @@ pub enum Touched {
     BelowGround(usize, usize),
     /// The segment goes above the top layer of column (i, j).
     AboveTop(usize, usize),
-}
-
-// `f64::floor`, `ceil` and `round` are calls into libm on the x86-64 baseline (no SSE4.1
-// `roundsd`), about a tenth of a fleet's time in the walks. These give the same values for every
-// input (only the sign of a zero result can differ, and every caller turns the result into an
-// integer or adds to it): below 2^52 in magnitude `x as i64` truncates exactly and `x - t` is
-// the exact fraction; above it every f64 is already a whole number. NaN and ±∞ are returned as
-// they are.
-/// 2^52: every f64 of at least this magnitude is a whole number.
-const WHOLE: f64 = 4_503_599_627_370_496.0;
-
-#[inline(always)]
-fn floor(x: f64) -> f64 {
-    if x.abs() < WHOLE {
-        let t = x as i64 as f64;
-        if t > x {
-            t - 1.0
-        } else {
-            t
-        }
-    } else {
-        x
-    }
-}
-
-#[inline(always)]
-fn ceil(x: f64) -> f64 {
-    -floor(-x)
-}
-
-/// Half away from zero, as `f64::round`.
-#[inline(always)]
-fn round(x: f64) -> f64 {
-    if x.abs() < WHOLE {
-        let t = x as i64 as f64;
-        let d = x - t;
-        if d >= 0.5 {
-            t + 1.0
-        } else if d <= -0.5 {
-            t - 1.0
-        } else {
-            t
-        }
-    } else {
-        x
-    }
 }
 
 fn near_int(x: f64) -> bool {
@@ -441,59 +396,6 @@ pub fn centroid_point(air: &Airspace, v: Voxel, vertical: Vertical) -> SegPoint 
 pub(crate) mod tests {
     use super::*;
 
-    #[test]
-    fn inline_floor_ceil_round_equal_the_std_ones() {
-        let mut xs = vec![
-            0.0,
-            -0.0,
-            0.5,
-            -0.5,
-            1.5,
-            -1.5,
-            2.5,
-            -2.5,
-            0.49999999999999994,
-            -0.49999999999999994,
-            1.0 - f64::EPSILON / 2.0,
-            -(1.0 - f64::EPSILON / 2.0),
-            1e-300,
-            -1e-300,
-            4503599627370495.5,
-            -4503599627370495.5,
-            WHOLE,
-            -WHOLE,
-            WHOLE + 1.0,
-            9.007199254740993e15,
-            1e300,
-            -1e300,
-            f64::MAX,
-            f64::MIN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::MIN_POSITIVE,
-        ];
-        // Whole numbers, halves and their neighbours, and a seeded spread of magnitudes.
-        for k in -3000i64..3000 {
-            let x = k as f64 * 0.25;
-            xs.extend([x, x.next_up(), x.next_down()]);
-        }
-        let mut u = 0x9E37_79B9_7F4A_7C15u64;
-        for _ in 0..100_000 {
-            u ^= u << 13;
-            u ^= u >> 7;
-            u ^= u << 17;
-            let x = f64::from_bits(u);
-            if x.is_finite() {
-                xs.extend([x, x * 1e-300, (u % 100_000) as f64 / 997.0 - 50.0]);
-            }
-        }
-        for x in xs {
-            assert_eq!(floor(x), x.floor(), "floor({x:e})");
-            assert_eq!(ceil(x), x.ceil(), "ceil({x:e})");
-            assert_eq!(round(x), x.round(), "round({x:e})");
-        }
-        assert!(floor(f64::NAN).is_nan() && ceil(f64::NAN).is_nan() && round(f64::NAN).is_nan());
-    }
     use crate::geo::{GeoFrame, LatLonAlt};
 
     pub(crate) fn flat_airspace(nx: usize, ny: usize, nz: usize, l_xy: f64, l_z: f64) -> Airspace {
