@@ -15,14 +15,13 @@
 //! sight, to see what the waypoint search costs per flight).
 
 use rand::SeedableRng;
-use riskroute::mission::AltFrame;
 use riskroute::pipeline::{
     self, Flight, Geography, MissionRequest, PipelineError, Place, PlanOutput, PlanRequest,
     SimplifyKind,
 };
 use riskroute::scenario::Scenario;
 use riskroute::seeded::StableDraws;
-use riskroute::waypoints::{simplify, Vertical};
+use riskroute::waypoints::simplify;
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Instant;
 
@@ -209,10 +208,7 @@ fn main() {
     // planned paths simplified again one after another, each with every core.
     let geo = ctx.geography().expect("a scenario map");
     let opts = base.mission.options(ctx.cruise_speed_mps());
-    let vertical = match opts.frame {
-        AltFrame::Terrain => Vertical::AboveGround,
-        AltFrame::Relative | AltFrame::Amsl => Vertical::Amsl,
-    };
+    let vertical = opts.frame.vertical();
     let sample: Vec<&Summary> = ok.iter().take(20).copied().collect();
     if !sample.is_empty() {
         let t = Instant::now();

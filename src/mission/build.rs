@@ -40,7 +40,7 @@ use crate::grid::{GridSpec, Voxel, MAX_CEILING_M};
 use crate::mission::check::{altitude_in_frame, check_mission, CheckContext, Violations};
 use crate::mission::{cmd, AltFrame, FencePolygon, Mission, MissionItem, MAV_FRAME_MISSION};
 use crate::risk::map::RiskMap;
-use crate::waypoints::{simplify, Simplify, SimplifyError, Vertical, WaypointReport};
+use crate::waypoints::{simplify, Simplify, SimplifyError, WaypointReport};
 use geo::Winding;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -284,10 +284,7 @@ pub fn build_mission(
     opts: &MissionOptions,
 ) -> Result<(Mission, WaypointReport), MissionError> {
     validate(airspace, map, path, opts)?;
-    let vertical = match opts.frame {
-        AltFrame::Terrain => Vertical::AboveGround,
-        AltFrame::Relative | AltFrame::Amsl => Vertical::Amsl,
-    };
+    let vertical = opts.frame.vertical();
     let wps = simplify(airspace, map, city_no_fly, path, opts.simplify, vertical)?;
     let start = path[0];
     let goal = *path.last().unwrap();

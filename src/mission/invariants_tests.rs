@@ -30,7 +30,7 @@ use crate::planner::{self, Objective, PlanError, Query};
 use crate::risk::build::{build_risk_map, RiskParams};
 use crate::waypoints::{
     centroid_point, drop_collinear, flown_risk, flown_voxels, path_max_risk, segment_voxels,
-    SegPoint, Simplify, Touch, Vertical,
+    SegPoint, Simplify, Touch,
 };
 use geo::{Contains, LineString, Point, Polygon};
 use proptest::prelude::*;
@@ -296,10 +296,7 @@ fn verify(
     }
     // No leg touching an obstacle voxel (closed boxes): the planner's waypoints, and the items'
     // own positions.
-    let vertical = match m.frame {
-        AltFrame::Terrain => Vertical::AboveGround,
-        _ => Vertical::Amsl,
-    };
+    let vertical = m.frame.vertical();
     for v in flown_voxels(air, waypoints, vertical) {
         prop_assert!(!obstacle[g.index(v)], "flown voxel {v} is an obstacle");
     }
@@ -421,7 +418,7 @@ proptest! {
         if let Simplify::LineOfSight { max_risk_increase, .. } = simplify {
             // The tolerance: against the voxel path, or over terrain in the AMSL frames against
             // the collinear flight's legs (start voxel + each run's flown voxels but its first).
-            let vertical = if c.frame == AltFrame::Terrain { Vertical::AboveGround } else { Vertical::Amsl };
+            let vertical = c.frame.vertical();
             let col = drop_collinear(&plan.path);
             let legs: f64 = map.cost(col[0]) + col.windows(2).map(|w| flown_risk(&air, &map, w, vertical) - map.cost(w[0])).sum::<f64>();
             let bound = (1.0 + max_risk_increase) * rep.voxel_path_risk.max(legs);

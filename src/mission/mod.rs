@@ -64,6 +64,15 @@ pub enum AltFrame {
 }
 
 impl AltFrame {
+    /// How the vehicle's altitude varies along a leg flown in this frame: it keeps its height
+    /// above the terrain in the terrain frame, and flies a straight AMSL line in the others.
+    pub fn vertical(self) -> crate::waypoints::Vertical {
+        match self {
+            AltFrame::Terrain => crate::waypoints::Vertical::AboveGround,
+            AltFrame::Relative | AltFrame::Amsl => crate::waypoints::Vertical::Amsl,
+        }
+    }
+
     /// The frame of a non-INT MAV_FRAME number (3, 10, 0), if it is one of the three.
     pub fn from_mav_frame(frame: u8) -> Option<AltFrame> {
         match frame {
