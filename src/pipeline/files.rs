@@ -2,7 +2,7 @@
 //! geometry they are drawn from. Writing them to disk is the caller's.
 
 use super::context::Geography;
-use super::saved_map::{sha256_hex, CITY_LOCAL_FILE, POPULATION_FILE, TERRAIN_FILE};
+use super::saved_map::{hex, Hashing, CITY_LOCAL_FILE, POPULATION_FILE, TERRAIN_FILE};
 use super::PipelineError;
 use crate::city::local_json::{city_to_local_json, population_array, terrain_array};
 use crate::grid::{GridSpec, Voxel};
@@ -80,24 +80,13 @@ impl Contents<'_> {
     /// SHA-256 of the bytes, hex (streamed: an array is not encoded whole).
     pub fn sha256_hex(&self) -> String {
         use sha2::Digest;
-        struct Hashing(sha2::Sha256);
-        impl std::io::Write for Hashing {
-            fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-                self.0.update(b);
-                Ok(b.len())
-            }
-            fn flush(&mut self) -> std::io::Result<()> {
-                Ok(())
-            }
-        }
-        match self {
-            Contents::Bytes(b) => sha256_hex(b),
-            Contents::F64Npy { .. } => {
-                let mut h = Hashing(sha2::Sha256::new());
-                self.write_to(&mut h).expect("hashing does not fail");
-                h.0.finalize().iter().map(|b| format!("{b:02x}")).collect()
-            }
-        }
+        let mut h = Hashing {
+            inner: std::io::sink(),
+            hash: sha2::Sha256::new(),
+        };
+        self.write_to(&mut h)
+            .expect("writing into a sink does not fail");
+        hex(&h.hash.finalize())
     }
 }
 
@@ -410,7 +399,12 @@ mod tests {
             let mut written = Vec::new();
             f.contents.write_to(&mut written).unwrap();
             assert_eq!(written.len(), f.contents.len(), "{}", f.name);
-            assert_eq!(f.contents.sha256_hex(), sha256_hex(&written), "{}", f.name);
+            assert_eq!(
+                f.contents.sha256_hex(),
+                super::super::saved_map::sha256_hex(&written),
+                "{}",
+                f.name
+            );
         }
         let in_memory: Vec<NamedFile> = streamed.into_iter().map(NamedFile::from).collect();
         assert_eq!(in_memory, ctx.risk_map_files().unwrap());
