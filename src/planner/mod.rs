@@ -581,7 +581,7 @@ impl Workspace {
                             with_admit!(a => ws.run(&geo, cost, near, s, g, &e, &Zero, &a, buckets))
                         };
                         let path = match outcome {
-                            Outcome::Found { .. } => ws.path(&geo, &e, s, g),
+                            Outcome::Found { .. } => ws.path(&e, s, g),
                             Outcome::Exhausted => Vec::new(),
                         };
                         (outcome, path)

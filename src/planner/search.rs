@@ -5,8 +5,9 @@
 //! - `vertex` / `exposure` (here): an `f64` label stored as its bit pattern in a `u64`
 //!   (non-negative floats order like their bits), interleaved with a copy of the voxel's cost,
 //!   Dial's buckets or a [`RadixHeap`] of u64 keys, no parent array. 16 bytes per voxel (see
-//!   [`F64State`]).
-//! - `distance` (`lex.rs`): an exact lexicographic label `(length, ±risk)` packed in a `u128`.
+//!   [`F64State`]), stored column by column ([`SearchLayout`]).
+//! - `distance` (`lex.rs`): an exact lexicographic label `(length, ±risk)` packed in a `u128`,
+//!   in the grid's order.
 //!
 //! Neighbour loop: the 26 flat-index offsets, step lengths and per-move edge coefficients are
 //! precomputed; a 6-bit "which faces of the grid does this voxel touch" code selects a 26-bit mask
@@ -34,6 +35,123 @@ pub(crate) fn dir_index(di: i64, dj: i64, dk: i64) -> usize {
         t
     } else {
         t - 1
+    }
+}
+
+/// Index in [`MOVES`] of (di, dj, dk) ≠ 0, at compile time.
+const fn move_index(di: i8, dj: i8, dk: i8) -> usize {
+    let t = ((dk + 1) * 9 + (dj + 1) * 3 + (di + 1)) as usize;
+    if t < 13 {
+        t
+    } else {
+        t - 1
+    }
+}
+
+/// `SEARCH_MOVE[d]`: the index, among the search layout's moves, of the grid move `d`. The f64
+/// searches store their records column by column (see [`SearchLayout`]): the search's axes
+/// (a, b, c) are the grid's (k, i, j), so the grid move (di, dj, dk) is the search move
+/// (dk, di, dj).
+const SEARCH_MOVE: [usize; 26] = {
+    let mut out = [0usize; 26];
+    let mut d = 0;
+    while d < 26 {
+        let (di, dj, dk) = MOVES[d];
+        out[d] = move_index(dk, di, dj);
+        d += 1;
+    }
+    out
+};
+
+/// `GRID_MOVE[e]`: the grid move of search move `e` (the inverse of [`SEARCH_MOVE`]).
+const GRID_MOVE: [usize; 26] = {
+    let mut out = [0usize; 26];
+    let mut d = 0;
+    while d < 26 {
+        out[SEARCH_MOVE[d]] = d;
+        d += 1;
+    }
+    out
+};
+
+/// A mask of search moves (bit `e`) as the mask of the same grid moves (bit `GRID_MOVE[e]`).
+#[inline]
+fn grid_move_mask(search: u32) -> u32 {
+    let mut out = 0u32;
+    let mut bits = search;
+    while bits != 0 {
+        let e = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        out |= 1 << GRID_MOVE[e];
+    }
+    out
+}
+
+/// The order in which the f64 searches store their per-voxel records: column by column, the
+/// layers of one (i, j) column side by side (flat search index `(j·nx + i)·nz + k`), where the
+/// grid's own order puts the layers of a column a whole layer (nx·ny voxels) apart.
+///
+/// Why: the search is bound by the loads of neighbour records. In grid order the 26 neighbours
+/// of a voxel lie in 9 row segments on 9 different memory pages (rows nx apart, layers nx·ny
+/// apart); column by column they lie in 3 contiguous runs of about 2·nz + 3 records (rows j − 1,
+/// j, j + 1), on 3 pages. On the 48 M-voxel city (2000 × 2000 × 12) the corner-to-corner
+/// Dijkstra search took 7.1–7.2 s in grid order and 4.9–5.1 s column by column, in the same
+/// process, with bit-identical labels.
+///
+/// Only the search's own records use this order: costs, near-obstacle bits, admission masks,
+/// starts, goals and returned paths stay grid indices, converted at the boundary. The search's
+/// move tables ([`Geometry`] of the permuted dimensions) index moves in the search's order;
+/// edge weights and heuristics are always given grid moves and grid coordinates, so they compute
+/// exactly what they computed in grid order.
+#[derive(Debug, Clone)]
+pub(crate) struct SearchLayout {
+    /// Move tables over the search's axes (a, b, c) = (k, i, j), dimensions (nz, nx, ny).
+    geo: Geometry,
+    nxy: usize,
+}
+
+impl SearchLayout {
+    pub(crate) fn new(grid: &Geometry) -> SearchLayout {
+        let spec = GridSpec {
+            nx: grid.nz,
+            ny: grid.nx,
+            nz: grid.ny,
+            l_xy_m: 1.0,
+            l_z_m: 1.0,
+        };
+        let mut geo = Geometry::new(&spec);
+        // Step lengths of the grid's moves (the permuted spec's would swap the axes' lengths).
+        for e in 0..26 {
+            geo.len[e] = grid.len[GRID_MOVE[e]];
+            geo.lenq[e] = grid.lenq[GRID_MOVE[e]];
+        }
+        SearchLayout {
+            geo,
+            nxy: grid.nx * grid.ny,
+        }
+    }
+
+    /// Search index of grid index `idx`.
+    #[inline]
+    pub(crate) fn to_search(&self, idx: usize) -> usize {
+        let k = idx / self.nxy;
+        let r = idx - k * self.nxy;
+        r * self.geo.nx + k
+    }
+
+    /// Grid index of search index `p`.
+    #[inline]
+    pub(crate) fn to_grid(&self, p: usize) -> usize {
+        let r = self.geo.div_nx.div(p);
+        let k = p - r * self.geo.nx;
+        k * self.nxy + r
+    }
+
+    /// Grid coordinates (i, j, k) of search index `p`.
+    #[inline(always)]
+    fn grid_coords(&self, p: usize) -> (usize, usize, usize) {
+        let (k, i, j) = self.geo.coords(p);
+        (i, j, k)
     }
 }
 
@@ -377,7 +495,7 @@ pub(crate) enum Outcome {
 
 /// Scratch state of the f64 searches.
 ///
-/// One 16-byte record per voxel, `[label, cost]`: the search reads a neighbour's state and cost
+/// One 16-byte record per voxel, `[label, cost]`, stored column by column ([`SearchLayout`]): the search reads a neighbour's state and cost
 /// from one cache line instead of three arrays (the search is memory-bound: on 4.3 M voxels the
 /// profile is dominated by the loads of neighbour records). `label` is the `f64` path cost's bit
 /// pattern (non-negative, so its sign bit is free) with bit 63 = closed; [`UNREACHED_LABEL`] is a NaN
@@ -388,7 +506,11 @@ pub(crate) enum Outcome {
 /// bit-identical to this voxel's label (see [`F64State::path`]).
 #[derive(Debug, Default)]
 pub(crate) struct F64State {
+    /// The records, by search index.
     pub node: Vec<[u64; 2]>,
+    /// The layout of the last search's grid.
+    layout: Option<SearchLayout>,
+
     pub heap: RadixHeap<u64>,
     pub buckets: BucketQueue,
 }
@@ -452,16 +574,26 @@ impl F64State {
     /// Fill the records from the costs, the near-obstacle bits and the admission rule. A free
     /// voxel outside the mask keeps its cost (closed, so never relaxed): only obstacles carry
     /// [`OBSTACLE_COST`], which the safe-move test reads.
-    fn fill<A: Admit>(&mut self, cost: &[f64], near: &[u64], start: usize, admit: &A) {
+    /// `start` is a search index; `cost`, `near` and `admit` are by grid index.
+    fn fill<A: Admit>(
+        &mut self,
+        grid: &Geometry,
+        cost: &[f64],
+        near: &[u64],
+        start: usize,
+        admit: &A,
+    ) {
         self.node.clear();
         self.node.reserve(cost.len());
-        for (w, chunk) in cost.chunks(64).enumerate() {
-            let nw = near.get(w).copied().unwrap_or(0);
-            let base = w * 64;
-            self.node.extend(chunk.iter().enumerate().map(|(b, &c)| {
+        let nxy = grid.nx * grid.ny;
+        // Column by column: the nz layers of column r = j·nx + i are grid indices r + k·nxy.
+        for r in 0..nxy {
+            self.node.extend((r..cost.len()).step_by(nxy).map(|idx| {
+                let c = cost[idx];
                 if c < f64::INFINITY {
-                    let bits = c.to_bits() | ((nw >> b) & 1) << 63;
-                    if admit.admits(base + b) {
+                    let nb = near.get(idx >> 6).map_or(0, |w| (w >> (idx & 63)) & 1);
+                    let bits = c.to_bits() | nb << 63;
+                    if admit.admits(idx) {
                         [UNREACHED_LABEL, bits]
                     } else {
                         [CLOSED_BIT | UNREACHED_LABEL, bits]
@@ -490,7 +622,16 @@ impl F64State {
         admit: &A,
         buckets: Option<(f64, usize)>,
     ) -> Outcome {
-        self.fill(cost, near, start, admit);
+        let layout = SearchLayout::new(geo);
+        let start = layout.to_search(start);
+        // A goal outside the grid (a tree's usize::MAX) stays one.
+        let goal = if goal < cost.len() {
+            layout.to_search(goal)
+        } else {
+            usize::MAX
+        };
+        self.fill(geo, cost, near, start, admit);
+        let layout = self.layout.insert(layout);
         match buckets {
             Some((inv, count)) => {
                 self.buckets.reset(inv, count);
@@ -498,7 +639,7 @@ impl F64State {
                 search_f64(
                     &mut self.node,
                     &mut self.buckets,
-                    geo,
+                    layout,
                     start,
                     goal,
                     edge,
@@ -507,7 +648,15 @@ impl F64State {
             }
             None => {
                 self.heap.clear();
-                search_f64(&mut self.node, &mut self.heap, geo, start, goal, edge, heur)
+                search_f64(
+                    &mut self.node,
+                    &mut self.heap,
+                    layout,
+                    start,
+                    goal,
+                    edge,
+                    heur,
+                )
             }
         }
     }
@@ -518,20 +667,22 @@ impl F64State {
     }
 }
 
-/// The search loop of [`F64State::run`] over any frontier.
+/// The search loop of [`F64State::run`] over any frontier. Voxels are search indices, moves
+/// search moves; the edge weight and the heuristic are given the grid move and grid coordinates.
 #[inline(always)]
 fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
     node: &mut [[u64; 2]],
     heap: &mut Q,
-    geo: &Geometry,
+    layout: &SearchLayout,
     start: usize,
     goal: usize,
     edge: &E,
     heur: &H,
 ) -> Outcome {
+    let geo = &layout.geo;
     {
         node[start][0] = 0f64.to_bits();
-        let (si, sj, sk) = geo.coords(start);
+        let (si, sj, sk) = layout.grid_coords(start);
         heap.push(heur.h(si, sj, sk).to_bits(), start as u32);
         let mut expanded = 0usize;
         while let Some(u) = heap.pop() {
@@ -550,7 +701,8 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
             }
             let du = f64::from_bits(lu);
             let cu = f64::from_bits(cu_word & !NEAR_BIT);
-            let (i, j, k) = geo.coords(u);
+            let (a, b, c) = geo.coords(u);
+            let (i, j, k) = (b, c, a);
             // The search is bound by the latency of loading neighbour records: start loading the
             // neighbourhood of the next voxel to expand while this one's is processed.
             if let Some(next) = heap.peek_ahead() {
@@ -570,10 +722,11 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
                     // Closed: expanded, obstacle or outside the mask.
                     if lv & CLOSED_BIT == 0 {
                         let cv = f64::from_bits(rec[1] & !NEAR_BIT);
-                        let nd = (du + edge.w(cu, cv, d)).to_bits();
+                        let gd = GRID_MOVE[d];
+                        let nd = (du + edge.w(cu, cv, gd)).to_bits();
                         if nd < lv {
                             rec[0] = nd;
-                            let (di, dj, dk) = MOVES[d];
+                            let (di, dj, dk) = MOVES[gd];
                             let hv = heur.h(
                                 (i as isize + di as isize) as usize,
                                 (j as isize + dj as isize) as usize,
@@ -589,7 +742,7 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
                     }
                 }};
             }
-            let mut mask = geo.valid_mask(i, j, k);
+            let mut mask = geo.valid_mask(a, b, c);
             if cu_word & NEAR_BIT != 0 {
                 mask = safe_moves_f64(node, geo, u, mask);
             }
@@ -639,13 +792,13 @@ impl F64State {
     /// `label(v)` is one, so one always exists, and any one gives a path of exactly the found
     /// cost. Labels strictly decrease along the walk except over zero-weight edges (zero cost and
     /// λ = 0), where a depth-first search with a visited set avoids cycling.
-    pub(crate) fn path<E: Edge>(
-        &self,
-        geo: &Geometry,
-        edge: &E,
-        start: usize,
-        goal: usize,
-    ) -> Vec<usize> {
+    ///
+    /// `start`, `goal` and the path are grid indices. The neighbours are tried in the grid's move
+    /// order, so the path does not depend on the records' layout.
+    pub(crate) fn path<E: Edge>(&self, edge: &E, start: usize, goal: usize) -> Vec<usize> {
+        let layout = self.layout.as_ref().expect("a search ran");
+        let geo = &layout.geo;
+        let (start, goal) = (layout.to_search(start), layout.to_search(goal));
         let label = |v: usize| self.node[v][0] & !CLOSED_BIT;
         let mut stack: Vec<(usize, u32)> = vec![(goal, 0)];
         let mut visited = std::collections::HashSet::new();
@@ -654,21 +807,22 @@ impl F64State {
             if v == start {
                 break;
             }
-            let (i, j, k) = geo.coords(v);
+            let (a, b, c) = geo.coords(v);
             let cv_word = self.node[v][1];
             let cv = f64::from_bits(cv_word & !NEAR_BIT);
-            let mut valid = geo.valid_mask(i, j, k);
+            let mut valid = geo.valid_mask(a, b, c);
             if cv_word & NEAR_BIT != 0 {
                 // Safe moves are symmetric: u → v is allowed iff v → u is.
                 valid = safe_moves_f64(&self.node, geo, v, valid);
             }
-            let mut bits = valid & !*tried;
+            // Bits of grid moves from here on.
+            let mut bits = grid_move_mask(valid) & !*tried;
             let mut next = None;
             while bits != 0 {
                 let d = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
                 *tried |= 1 << d;
-                let u = (v as isize + geo.off[d]) as usize;
+                let u = (v as isize + geo.off[SEARCH_MOVE[d]]) as usize;
                 let lu = label(u);
                 if lu == UNREACHED_LABEL || visited.contains(&u) {
                     continue;
@@ -694,15 +848,27 @@ impl F64State {
             !stack.is_empty(),
             "exact predecessors always lead back to the start"
         );
-        let mut path: Vec<usize> = stack.into_iter().map(|(v, _)| v).collect();
+        let mut path: Vec<usize> = stack.into_iter().map(|(v, _)| layout.to_grid(v)).collect();
         path.reverse();
         path
     }
 
-    /// The label (path cost bits) of voxel `v` after the last search, None when not reached.
+    /// The label (path cost bits) of voxel `v` (grid index) after the last search, None when
+    /// not reached.
     pub(crate) fn label_bits(&self, v: usize) -> Option<u64> {
-        let l = self.node[v][0] & !CLOSED_BIT;
+        let layout = self.layout.as_ref().expect("a search ran");
+        let l = self.node[layout.to_search(v)][0] & !CLOSED_BIT;
         (l != UNREACHED_LABEL).then_some(l)
+    }
+
+    /// The largest label reached by the last search (0 when none).
+    pub(crate) fn max_label(&self) -> f64 {
+        self.node
+            .iter()
+            .map(|r| r[0] & !CLOSED_BIT)
+            .filter(|&l| l != UNREACHED_LABEL)
+            .map(f64::from_bits)
+            .fold(0f64, f64::max)
     }
 
     /// Number of voxels reached by the last search.
@@ -804,6 +970,59 @@ mod tests {
                 let f = empty_len_f64(i, j, k, &classes(&geo.len));
                 let scale = geo.lenq[0] as f64 / geo.len[0];
                 assert!((f - dist[v] as f64 / scale).abs() <= 1e-6 * f.max(1.0));
+            }
+        }
+    }
+
+    #[test]
+    fn search_moves_are_the_grid_moves_with_axes_permuted() {
+        for (d, &(di, dj, dk)) in MOVES.iter().enumerate() {
+            assert_eq!(MOVES[SEARCH_MOVE[d]], (dk, di, dj));
+            assert_eq!(GRID_MOVE[SEARCH_MOVE[d]], d);
+            // Opposite moves stay opposite.
+            assert_eq!(SEARCH_MOVE[25 - d], 25 - SEARCH_MOVE[d]);
+            assert_eq!(grid_move_mask(1 << SEARCH_MOVE[d]), 1 << d);
+        }
+        assert_eq!(grid_move_mask(FULL), FULL);
+    }
+
+    /// The column-by-column layout is a bijection of the flat indices whose move tables reach the
+    /// same neighbours, with the same in-grid moves and step lengths, as the grid's own.
+    #[test]
+    fn search_layout_matches_the_grid() {
+        for (nx, ny, nz) in [(5, 4, 3), (1, 3, 2), (4, 1, 1), (3, 3, 7)] {
+            let grid = GridSpec {
+                nx,
+                ny,
+                nz,
+                l_xy_m: 10.0,
+                l_z_m: 4.0,
+            };
+            let geo = Geometry::new(&grid);
+            let lay = SearchLayout::new(&geo);
+            let n = grid.len();
+            let mut seen = vec![false; n];
+            for idx in 0..n {
+                let p = lay.to_search(idx);
+                assert!(p < n && !seen[p], "{nx}×{ny}×{nz}: {idx} → {p}");
+                seen[p] = true;
+                assert_eq!(lay.to_grid(p), idx);
+                let (i, j, k) = geo.coords(idx);
+                assert_eq!(lay.grid_coords(p), (i, j, k));
+                assert_eq!(p, (j * nx + i) * nz + k);
+                let (a, b, c) = lay.geo.coords(p);
+                let valid = geo.valid_mask(i, j, k);
+                assert_eq!(grid_move_mask(lay.geo.valid_mask(a, b, c)), valid);
+                let mut bits = valid;
+                while bits != 0 {
+                    let d = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let e = SEARCH_MOVE[d];
+                    let v = (idx as isize + geo.off[d]) as usize;
+                    assert_eq!((p as isize + lay.geo.off[e]) as usize, lay.to_search(v));
+                    assert_eq!(lay.geo.len[e].to_bits(), geo.len[d].to_bits());
+                    assert_eq!(lay.geo.lenq[e], geo.lenq[d]);
+                }
             }
         }
     }

@@ -29,7 +29,6 @@ enum TreeEdge {
 /// The labels of a Dijkstra search from one start over the whole reachable grid.
 pub struct DijkstraTree {
     state: F64State,
-    geo: Geometry,
     edge: TreeEdge,
     grid: GridSpec,
     start: Voxel,
@@ -70,17 +69,13 @@ pub fn dijkstra_tree(
         TreeEdge::Exposure(e) => run(&mut state, &geo, field, near, s, e.as_ref()),
     };
     debug_assert!(matches!(outcome, Outcome::Exhausted));
-    let max_label = (0..grid.len())
-        .filter_map(|v| state.label_bits(v))
-        .map(f64::from_bits)
-        .fold(0f64, f64::max);
+    let max_label = state.max_label();
     if !(w_min > 0.0 && max_label + w_min > max_label) {
         return Ok(None);
     }
     let reached = state.reached();
     Ok(Some(DijkstraTree {
         state,
-        geo,
         edge,
         grid,
         start,
@@ -154,8 +149,8 @@ impl DijkstraTree {
         };
         let s = g.index(self.start);
         let idx = match &self.edge {
-            TreeEdge::Vertex(e) => self.state.path(&self.geo, e, s, gi),
-            TreeEdge::Exposure(e) => self.state.path(&self.geo, e.as_ref(), s, gi),
+            TreeEdge::Vertex(e) => self.state.path(e, s, gi),
+            TreeEdge::Exposure(e) => self.state.path(e.as_ref(), s, gi),
         };
         let path: Vec<Voxel> = idx.iter().map(|&v| g.voxel(v)).collect();
         debug_assert!(path_length_m(g, &path).is_finite());
