@@ -100,7 +100,7 @@ pub fn read_cost_grid<R: std::io::Read>(
     let npy = npyz::NpyFile::new(std::io::Cursor::new(prelude).chain(reader))
         .map_err(|e| NpyError::Format(one_line(&e)))?;
     let shape = npy.shape().to_vec();
-    if shape.len() != 3 || shape.iter().any(|&d| d == 0) {
+    if shape.len() != 3 || shape.contains(&0) {
         return Err(NpyError::Shape(shape));
     }
     let too_large = |error| NpyError::TooLarge {

@@ -280,7 +280,7 @@ pub fn terrain_array(t: &Terrain) -> Vec<f64> {
 
 /// The terrain of [`terrain_array`] back (None when the length is not a multiple of 3).
 pub fn terrain_from_array(mut v: Vec<f64>) -> Option<Terrain> {
-    if v.len() % 3 != 0 {
+    if !v.len().is_multiple_of(3) {
         return None;
     }
     let n = v.len() / 3;

@@ -45,9 +45,10 @@ use std::fmt;
 use thiserror::Error;
 
 /// What a path costs (SPEC §4).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Objective {
     /// Σ cost of the voxels entered (the paper's Eq. 20/24; start excluded).
+    #[default]
     Vertex,
     /// Σ ½(c(u)+c(v))·edge length / cruise speed: risk × time.
     Exposure {
@@ -59,12 +60,6 @@ pub enum Objective {
         /// Which shortest path to prefer.
         tie: Tie,
     },
-}
-
-impl Default for Objective {
-    fn default() -> Self {
-        Objective::Vertex
-    }
 }
 
 /// Tie rule of the distance objective among equally short paths.

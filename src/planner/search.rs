@@ -121,10 +121,8 @@ impl SearchLayout {
         };
         let mut geo = Geometry::new(&spec);
         // Step lengths of the grid's moves (the permuted spec's would swap the axes' lengths).
-        for e in 0..26 {
-            geo.len[e] = grid.len[GRID_MOVE[e]];
-            geo.lenq[e] = grid.lenq[GRID_MOVE[e]];
-        }
+        geo.len = GRID_MOVE.map(|d| grid.len[d]);
+        geo.lenq = GRID_MOVE.map(|d| grid.lenq[d]);
         SearchLayout {
             geo,
             nxy: grid.nx * grid.ny,
