@@ -32,7 +32,9 @@
 //! are tested in parallel (rayon), each walk stopping at its first failure; results are
 //! identical for any thread count.
 
-use super::traverse::{centroid_point, for_each_touch, SegPoint, Touch, Touched, Vertical};
+use super::traverse::{
+    centroid_point, for_each_open_flat, for_each_touch, SegPoint, Touch, Touched, Vertical,
+};
 use crate::airspace::Airspace;
 use crate::city::NoFlyZone;
 use crate::grid::Voxel;
@@ -122,30 +124,40 @@ pub fn shortcut_ok(
     segment_hits_no_fly(air, zones, pa, pb, vertical).is_none()
 }
 
-/// Σ C_total over the voxels whose interior the leg `pa → pb` enters, `skip` excluded (counted
-/// with multiplicity where the walk repeats a voxel), or None as soon as it exceeds `limit`.
+/// Σ C_total over the voxels whose interior the leg between the centroids of `a` and `b` enters
+/// (`pa`, `pb`: those centroids in the `vertical` frame), `a` excluded (counted with multiplicity
+/// where the walk repeats a voxel), or None as soon as it exceeds `limit`. On flat ground the
+/// voxels come from the integer walk [`for_each_open_flat`], which reports exactly the float
+/// walk's sequence (its docs), so the sum is the same bit for bit.
+#[allow(clippy::too_many_arguments)]
 fn leg_risk(
     air: &Airspace,
     map: &RiskMap,
+    (a, b): (Voxel, Voxel),
     pa: SegPoint,
     pb: SegPoint,
     vertical: Vertical,
-    skip: Voxel,
     limit: f64,
 ) -> Option<f64> {
     let mut sum = 0.0;
-    let r = for_each_touch(air, pa, pb, vertical, Touch::Open, |t| {
-        if let Touched::Voxel(v) = t {
-            if v != skip {
-                sum += map.cost(v);
-                // NaN (never: costs are finite here) would also stop.
-                if sum.is_nan() || sum > limit {
-                    return ControlFlow::Break(());
-                }
+    let mut add = |v: Voxel| {
+        if v != a {
+            sum += map.cost(v);
+            // NaN (never: costs are finite here) would also stop.
+            if sum.is_nan() || sum > limit {
+                return ControlFlow::Break(());
             }
         }
         ControlFlow::Continue(())
-    });
+    };
+    let r = if air.terrain.is_none() {
+        for_each_open_flat(a, b, add)
+    } else {
+        for_each_touch(air, pa, pb, vertical, Touch::Open, |t| match t {
+            Touched::Voxel(v) => add(v),
+            _ => ControlFlow::Continue(()),
+        })
+    };
     r.is_continue().then_some(sum)
 }
 
@@ -318,10 +330,10 @@ impl<'a> Legs<'a> {
             let run = leg_risk(
                 air,
                 map,
+                (path[turns[r]], path[turns[r + 1]]),
                 points[r],
                 points[r + 1],
                 vertical,
-                path[turns[r]],
                 f64::INFINITY,
             )
             .unwrap_or(f64::INFINITY);
@@ -357,10 +369,10 @@ impl<'a> Legs<'a> {
         let risk = leg_risk(
             self.air,
             self.map,
+            (a, b),
             self.points[p],
             self.points[q],
             self.vertical,
-            a,
             budget,
         )?;
         shortcut_ok(

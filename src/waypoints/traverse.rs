@@ -344,6 +344,76 @@ pub fn for_each_touch(
     )
 }
 
+/// [`for_each_touch`] in [`Touch::Open`] mode for a segment between the centroids of voxels `a`
+/// and `b` of a grid on flat ground (no terrain), in either [`Vertical`] frame: the same voxels in
+/// the same order, found with integer arithmetic.
+///
+/// Why it is the same: between two centroids the segment is `a + t·(DI, DJ, DK)` in cells and
+/// layers, every column crossing at a rational `t = (2s − 1) / (2·|DI|)` (or `|DJ|`). Two
+/// distinct crossings are at least `1 / (4·|DI|·|DJ|)` apart in `t` (a span of at least
+/// `1 / (4·min(|DI|, |DJ|))` cells), and a height at a crossing that is not a whole layer is at
+/// least `1 / (2·max(|DI|, |DJ|))` layers from one. On every grid riskroute accepts (≤ 2^31
+/// voxels, so ≤ 46 341 cells a side) these gaps are above 5·10⁻⁶, far above [`TOUCH_EPS`] and
+/// the float walk's rounding, so each of its tolerance tests (a coordinate on a boundary, a
+/// sliver span through a corner, two crossings at the same `t`) decides as exact arithmetic
+/// does. The float walk reports, in open mode, each column
+/// the segment's interior enters once, in order of entry, with the layers of its height range
+/// ascending; so does this one. Checked against [`for_each_touch`] by a property test on
+/// random grids, cell sizes, frames and endpoints.
+pub fn for_each_open_flat(
+    a: Voxel,
+    b: Voxel,
+    mut f: impl FnMut(Voxel) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    let (di, dj, dk) = (
+        b.i as i64 - a.i as i64,
+        b.j as i64 - a.j as i64,
+        b.k as i64 - a.k as i64,
+    );
+    let (adi, adj) = (di.abs(), dj.abs());
+    // Parameter t in units of 1/den: x crossing s (1-based) at (2s − 1)·cx, y crossing r at
+    // (2r − 1)·cy, the end at den.
+    let (cx, cy) = (adj.max(1), adi.max(1));
+    let den = 2 * cx * cy;
+    // Height in layers at parameter T (units 1/den), times 2·den: an integer.
+    let two_den = 2 * den;
+    let z = |t: i64| two_den * a.k as i64 + den + 2 * dk * t;
+    let (mut i, mut j) = (a.i as i64, a.j as i64);
+    let (mut s, mut r) = (1i64, 1i64);
+    let mut t0 = 0i64;
+    loop {
+        let nx = if s <= adi { (2 * s - 1) * cx } else { i64::MAX };
+        let ny = if r <= adj { (2 * r - 1) * cy } else { i64::MAX };
+        let t1 = nx.min(ny).min(den);
+        let (k0, k1) = if dk == 0 {
+            (a.k as i64, a.k as i64)
+        } else {
+            let (za, zb) = (z(t0), z(t1));
+            let (lo, hi) = (za.min(zb), za.max(zb));
+            // Layers whose open interval meets (lo, hi): floor(lo) ..= ceil(hi) − 1.
+            (
+                lo.div_euclid(two_den),
+                (hi + two_den - 1).div_euclid(two_den) - 1,
+            )
+        };
+        for k in k0..=k1 {
+            f(Voxel::new(i as usize, j as usize, k as usize))?;
+        }
+        if t1 == den {
+            return ControlFlow::Continue(());
+        }
+        if nx == t1 {
+            i += di.signum();
+            s += 1;
+        }
+        if ny == t1 {
+            j += dj.signum();
+            r += 1;
+        }
+        t0 = t1;
+    }
+}
+
 /// Every voxel the segment `a → b` touches, plus the below-ground / above-top markers, each once,
 /// sorted (see [`for_each_touch`]).
 pub fn segment_touches(
@@ -414,6 +484,90 @@ pub(crate) mod tests {
             }),
             ceiling_m: nz as f64 * l_z,
             terrain: None,
+        }
+    }
+
+    /// The voxels `for_each_touch` reports in open mode between two centroids, in order, with
+    /// repeats.
+    fn open_sequence(air: &Airspace, a: Voxel, b: Voxel, v: Vertical) -> Vec<Voxel> {
+        let mut out = Vec::new();
+        let _ = for_each_touch(
+            air,
+            centroid_point(air, a, v),
+            centroid_point(air, b, v),
+            v,
+            Touch::Open,
+            |t| {
+                match t {
+                    Touched::Voxel(x) => out.push(x),
+                    other => panic!("{other:?} between two centroids on flat ground"),
+                }
+                ControlFlow::Continue(())
+            },
+        );
+        out
+    }
+
+    fn flat_sequence(a: Voxel, b: Voxel) -> Vec<Voxel> {
+        let mut out = Vec::new();
+        let _ = for_each_open_flat(a, b, |x| {
+            out.push(x);
+            ControlFlow::Continue(())
+        });
+        out
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 2000, ..Default::default() })]
+        /// The integer walk is the float walk, voxel for voxel and in order, on flat ground.
+        #[test]
+        fn flat_open_walk_is_the_float_walk(
+            (nx, ny, nz) in (1usize..60, 1usize..60, 1usize..12),
+            cells in proptest::sample::select(vec![(10.0, 10.0), (100.0, 30.0), (7.3, 2.9), (1.0, 0.05), (20.0, 10.0), (2.5, 33.3)]),
+            alt in proptest::sample::select(vec![0.0, 35.7, -12.25, 1234.5]),
+            amsl in proptest::bool::ANY,
+            ends in proptest::collection::vec((0f64..1.0, 0f64..1.0, 0f64..1.0), 2),
+        ) {
+            let mut air = flat_airspace(nx, ny, nz, cells.0, cells.1);
+            air.frame = GeoFrame::new(LatLonAlt { lat_deg: 1.27, lon_deg: 103.8, alt_m: alt });
+            let vox = |(x, y, z): (f64, f64, f64)| Voxel::new(
+                (x * nx as f64) as usize, (y * ny as f64) as usize, (z * nz as f64) as usize);
+            let (a, b) = (vox(ends[0]), vox(ends[1]));
+            let v = if amsl { Vertical::Amsl } else { Vertical::AboveGround };
+            proptest::prop_assert_eq!(flat_sequence(a, b), open_sequence(&air, a, b, v));
+        }
+    }
+
+    /// Lines through column corners, along rows and columns, straight up, and the longest lines
+    /// of a 2000 × 2000 grid.
+    #[test]
+    fn flat_open_walk_on_corners_and_long_lines() {
+        let air = flat_airspace(2000, 2000, 12, 10.0, 10.0);
+        let cases = [
+            ((0, 0, 0), (3, 3, 0)),
+            ((0, 0, 0), (3, 3, 3)),
+            ((5, 2, 1), (1, 6, 1)),
+            ((0, 0, 0), (0, 9, 0)),
+            ((4, 4, 0), (4, 4, 11)),
+            ((0, 0, 0), (1999, 1999, 11)),
+            ((0, 1999, 11), (1999, 0, 0)),
+            ((0, 0, 5), (1999, 1, 6)),
+            ((17, 3, 2), (1500, 1999, 9)),
+        ];
+        for (a, b) in cases {
+            let (a, b) = (Voxel::new(a.0, a.1, a.2), Voxel::new(b.0, b.1, b.2));
+            for v in [Vertical::AboveGround, Vertical::Amsl] {
+                assert_eq!(
+                    flat_sequence(a, b),
+                    open_sequence(&air, a, b, v),
+                    "{a:?} → {b:?}"
+                );
+                assert_eq!(
+                    flat_sequence(b, a),
+                    open_sequence(&air, b, a, v),
+                    "{b:?} → {a:?}"
+                );
+            }
         }
     }
 
