@@ -20,6 +20,10 @@
 //!   diagonal move between two centroids enters exactly its two endpoint voxels. Used for the
 //!   flown risk index.
 //!
+//! [`for_each_open_flat`] is the open walk between two voxel centroids on flat ground in integer
+//! arithmetic: the same voxels in the same order (its docs say why), about twice as fast; the
+//! line-of-sight simplification sums its legs' risk with it.
+//!
 //! Crossings closer than [`TOUCH_EPS`] grid units to an edge or corner count as exact, so rounding
 //! can only add voxels in closed mode, never lose one. The walks call back per column span and
 //! per voxel and stop as soon as the callback breaks, without allocating per voxel; a voxel can be
