@@ -62,7 +62,7 @@ impl std::fmt::Display for Moves {
 }
 
 /// Index in [`MOVES`] of (di, dj, dk) ≠ 0 (the order of `MOVES`: k, then j, then i ascending).
-const fn move_index(di: i8, dj: i8, dk: i8) -> usize {
+pub(crate) const fn move_index(di: i8, dj: i8, dk: i8) -> usize {
     let t = ((dk + 1) * 9 + (dj + 1) * 3 + (di + 1)) as usize;
     if t < 13 {
         t

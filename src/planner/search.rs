@@ -21,7 +21,7 @@
 //! ≥ 0, so the bit is otherwise unused), so the expanded voxel's own record says which case
 //! applies and the search reads no extra memory.
 
-use super::moves::safe_mask;
+use super::moves::{move_index, safe_mask};
 use super::queue::{BucketQueue, Frontier, RadixHeap};
 use crate::grid::{GridSpec, MOVES};
 
@@ -30,16 +30,6 @@ const FULL: u32 = (1 << 26) - 1;
 /// Index in [`MOVES`] of the move (di, dj, dk).
 #[inline]
 pub(crate) fn dir_index(di: i64, dj: i64, dk: i64) -> usize {
-    let t = ((dk + 1) * 9 + (dj + 1) * 3 + (di + 1)) as usize;
-    if t < 13 {
-        t
-    } else {
-        t - 1
-    }
-}
-
-/// Index in [`MOVES`] of (di, dj, dk) ≠ 0, at compile time.
-const fn move_index(di: i8, dj: i8, dk: i8) -> usize {
     let t = ((dk + 1) * 9 + (dj + 1) * 3 + (di + 1)) as usize;
     if t < 13 {
         t
@@ -493,8 +483,8 @@ pub(crate) enum Outcome {
 
 /// Scratch state of the f64 searches.
 ///
-/// One 16-byte record per voxel, `[label, cost]`, stored column by column ([`SearchLayout`]): the search reads a neighbour's state and cost
-/// from one cache line instead of three arrays (the search is memory-bound: on 4.3 M voxels the
+/// One 16-byte record per voxel, `[label, cost]`, stored column by column ([`SearchLayout`]):
+/// the search reads a neighbour's state and cost from one cache line instead of three arrays (the search is memory-bound: on 4.3 M voxels the
 /// profile is dominated by the loads of neighbour records). `label` is the `f64` path cost's bit
 /// pattern (non-negative, so its sign bit is free) with bit 63 = closed; [`UNREACHED_LABEL`] is a NaN
 /// pattern above every finite label, so "unreached" needs no separate test. Obstacles and voxels
@@ -508,7 +498,6 @@ pub(crate) struct F64State {
     pub node: Vec<[u64; 2]>,
     /// The layout of the last search's grid.
     layout: Option<SearchLayout>,
-
     pub heap: RadixHeap<u64>,
     pub buckets: BucketQueue,
 }
