@@ -31,22 +31,43 @@ pub fn segment_height_extremes_agl(
 ) -> (f64, f64) {
     match vertical {
         Vertical::AboveGround => (a.z_m.max(b.z_m), a.z_m.min(b.z_m)),
-        Vertical::Amsl => {
-            let (mut hi, mut lo) = (f64::NEG_INFINITY, f64::INFINITY);
-            let _ = walk_columns(
-                &air.grid,
-                (a.east_m, a.north_m),
-                (b.east_m, b.north_m),
-                Touch::Closed,
-                |s| {
-                    hi = hi.max(height_range(a, b, &s, vertical, air.ground_min_amsl(s.i, s.j)).1);
-                    lo = lo.min(height_range(a, b, &s, vertical, air.ground_max_amsl(s.i, s.j)).0);
-                    ControlFlow::Continue(())
-                },
-            );
-            (hi, lo)
+        Vertical::Amsl if air.terrain.is_none() && inside(air, a) && inside(air, b) => {
+            // Flat ground: one ground height, and the walk's heights `a.z + (b.z − a.z)·t` for
+            // t in [0, 1] lie between those at t = 0 and t = 1 (rounding is monotone), both of
+            // which it visits when the endpoints are in the grid. So its extremes are these.
+            let g = air.frame.origin().alt_m;
+            let z1 = a.z_m + (b.z_m - a.z_m) * 1.0;
+            (a.z_m.max(z1) - g, a.z_m.min(z1) - g)
         }
+        Vertical::Amsl => height_extremes_walk(air, a, b),
     }
+}
+
+/// True when `p` lies inside the grid's horizontal extent, at least 10⁻⁶ cell from its outer
+/// edges.
+fn inside(air: &Airspace, p: SegPoint) -> bool {
+    let g = &air.grid;
+    let (u, v) = (p.east_m / g.l_xy_m, p.north_m / g.l_xy_m);
+    let m = 1e-6;
+    u >= m && v >= m && u <= g.nx as f64 - m && v <= g.ny as f64 - m
+}
+
+/// [`segment_height_extremes_agl`] in the AMSL frame by walking the columns.
+fn height_extremes_walk(air: &Airspace, a: SegPoint, b: SegPoint) -> (f64, f64) {
+    let (mut hi, mut lo) = (f64::NEG_INFINITY, f64::INFINITY);
+    let v = Vertical::Amsl;
+    let _ = walk_columns(
+        &air.grid,
+        (a.east_m, a.north_m),
+        (b.east_m, b.north_m),
+        Touch::Closed,
+        |s| {
+            hi = hi.max(height_range(a, b, &s, v, air.ground_min_amsl(s.i, s.j)).1);
+            lo = lo.min(height_range(a, b, &s, v, air.ground_max_amsl(s.i, s.j)).0);
+            ControlFlow::Continue(())
+        },
+    );
+    (hi, lo)
 }
 
 /// Highest height above ground of the segment anywhere along it (see
@@ -155,6 +176,33 @@ mod tests {
     use super::*;
     use crate::waypoints::traverse::centroid_point;
     use crate::waypoints::traverse::tests::flat_airspace;
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 1000, ..Default::default() })]
+        /// On flat ground the closed form of the AMSL height extremes is the column walk's.
+        #[test]
+        fn flat_height_extremes_are_the_walks(
+            (nx, ny) in (1usize..40, 1usize..40),
+            cells in proptest::sample::select(vec![(10.0, 10.0), (7.3, 2.9), (100.0, 30.0), (2.5, 33.3)]),
+            alt in proptest::sample::select(vec![0.0, 35.7, -12.25, 1234.5]),
+            ends in proptest::collection::vec((0f64..1.0, 0f64..1.0, -50f64..500.0), 2),
+            centroids in proptest::bool::ANY,
+        ) {
+            let mut air = flat_airspace(nx, ny, 6, cells.0, cells.1);
+            air.frame = crate::geo::GeoFrame::new(crate::geo::LatLonAlt { lat_deg: 1.27, lon_deg: 103.8, alt_m: alt });
+            let p = |(x, y, z): (f64, f64, f64)| {
+                let (u, v) = (x * nx as f64, y * ny as f64);
+                let (u, v) = if centroids { (u.floor() + 0.5, v.floor() + 0.5) } else { (u, v) };
+                SegPoint { east_m: u * cells.0, north_m: v * cells.0, z_m: alt + z }
+            };
+            let (a, b) = (p(ends[0]), p(ends[1]));
+            proptest::prop_assume!(inside(&air, a) && inside(&air, b));
+            let fast = segment_height_extremes_agl(&air, a, b, Vertical::Amsl);
+            let walk = height_extremes_walk(&air, a, b);
+            proptest::prop_assert_eq!(fast.0.to_bits(), walk.0.to_bits());
+            proptest::prop_assert_eq!(fast.1.to_bits(), walk.1.to_bits());
+        }
+    }
 
     /// The PX4 observations of issue 11, as segments: each passes exactly over an obstacle
     /// voxel's edge or corner, which closed touching counts.

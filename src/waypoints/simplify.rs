@@ -33,7 +33,8 @@
 //! identical for any thread count.
 
 use super::traverse::{
-    centroid_point, for_each_open_flat, for_each_touch, SegPoint, Touch, Touched, Vertical,
+    centroid_point, for_each_flat, for_each_open_flat, for_each_touch, SegPoint, Touch, Touched,
+    Vertical,
 };
 use crate::airspace::Airspace;
 use crate::city::NoFlyZone;
@@ -103,25 +104,70 @@ pub fn shortcut_ok(
         centroid_point(air, a, vertical),
         centroid_point(air, b, vertical),
     );
+    voxels_clear(air, map, pa, pb, vertical, tolerance)
+        && clear_of_ceiling_and_zones(air, zones, pa, pb, vertical)
+}
+
+/// Rule 1's voxel test and rule 2 on every voxel whose closed box the leg `pa → pb` touches (the
+/// float walk: any ground), and the leg stays inside the grid.
+fn voxels_clear(
+    air: &Airspace,
+    map: &RiskMap,
+    pa: SegPoint,
+    pb: SegPoint,
+    vertical: Vertical,
+    tolerance: f64,
+) -> bool {
     let blocked = for_each_touch(air, pa, pb, vertical, Touch::Closed, |t| match t {
-        Touched::Voxel(v) => {
-            let c = map.cost(v);
-            if map.is_obstacle(v) || !c.is_finite() || c > tolerance {
-                ControlFlow::Break(())
-            } else {
-                ControlFlow::Continue(())
-            }
-        }
-        Touched::BelowGround(..) | Touched::AboveTop(..) => ControlFlow::Break(()),
+        Touched::Voxel(v) if !unsafe_voxel(map, v, tolerance) => ControlFlow::Continue(()),
+        _ => ControlFlow::Break(()),
     });
-    if blocked.is_break() {
-        return false;
-    }
+    blocked.is_continue()
+}
+
+/// Rule 1's voxel test and rule 2: the voxel is an obstacle or its C_total is not a number ≤
+/// `tolerance`.
+#[inline]
+fn unsafe_voxel(map: &RiskMap, v: Voxel, tolerance: f64) -> bool {
+    let c = map.cost(v);
+    map.is_obstacle(v) || !c.is_finite() || c > tolerance
+}
+
+/// The rest of rule 1: the leg `pa → pb` stays under the ceiling, above the ground, and outside
+/// every no-fly polygon within its height band.
+fn clear_of_ceiling_and_zones(
+    air: &Airspace,
+    zones: &[NoFlyZone],
+    pa: SegPoint,
+    pb: SegPoint,
+    vertical: Vertical,
+) -> bool {
     let (hmax, hmin) = segment_height_extremes_agl(air, pa, pb, vertical);
     if hmax > air.ceiling_m || (vertical == Vertical::Amsl && hmin < 0.0) {
         return false;
     }
     segment_hits_no_fly(air, zones, pa, pb, vertical).is_none()
+}
+
+/// Rules 1 (its voxel test) to 3 for the leg between the centroids of `a` and `b` on flat ground,
+/// in one integer walk ([`for_each_flat`]): None as soon as a voxel whose closed box it touches
+/// fails [`unsafe_voxel`] or its risk (what [`leg_risk`] sums, over the entered voxels in the same
+/// order, so bit for bit) exceeds `limit`; else the risk.
+fn flat_leg_risk(map: &RiskMap, (a, b): (Voxel, Voxel), limit: f64, tolerance: f64) -> Option<f64> {
+    let mut sum = 0.0;
+    let r = for_each_flat(a, b, |v, entered| {
+        if unsafe_voxel(map, v, tolerance) {
+            return ControlFlow::Break(());
+        }
+        if entered && v != a {
+            sum += map.cost(v);
+            if sum.is_nan() || sum > limit {
+                return ControlFlow::Break(());
+            }
+        }
+        ControlFlow::Continue(())
+    });
+    r.is_continue().then_some(sum)
 }
 
 /// Σ C_total over the voxels whose interior the leg between the centroids of `a` and `b` enters
@@ -365,26 +411,16 @@ impl<'a> Legs<'a> {
             return Some(self.replaced(p, q));
         }
         let (a, b) = (self.path[self.turns[p]], self.path[self.turns[q]]);
+        let (pa, pb) = (self.points[p], self.points[q]);
         let budget = self.factor * self.replaced(p, q);
-        let risk = leg_risk(
-            self.air,
-            self.map,
-            (a, b),
-            self.points[p],
-            self.points[q],
-            self.vertical,
-            budget,
-        )?;
-        shortcut_ok(
-            self.air,
-            self.map,
-            self.zones,
-            a,
-            b,
-            self.vertical,
-            self.tol,
-        )
-        .then_some(risk)
+        let risk = if self.air.terrain.is_none() {
+            // One walk for the budget and the voxels: the leg's first failure ends it.
+            flat_leg_risk(self.map, (a, b), budget, self.tol)?
+        } else {
+            let risk = leg_risk(self.air, self.map, (a, b), pa, pb, self.vertical, budget)?;
+            voxels_clear(self.air, self.map, pa, pb, self.vertical, self.tol).then_some(risk)?
+        };
+        clear_of_ceiling_and_zones(self.air, self.zones, pa, pb, self.vertical).then_some(risk)
     }
 }
 
@@ -518,6 +554,48 @@ pub(crate) mod tests {
             Vertical::AboveGround,
             1.0
         ));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 1000, ..Default::default() })]
+        /// On flat ground the one-walk leg test is the float walks' two tests (the risk budget
+        /// over the open walk, then every closed-touched voxel): the same verdict and, when it
+        /// passes, the same risk bit for bit.
+        #[test]
+        fn flat_leg_is_the_two_walks(
+            (nx, ny, nz) in (1usize..30, 1usize..30, 1usize..8),
+            cells in proptest::sample::select(vec![(10.0, 10.0), (7.3, 2.9), (100.0, 30.0)]),
+            seed in 0u64..1000,
+            blocked in 0u64..8,
+            ends in proptest::collection::vec((0f64..1.0, 0f64..1.0, 0f64..1.0), 2),
+            limit_scale in 0f64..2.0,
+            tol in proptest::sample::select(vec![0.3, 0.6, 0.9, f64::INFINITY]),
+            amsl in proptest::bool::ANY,
+        ) {
+            let air = flat_airspace(nx, ny, nz, cells.0, cells.1);
+            let vox = |(x, y, z): (f64, f64, f64)| Voxel::new(
+                (x * nx as f64) as usize, (y * ny as f64) as usize, (z * nz as f64) as usize);
+            let (a, b) = (vox(ends[0]), vox(ends[1]));
+            // Costs in (0, 1) and about one voxel in 40 an obstacle (never an endpoint), from a
+            // hash of the voxel and the seed.
+            let h = |v: Voxel| {
+                let x = (v.i as u64 * 73_856_093) ^ (v.j as u64 * 19_349_663) ^ (v.k as u64 * 83_492_791) ^ seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+                x.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11
+            };
+            let obstacles: Vec<Voxel> = (0..air.grid.len())
+                .map(|idx| air.grid.voxel(idx))
+                .filter(|&v| v != a && v != b && h(v) % 40 < blocked)
+                .collect();
+            let map = map_with(&air, &obstacles, |v| 0.01 + (h(v) % 1000) as f64 / 1001.0);
+            let v = if amsl { Vertical::Amsl } else { Vertical::AboveGround };
+            let (pa, pb) = (centroid_point(&air, a, v), centroid_point(&air, b, v));
+            let open_len = (a.i.abs_diff(b.i) + a.j.abs_diff(b.j) + a.k.abs_diff(b.k)) as f64;
+            let limit = limit_scale * 0.5 * open_len;
+            let fused = flat_leg_risk(&map, (a, b), limit, tol);
+            let two = leg_risk(&air, &map, (a, b), pa, pb, v, limit)
+                .and_then(|r| voxels_clear(&air, &map, pa, pb, v, tol).then_some(r));
+            proptest::prop_assert_eq!(fused.map(f64::to_bits), two.map(f64::to_bits));
+        }
     }
 
     /// The DAG's answer is the fewest legs over every subsequence of the turn points whose legs

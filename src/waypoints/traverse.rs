@@ -20,9 +20,11 @@
 //!   diagonal move between two centroids enters exactly its two endpoint voxels. Used for the
 //!   flown risk index.
 //!
-//! [`for_each_open_flat`] is the open walk between two voxel centroids on flat ground in integer
-//! arithmetic: the same voxels in the same order (its docs say why), about twice as fast; the
-//! line-of-sight simplification sums its legs' risk with it.
+//! [`for_each_flat`] walks a segment between two voxel centroids on flat ground in integer
+//! arithmetic: the closed walk's voxels, each marked whether the open walk enters it, the entered
+//! ones in the open walk's order (its docs say why); [`for_each_open_flat`] keeps the entered
+//! ones. The line-of-sight simplification tests its legs (risk budget and clearance) with one
+//! such walk.
 //!
 //! Crossings closer than [`TOUCH_EPS`] grid units to an edge or corner count as exact, so rounding
 //! can only add voxels in closed mode, never lose one. The walks call back per column span and
@@ -350,7 +352,27 @@ pub fn for_each_touch(
 
 /// [`for_each_touch`] in [`Touch::Open`] mode for a segment between the centroids of voxels `a`
 /// and `b` of a grid on flat ground (no terrain), in either [`Vertical`] frame: the same voxels in
-/// the same order, found with integer arithmetic.
+/// the same order, found with integer arithmetic ([`for_each_flat`], its entered voxels).
+pub fn for_each_open_flat(
+    a: Voxel,
+    b: Voxel,
+    mut f: impl FnMut(Voxel) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    for_each_flat(a, b, |v, entered| {
+        if entered {
+            f(v)
+        } else {
+            ControlFlow::Continue(())
+        }
+    })
+}
+
+/// Every voxel whose closed box the segment between the centroids of voxels `a` and `b` of a
+/// grid on flat ground (no terrain) touches, in either [`Vertical`] frame, with `entered` = true
+/// for the voxels whose interior it enters, until `f` breaks. The entered voxels are exactly
+/// [`for_each_touch`]'s in [`Touch::Open`] mode, in its order and with its repeats; all of them
+/// together are exactly its set in [`Touch::Closed`] mode (which never leaves the grid here: the
+/// segment stays half a cell and half a layer inside its outer faces). Integer arithmetic only.
 ///
 /// Why it is the same: between two centroids the segment is `a + t·(DI, DJ, DK)` in cells and
 /// layers, every column crossing at a rational `t = (2s − 1) / (2·|DI|)` (or `|DJ|`). Two
@@ -360,14 +382,19 @@ pub fn for_each_touch(
 /// voxels, so ≤ 46 341 cells a side) these gaps are above 5·10⁻⁶, far above [`TOUCH_EPS`] and
 /// the float walk's rounding, so each of its tolerance tests (a coordinate on a boundary, a
 /// sliver span through a corner, two crossings at the same `t`) decides as exact arithmetic
-/// does. The float walk reports, in open mode, each column
-/// the segment's interior enters once, in order of entry, with the layers of its height range
-/// ascending; so does this one. Checked against [`for_each_touch`] by a property test on
+/// does.
+///
+/// Per column, in order of entry, the layers of its closed height range `[lo, hi]` come
+/// ascending: the open walk's `floor(lo) ..= ceil(hi) − 1` entered, and the layer below or above
+/// that when `lo` or `hi` is a whole layer (the segment touches the boundary at a crossing)
+/// touched only. Where the segment crosses a column corner (both axes at the same `t`), the two
+/// columns beside the corner are touched at that one point, in the layers whose closed interval
+/// holds its height. Checked against [`for_each_touch`] in both modes by property tests on
 /// random grids, cell sizes, frames and endpoints.
-pub fn for_each_open_flat(
+pub fn for_each_flat(
     a: Voxel,
     b: Voxel,
-    mut f: impl FnMut(Voxel) -> ControlFlow<()>,
+    mut f: impl FnMut(Voxel, bool) -> ControlFlow<()>,
 ) -> ControlFlow<()> {
     let (di, dj, dk) = (
         b.i as i64 - a.i as i64,
@@ -382,29 +409,48 @@ pub fn for_each_open_flat(
     // Height in layers at parameter T (units 1/den), times 2·den: an integer.
     let two_den = 2 * den;
     let z = |t: i64| two_den * a.k as i64 + den + 2 * dk * t;
+    // Layers whose closed interval holds the height `h` (units 1/two_den): one, or two on a
+    // boundary.
+    let at_point = |h: i64| ((h - 1).div_euclid(two_den), h.div_euclid(two_den));
     let (mut i, mut j) = (a.i as i64, a.j as i64);
     let (mut s, mut r) = (1i64, 1i64);
     let mut t0 = 0i64;
+    let voxel = |i: i64, j: i64, k: i64| Voxel::new(i as usize, j as usize, k as usize);
     loop {
         let nx = if s <= adi { (2 * s - 1) * cx } else { i64::MAX };
         let ny = if r <= adj { (2 * r - 1) * cy } else { i64::MAX };
         let t1 = nx.min(ny).min(den);
-        let (k0, k1) = if dk == 0 {
-            (a.k as i64, a.k as i64)
+        if dk == 0 {
+            // The height stays at the layer's middle.
+            f(voxel(i, j, a.k as i64), true)?;
         } else {
             let (za, zb) = (z(t0), z(t1));
             let (lo, hi) = (za.min(zb), za.max(zb));
-            // Layers whose open interval meets (lo, hi): floor(lo) ..= ceil(hi) − 1.
-            (
+            // Open: floor(lo) ..= ceil(hi) − 1; closed: ceil(lo) − 1 ..= floor(hi).
+            let (o0, o1) = (
                 lo.div_euclid(two_den),
                 (hi + two_den - 1).div_euclid(two_den) - 1,
-            )
-        };
-        for k in k0..=k1 {
-            f(Voxel::new(i as usize, j as usize, k as usize))?;
+            );
+            let (c0, c1) = ((lo - 1).div_euclid(two_den), hi.div_euclid(two_den));
+            for k in c0..=c1 {
+                f(voxel(i, j, k), (o0..=o1).contains(&k))?;
+            }
         }
         if t1 == den {
             return ControlFlow::Continue(());
+        }
+        if nx == t1 && ny == t1 {
+            // Through the corner: the two columns beside it, at that point.
+            let (k0, k1) = if dk == 0 {
+                (a.k as i64, a.k as i64)
+            } else {
+                at_point(z(t1))
+            };
+            for (ci, cj) in [(i + di.signum(), j), (i, j + dj.signum())] {
+                for k in k0..=k1 {
+                    f(voxel(ci, cj, k), false)?;
+                }
+            }
         }
         if nx == t1 {
             i += di.signum();
@@ -521,11 +567,35 @@ pub(crate) mod tests {
         out
     }
 
+    /// The voxels (each once) and markers `for_each_touch` reports in closed mode between two
+    /// centroids.
+    fn closed_set(air: &Airspace, a: Voxel, b: Voxel, v: Vertical) -> BTreeSet<Touched> {
+        segment_touches(
+            air,
+            centroid_point(air, a, v),
+            centroid_point(air, b, v),
+            v,
+            Touch::Closed,
+        )
+        .into_iter()
+        .collect()
+    }
+
+    fn flat_closed_set(a: Voxel, b: Voxel) -> BTreeSet<Touched> {
+        let mut out = BTreeSet::new();
+        let _ = for_each_flat(a, b, |x, _| {
+            out.insert(Touched::Voxel(x));
+            ControlFlow::Continue(())
+        });
+        out
+    }
+
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig { cases: 2000, ..Default::default() })]
-        /// The integer walk is the float walk, voxel for voxel and in order, on flat ground.
+        /// The integer walk is the float walk on flat ground: its entered voxels are the open
+        /// walk's, voxel for voxel and in order, and all its voxels the closed walk's set.
         #[test]
-        fn flat_open_walk_is_the_float_walk(
+        fn flat_walks_are_the_float_walks(
             (nx, ny, nz) in (1usize..60, 1usize..60, 1usize..12),
             cells in proptest::sample::select(vec![(10.0, 10.0), (100.0, 30.0), (7.3, 2.9), (1.0, 0.05), (20.0, 10.0), (2.5, 33.3)]),
             alt in proptest::sample::select(vec![0.0, 35.7, -12.25, 1234.5]),
@@ -539,13 +609,14 @@ pub(crate) mod tests {
             let (a, b) = (vox(ends[0]), vox(ends[1]));
             let v = if amsl { Vertical::Amsl } else { Vertical::AboveGround };
             proptest::prop_assert_eq!(flat_sequence(a, b), open_sequence(&air, a, b, v));
+            proptest::prop_assert_eq!(flat_closed_set(a, b), closed_set(&air, a, b, v));
         }
     }
 
     /// Lines through column corners, along rows and columns, straight up, and the longest lines
     /// of a 2000 × 2000 grid.
     #[test]
-    fn flat_open_walk_on_corners_and_long_lines() {
+    fn flat_walks_on_corners_and_long_lines() {
         let air = flat_airspace(2000, 2000, 12, 10.0, 10.0);
         let cases = [
             ((0, 0, 0), (3, 3, 0)),
@@ -561,16 +632,18 @@ pub(crate) mod tests {
         for (a, b) in cases {
             let (a, b) = (Voxel::new(a.0, a.1, a.2), Voxel::new(b.0, b.1, b.2));
             for v in [Vertical::AboveGround, Vertical::Amsl] {
-                assert_eq!(
-                    flat_sequence(a, b),
-                    open_sequence(&air, a, b, v),
-                    "{a:?} → {b:?}"
-                );
-                assert_eq!(
-                    flat_sequence(b, a),
-                    open_sequence(&air, b, a, v),
-                    "{b:?} → {a:?}"
-                );
+                for (p, q) in [(a, b), (b, a)] {
+                    assert_eq!(
+                        flat_sequence(p, q),
+                        open_sequence(&air, p, q, v),
+                        "{p:?} → {q:?}"
+                    );
+                    assert_eq!(
+                        flat_closed_set(p, q),
+                        closed_set(&air, p, q, v),
+                        "{p:?} → {q:?}"
+                    );
+                }
             }
         }
     }
