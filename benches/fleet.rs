@@ -169,9 +169,15 @@ fn main() {
         "flights per second",
         format!("{:.2}", flights as f64 / wall_s),
     );
+    // The trees are a fixed cost (10 depots whatever the flights): project the rest only, taking
+    // the trees' share of the wall time as their thread-seconds over the cores.
+    let trees_wall_s = (search_total_s / rayon::current_num_threads() as f64).min(wall_s);
     row(
-        "projected wall time for 1000 flights, s",
-        format!("{:.0}", 1000.0 * wall_s / flights as f64),
+        "projected for 1000 flights (trees once), s",
+        format!(
+            "{:.0}",
+            trees_wall_s + (wall_s - trees_wall_s) * 1000.0 / flights as f64
+        ),
     );
     row(
         "searches (one tree per depot), total s",
