@@ -24,6 +24,7 @@
 use super::moves::{move_index, safe_mask};
 use super::queue::{BucketQueue, Frontier, RadixHeap};
 use crate::grid::{GridSpec, MOVES};
+use rayon::prelude::*;
 
 const FULL: u32 = (1 << 26) - 1;
 
@@ -343,7 +344,7 @@ pub(crate) fn classes<T: Copy>(t: &[T; 26]) -> [T; 5] {
 // Voxel admission (restricted searches)
 
 /// Which voxels a search may enter besides the finite-cost test.
-pub(crate) trait Admit {
+pub(crate) trait Admit: Sync {
     fn admits(&self, v: usize) -> bool;
 }
 
@@ -570,26 +571,40 @@ impl F64State {
         start: usize,
         admit: &A,
     ) {
+        let n = cost.len();
         self.node.clear();
-        self.node.reserve(cost.len());
-        let nxy = grid.nx * grid.ny;
+        self.node.reserve(n);
+        let (nxy, nz) = (grid.nx * grid.ny, grid.nz);
         // Column by column: the nz layers of column r = j·nx + i are grid indices r + k·nxy.
-        for r in 0..nxy {
-            self.node.extend((r..cost.len()).step_by(nxy).map(|idx| {
-                let c = cost[idx];
-                if c < f64::INFINITY {
-                    let nb = near.get(idx >> 6).map_or(0, |w| (w >> (idx & 63)) & 1);
-                    let bits = c.to_bits() | nb << 63;
-                    if admit.admits(idx) {
-                        [UNREACHED_LABEL, bits]
-                    } else {
-                        [CLOSED_BIT | UNREACHED_LABEL, bits]
+        // Blocks of columns in parallel: the first search in a process also pays the page faults
+        // of its records here, which the kernel then serves on every core.
+        const COLUMNS: usize = 4096;
+        self.node.spare_capacity_mut()[..n]
+            .par_chunks_mut(COLUMNS * nz)
+            .enumerate()
+            .for_each(|(block, recs)| {
+                for (c, column) in recs.chunks_mut(nz).enumerate() {
+                    let r = block * COLUMNS + c;
+                    for (k, rec) in column.iter_mut().enumerate() {
+                        let idx = r + k * nxy;
+                        let c = cost[idx];
+                        rec.write(if c < f64::INFINITY {
+                            let nb = near.get(idx >> 6).map_or(0, |w| (w >> (idx & 63)) & 1);
+                            let bits = c.to_bits() | nb << 63;
+                            if admit.admits(idx) {
+                                [UNREACHED_LABEL, bits]
+                            } else {
+                                [CLOSED_BIT | UNREACHED_LABEL, bits]
+                            }
+                        } else {
+                            [CLOSED_BIT | UNREACHED_LABEL, OBSTACLE_COST]
+                        });
                     }
-                } else {
-                    [CLOSED_BIT | UNREACHED_LABEL, OBSTACLE_COST]
                 }
-            }));
-        }
+            });
+        // SAFETY: the loop above wrote every one of the first n records (n = nxy·nz: the blocks
+        // of nz-record columns cover them all).
+        unsafe { self.node.set_len(n) };
         self.node[start][0] = UNREACHED_LABEL;
     }
 
