@@ -42,7 +42,12 @@ fn reason(e: &PipelineError) -> String {
         .split(|c: char| !c.is_alphanumeric())
         .next()
         .unwrap_or("?");
-    format!("{:?}: {variant}", e.kind())
+    match e {
+        PipelineError::Endurance { error, .. } if error.lower_bound => {
+            format!("{:?}: {variant}, out of reach before the waypoints", e.kind())
+        }
+        _ => format!("{:?}: {variant}", e.kind()),
+    }
 }
 
 /// What the bench keeps of a planned flight.

@@ -75,6 +75,8 @@ fn default_plan_reports_the_flight_time_and_the_endurance_margin() {
 
 #[test]
 fn beyond_endurance_is_refused_and_nothing_written() {
+    // 30 km away: refused before any waypoint is chosen, on the flight-time lower bound
+    // (src/flight/bound.rs), which says that no path helps.
     let d = Dir::new("flight-corridor");
     let s = corridor_scenario(&d);
     let out = d.join("out");
@@ -82,24 +84,25 @@ fn beyond_endurance_is_refused_and_nothing_written() {
     assert!(!out.exists(), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     for want in [
-        "mission refused: estimated flight time ",
-        "exceeds the usable endurance of 1344 s (22.4 min: 1680 s less the 20 % reserve) by ",
-        "m shorter at the 10 m/s cruise speed (ArduPilot model, DJI Phantom 4)",
+        "mission refused: the goal is out of reach: any flight from the start to it takes at least ",
+        "(flown straight, before any waypoint is chosen), more than the usable endurance of 1344 s (22.4 min: 1680 s less the 20 % reserve) by at least ",
+        "m closer at the 10 m/s cruise speed (ArduPilot model, DJI Phantom 4)",
         "--allow-beyond-endurance writes it anyway",
     ] {
         assert!(err.contains(want), "{want:?} missing from {err}");
     }
-    // The numbers add up: estimate − usable = excess, excess × 10 m/s = metres to save.
+    // The numbers add up: bound − usable = excess, excess × 10 m/s = metres to save; and the
+    // bound is at least the straight line at 10 m/s (29.5 km between the end columns' centres).
     let num_after = |key: &str| -> f64 {
         let i = err.find(key).unwrap() + key.len();
         err[i..].split_whitespace().next().unwrap().parse().unwrap()
     };
-    let est = num_after("estimated flight time ");
-    let excess = num_after("reserve) by ");
-    let shorter = num_after("must be about ");
-    assert!(est > 2500.0, "{err}");
-    assert!((est - 1344.0 - excess).abs() <= 1.0, "{err}");
-    assert!((excess * 10.0 - shorter).abs() <= 10.0, "{err}");
+    let bound = num_after("takes at least ");
+    let excess = num_after("reserve) by at least ");
+    let closer = num_after("must be about ");
+    assert!(bound > 2950.0, "{err}");
+    assert!((bound - 1344.0 - excess).abs() <= 1.0, "{err}");
+    assert!((excess * 10.0 - closer).abs() <= 10.0, "{err}");
 
     // With the flag it is written, and the summary says by how much it is beyond.
     let stdout = ok(&[
@@ -155,4 +158,36 @@ fn px4_flight_time_model_from_the_scenario() {
     let stdout = ok(&["plan", "--scenario", path_str(&s)]);
     assert!(stdout.contains("flight time (PX4)"), "{stdout}");
     assert!(stdout.contains("s to spare"), "{stdout}");
+}
+
+#[test]
+fn beyond_endurance_after_the_waypoints_is_refused_on_the_estimate() {
+    // The default mission: lower bound 928 s, estimate 947 s (ArduPilot model). With 937.5 s
+    // usable (1171.875 s less 20 %) the bound lets it through and the estimate refuses it.
+    let d = Dir::new("flight-between");
+    let text = default_scenario().replace(
+        "profile = \"phantom4\"",
+        "profile = \"phantom4\"\nendurance_s = 1171.875",
+    );
+    let s = d.write("between.toml", &text);
+    let out = d.join("out");
+    let err = fails(
+        &["plan", "--scenario", path_str(&s), "--out", path_str(&out)],
+        4,
+    );
+    assert!(!out.exists(), "{err}");
+    for want in [
+        "mission refused: estimated flight time 947 s (15.8 min) exceeds the usable endurance of 938 s (15.6 min: 1172 s less the 20 % reserve) by 9 s: the path must be about 95 m shorter",
+        "m shorter at the 10 m/s cruise speed (ArduPilot model, DJI Phantom 4)",
+    ] {
+        assert!(err.contains(want), "{want:?} missing from {err}");
+    }
+    // 100 s less: the bound refuses it before the waypoints.
+    let text = text.replace("endurance_s = 1171.875", "endurance_s = 1046.875");
+    let s = d.write("short.toml", &text);
+    let err = fails(&["plan", "--scenario", path_str(&s)], 4);
+    assert!(
+        err.contains("the goal is out of reach: any flight from the start to it takes at least 928 s (15.5 min)"),
+        "{err}"
+    );
 }

@@ -733,9 +733,9 @@ fn beyond_endurance_at_plan_time() {
     has_all(
         &err,
         &[
-            "mission refused: estimated flight time",
-            "exceeds the usable endurance of 1344 s",
-            "m shorter at the 10 m/s cruise speed",
+            "mission refused: the goal is out of reach: any flight from the start to it takes at least",
+            "more than the usable endurance of 1344 s",
+            "m closer at the 10 m/s cruise speed",
             "--allow-beyond-endurance",
         ],
     );

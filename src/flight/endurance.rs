@@ -41,25 +41,48 @@ impl EnduranceMargin {
 
 /// The mission would fly longer than the usable endurance.
 #[derive(Debug, Clone, Copy, PartialEq, Error)]
-#[error(
-    "estimated flight time {} exceeds the usable endurance of {:.0} s ({:.1} min: {:.0} s less the {:.0} % reserve) by {:.0} s: the path must be about {:.0} m shorter at the {} m/s cruise speed",
-    clock(margin.estimate_s),
-    margin.usable_s,
-    margin.usable_s / 60.0,
-    margin.endurance_s,
-    100.0 * margin.reserve,
-    -margin.margin_s,
-    shorter_m,
-    cruise_speed_mps
-)]
+#[error("{}", self.describe())]
 pub struct BeyondEndurance {
-    /// The comparison.
+    /// The comparison (`estimate_s` is the lower bound when `lower_bound` is set).
     pub margin: EnduranceMargin,
     /// Cruise speed used to turn the excess time into a distance, m/s.
     pub cruise_speed_mps: f64,
     /// How much shorter the path must be, m (excess time × cruise speed: the long legs a
     /// shorter path drops are flown at the cruise speed).
     pub shorter_m: f64,
+    /// The time compared is a lower bound known before the waypoints are chosen
+    /// ([`crate::flight::bound`]): every mission between these endpoints is beyond.
+    pub lower_bound: bool,
+}
+
+impl BeyondEndurance {
+    fn describe(&self) -> String {
+        let m = &self.margin;
+        let usable = format!(
+            "the usable endurance of {:.0} s ({:.1} min: {:.0} s less the {:.0} % reserve)",
+            m.usable_s,
+            m.usable_s / 60.0,
+            m.endurance_s,
+            100.0 * m.reserve
+        );
+        if self.lower_bound {
+            format!(
+                "the goal is out of reach: any flight from the start to it takes at least {} (flown straight, before any waypoint is chosen), more than {usable} by at least {:.0} s: the goal must be about {:.0} m closer at the {} m/s cruise speed",
+                clock(m.estimate_s),
+                -m.margin_s,
+                self.shorter_m,
+                self.cruise_speed_mps
+            )
+        } else {
+            format!(
+                "estimated flight time {} exceeds {usable} by {:.0} s: the path must be about {:.0} m shorter at the {} m/s cruise speed",
+                clock(m.estimate_s),
+                -m.margin_s,
+                self.shorter_m,
+                self.cruise_speed_mps
+            )
+        }
+    }
 }
 
 /// Seconds as `1082 s (18.0 min)`.
@@ -83,6 +106,7 @@ pub fn check(
             margin,
             cruise_speed_mps,
             shorter_m: -margin.margin_s * cruise_speed_mps,
+            lower_bound: false,
         })
     }
 }
@@ -105,6 +129,18 @@ mod tests {
             "estimated flight time 2820 s (47.0 min) exceeds the usable endurance of 1344 s \
              (22.4 min: 1680 s less the 20 % reserve) by 1476 s: the path must be about 14760 m \
              shorter at the 10 m/s cruise speed"
+        );
+        // A lower bound says so, and that no path helps.
+        let b = BeyondEndurance {
+            lower_bound: true,
+            ..e
+        };
+        assert_eq!(
+            b.to_string(),
+            "the goal is out of reach: any flight from the start to it takes at least 2820 s \
+             (47.0 min) (flown straight, before any waypoint is chosen), more than the usable \
+             endurance of 1344 s (22.4 min: 1680 s less the 20 % reserve) by at least 1476 s: the \
+             goal must be about 14760 m closer at the 10 m/s cruise speed"
         );
         // Exactly at the limit is allowed.
         assert!(check(1344.0, 1680.0, 0.2, 10.0).is_ok());

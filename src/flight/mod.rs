@@ -14,6 +14,7 @@
 //! No I/O here; positions come from the mission (home is the frame origin).
 
 pub mod ardupilot;
+pub mod bound;
 pub mod endurance;
 mod jerk;
 pub mod px4;

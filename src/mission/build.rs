@@ -286,6 +286,55 @@ pub fn build_mission(
     validate(airspace, map, path, opts)?;
     let vertical = opts.frame.vertical();
     let wps = simplify(airspace, map, city_no_fly, path, opts.simplify, vertical)?;
+    let mission = mission_for(airspace, city_no_fly, path, &wps, opts);
+    if mission.items.len() > opts.max_items {
+        return Err(MissionError::TooManyItems {
+            items: mission.items.len(),
+            max: opts.max_items,
+            waypoints: wps.len(),
+            collinear: crate::waypoints::drop_collinear(path).len(),
+        });
+    }
+    let ctx = CheckContext {
+        airspace,
+        obstacles: Some(&map.obstacle),
+    };
+    check_mission(&mission, Some(&ctx)).map_err(|v| MissionError::Refused(Violations(v)))?;
+    let report = WaypointReport::new(airspace, map, path, wps, opts.simplify, vertical);
+    Ok((mission, report))
+}
+
+/// The mission of a voxel path with only its first and last voxel as waypoints (the ones every
+/// simplification keeps), for the flight-time lower bound of [`crate::flight::bound`] before the
+/// waypoints are chosen: the same items as [`build_mission`]'s but the NAV_WAYPOINTs between.
+/// The path and the options are checked as [`build_mission`] checks them, the simplification's
+/// settings included.
+pub fn skeleton_mission(
+    airspace: &Airspace,
+    map: &RiskMap,
+    city_no_fly: &[NoFlyZone],
+    path: &[Voxel],
+    opts: &MissionOptions,
+) -> Result<Mission, MissionError> {
+    validate(airspace, map, path, opts)?;
+    crate::waypoints::simplify::check(opts.simplify)?;
+    let ends = [path[0], path[path.len() - 1]];
+    let wps = if path.len() == 1 {
+        &ends[..1]
+    } else {
+        &ends[..]
+    };
+    Ok(mission_for(airspace, city_no_fly, path, wps, opts))
+}
+
+/// The items of the mission flying `wps` (waypoints of `path`, its start and goal among them).
+fn mission_for(
+    airspace: &Airspace,
+    city_no_fly: &[NoFlyZone],
+    path: &[Voxel],
+    wps: &[Voxel],
+    opts: &MissionOptions,
+) -> Mission {
     let start = path[0];
     let goal = *path.last().unwrap();
     let home: LatLonAlt = airspace.column_ground(start.i, start.j);
@@ -321,7 +370,7 @@ pub fn build_mission(
             autocontinue: true,
         });
     }
-    for &v in &wps {
+    for &v in wps {
         let p = airspace.voxel_position(v);
         items.push(MissionItem {
             command: cmd::NAV_WAYPOINT,
@@ -356,7 +405,7 @@ pub fn build_mission(
             autocontinue: true,
         }),
     }
-    let mission = Mission {
+    Mission {
         home,
         items,
         frame,
@@ -364,22 +413,7 @@ pub fn build_mission(
         cruise_speed_mps: opts.cruise_speed_mps,
         fence: fence_for(airspace, city_no_fly),
         rally: Vec::new(),
-    };
-    if mission.items.len() > opts.max_items {
-        return Err(MissionError::TooManyItems {
-            items: mission.items.len(),
-            max: opts.max_items,
-            waypoints: wps.len(),
-            collinear: crate::waypoints::drop_collinear(path).len(),
-        });
     }
-    let ctx = CheckContext {
-        airspace,
-        obstacles: Some(&map.obstacle),
-    };
-    check_mission(&mission, Some(&ctx)).map_err(|v| MissionError::Refused(Violations(v)))?;
-    let report = WaypointReport::new(airspace, map, path, wps, opts.simplify, vertical);
-    Ok((mission, report))
 }
 
 #[cfg(test)]

@@ -13,8 +13,8 @@ use crate::flight::FlightEstimate;
 use crate::geo::LatLonAlt;
 use crate::grid::Voxel;
 use crate::metrics::PathMetrics;
-use crate::mission::build::build_mission;
 use crate::mission::build::End;
+use crate::mission::build::{build_mission, skeleton_mission};
 use crate::mission::check::CheckContext;
 use crate::mission::Mission;
 use crate::planner::{self, Endpoint, PlanError, PlanResult, PlannerKind, Query};
@@ -270,11 +270,18 @@ pub(super) fn finish(
     if let Some(geo) = ctx.geography() {
         let path = &out.result.path;
         let opts = req.mission.options(cruise);
+        let mission_error = |error| PipelineError::Mission {
+            error,
+            moves: req.moves,
+        };
+        if !req.allow_beyond_endurance {
+            // Before the waypoints are chosen: a goal beyond reach whatever they are.
+            let skeleton = skeleton_mission(&geo.airspace, map, &geo.city.no_fly, path, &opts)
+                .map_err(mission_error)?;
+            within_reach(&skeleton, &geo.scenario.risk.uav, path.len())?;
+        }
         let (mission, report) = build_mission(&geo.airspace, map, &geo.city.no_fly, path, &opts)
-            .map_err(|error| PipelineError::Mission {
-                error,
-                moves: req.moves,
-            })?;
+            .map_err(mission_error)?;
         let (estimate, margin) = flight_time(&mission, &geo.scenario.risk.uav, req)?;
         out.flight = Some(estimate);
         out.endurance = Some(margin);
@@ -382,6 +389,36 @@ fn flight_time(
         Err(error) => Err(PipelineError::Endurance {
             error,
             autopilot: est.autopilot.name(),
+            uav: uav.name.clone(),
+        }),
+    }
+}
+
+/// The endurance check on the lower bound of every mission between the skeleton's endpoints with
+/// at most `max_waypoints` waypoints ([`crate::flight::bound`]): refused when even the bound is
+/// beyond the usable endurance.
+fn within_reach(
+    skeleton: &Mission,
+    uav: &UavProfile,
+    max_waypoints: usize,
+) -> Result<(), PipelineError> {
+    let autopilot = uav.flight_time_autopilot;
+    let bound =
+        crate::flight::bound::airborne_lower_bound(skeleton, autopilot, &uav.nav, max_waypoints)
+            .map_err(PipelineError::FlightTime)?;
+    match endurance::check(
+        bound,
+        uav.endurance_s,
+        uav.reserve,
+        skeleton.cruise_speed_mps,
+    ) {
+        Ok(_) => Ok(()),
+        Err(e) => Err(PipelineError::Endurance {
+            error: endurance::BeyondEndurance {
+                lower_bound: true,
+                ..e
+            },
+            autopilot: autopilot.name(),
             uav: uav.name.clone(),
         }),
     }

@@ -245,6 +245,23 @@ fn turn_points(pts: &[Voxel]) -> Vec<usize> {
     out
 }
 
+/// Check the settings of `how` (what [`simplify`] refuses before looking at a path).
+pub fn check(how: Simplify) -> Result<(), SimplifyError> {
+    if let Simplify::LineOfSight {
+        risk_tolerance,
+        max_risk_increase,
+    } = how
+    {
+        if let Some(t) = risk_tolerance.filter(|t| t.is_nan() || *t < 0.0) {
+            return Err(SimplifyError::BadTolerance(t));
+        }
+        if !(max_risk_increase.is_finite() && max_risk_increase >= 0.0) {
+            return Err(SimplifyError::BadRiskIncrease(max_risk_increase));
+        }
+    }
+    Ok(())
+}
+
 /// Reduce a voxel path to waypoints: voxel centroids, a subsequence of `path` with its start and
 /// end (module docs for [`Simplify::LineOfSight`]).
 pub fn simplify(
@@ -262,14 +279,8 @@ pub fn simplify(
             risk_tolerance,
             max_risk_increase,
         } => {
-            let tol = match risk_tolerance {
-                Some(t) if t.is_nan() || t < 0.0 => return Err(SimplifyError::BadTolerance(t)),
-                Some(t) => t,
-                None => super::path_max_risk(map, path),
-            };
-            if !(max_risk_increase.is_finite() && max_risk_increase >= 0.0) {
-                return Err(SimplifyError::BadRiskIncrease(max_risk_increase));
-            }
+            check(how)?;
+            let tol = risk_tolerance.unwrap_or_else(|| super::path_max_risk(map, path));
             Ok(fewest_legs(
                 air,
                 map,
