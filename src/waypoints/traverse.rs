@@ -409,29 +409,27 @@ pub fn for_each_flat(
     // Height in layers at parameter T (units 1/den), times 2·den: an integer.
     let two_den = 2 * den;
     let z = |t: i64| two_den * a.k as i64 + den + 2 * dk * t;
-    // Layers whose closed interval holds the height `h` (units 1/two_den): one, or two on a
-    // boundary.
-    let at_point = |h: i64| ((h - 1).div_euclid(two_den), h.div_euclid(two_den));
     let (mut i, mut j) = (a.i as i64, a.j as i64);
     let (mut s, mut r) = (1i64, 1i64);
-    let mut t0 = 0i64;
     let voxel = |i: i64, j: i64, k: i64| Voxel::new(i as usize, j as usize, k as usize);
+    // The height is positive all along (between a.k and b.k layers plus a half), so a floor
+    // division is `/`; the height at the span's start and its quotient and remainder are
+    // carried from the span before (one division per column).
+    let split = |h: i64| (h / two_den, h % two_den);
+    let mut start = split(z(0));
     loop {
         let nx = if s <= adi { (2 * s - 1) * cx } else { i64::MAX };
         let ny = if r <= adj { (2 * r - 1) * cy } else { i64::MAX };
         let t1 = nx.min(ny).min(den);
+        let end = if dk == 0 { start } else { split(z(t1)) };
         if dk == 0 {
             // The height stays at the layer's middle.
             f(voxel(i, j, a.k as i64), true)?;
         } else {
-            let (za, zb) = (z(t0), z(t1));
-            let (lo, hi) = (za.min(zb), za.max(zb));
+            let (lo, hi) = if dk > 0 { (start, end) } else { (end, start) };
             // Open: floor(lo) ..= ceil(hi) − 1; closed: ceil(lo) − 1 ..= floor(hi).
-            let (o0, o1) = (
-                lo.div_euclid(two_den),
-                (hi + two_den - 1).div_euclid(two_den) - 1,
-            );
-            let (c0, c1) = ((lo - 1).div_euclid(two_den), hi.div_euclid(two_den));
+            let (o0, o1) = (lo.0, if hi.1 == 0 { hi.0 - 1 } else { hi.0 });
+            let (c0, c1) = (if lo.1 == 0 { lo.0 - 1 } else { lo.0 }, hi.0);
             for k in c0..=c1 {
                 f(voxel(i, j, k), (o0..=o1).contains(&k))?;
             }
@@ -440,11 +438,12 @@ pub fn for_each_flat(
             return ControlFlow::Continue(());
         }
         if nx == t1 && ny == t1 {
-            // Through the corner: the two columns beside it, at that point.
+            // Through the corner: the two columns beside it, at that point, in the layers whose
+            // closed interval holds its height (one, or two on a layer boundary).
             let (k0, k1) = if dk == 0 {
                 (a.k as i64, a.k as i64)
             } else {
-                at_point(z(t1))
+                (if end.1 == 0 { end.0 - 1 } else { end.0 }, end.0)
             };
             for (ci, cj) in [(i + di.signum(), j), (i, j + dj.signum())] {
                 for k in k0..=k1 {
@@ -460,7 +459,7 @@ pub fn for_each_flat(
             j += dj.signum();
             r += 1;
         }
-        t0 = t1;
+        start = end;
     }
 }
 
