@@ -44,10 +44,7 @@ fn reason(e: &PipelineError) -> String {
         .unwrap_or("?");
     match e {
         PipelineError::Endurance { error, .. } if error.lower_bound => {
-            format!(
-                "{:?}: {variant}, out of reach before the waypoints",
-                e.kind()
-            )
+            format!("{:?}: {variant}, out of reach before the search", e.kind())
         }
         _ => format!("{:?}: {variant}", e.kind()),
     }

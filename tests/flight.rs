@@ -75,7 +75,7 @@ fn default_plan_reports_the_flight_time_and_the_endurance_margin() {
 
 #[test]
 fn beyond_endurance_is_refused_and_nothing_written() {
-    // 30 km away: refused before any waypoint is chosen, on the flight-time lower bound
+    // 30 km away: refused before the search, on the flight-time lower bound
     // (src/flight/bound.rs), which says that no path helps.
     let d = Dir::new("flight-corridor");
     let s = corridor_scenario(&d);
@@ -85,7 +85,7 @@ fn beyond_endurance_is_refused_and_nothing_written() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     for want in [
         "mission refused: the goal is out of reach: any flight from the start to it takes at least ",
-        "(flown straight, before any waypoint is chosen), more than the usable endurance of 1344 s (22.4 min: 1680 s less the 20 % reserve) by at least ",
+        "(flown straight, before any path is searched), more than the usable endurance of 1344 s (22.4 min: 1680 s less the 20 % reserve) by at least ",
         "m closer at the 10 m/s cruise speed (ArduPilot model, DJI Phantom 4)",
         "--allow-beyond-endurance writes it anyway",
     ] {
@@ -162,7 +162,7 @@ fn px4_flight_time_model_from_the_scenario() {
 
 #[test]
 fn beyond_endurance_after_the_waypoints_is_refused_on_the_estimate() {
-    // The default mission: lower bound 928 s, estimate 947 s (ArduPilot model). With 937.5 s
+    // The default mission: lower bound 927 s, estimate 947 s (ArduPilot model). With 937.5 s
     // usable (1171.875 s less 20 %) the bound lets it through and the estimate refuses it.
     let d = Dir::new("flight-between");
     let text = default_scenario().replace(
@@ -182,12 +182,12 @@ fn beyond_endurance_after_the_waypoints_is_refused_on_the_estimate() {
     ] {
         assert!(err.contains(want), "{want:?} missing from {err}");
     }
-    // 100 s less: the bound refuses it before the waypoints.
+    // 100 s less: the bound refuses it before the search.
     let text = text.replace("endurance_s = 1171.875", "endurance_s = 1046.875");
     let s = d.write("short.toml", &text);
     let err = fails(&["plan", "--scenario", path_str(&s)], 4);
     assert!(
-        err.contains("the goal is out of reach: any flight from the start to it takes at least 928 s (15.5 min)"),
+        err.contains("the goal is out of reach: any flight from the start to it takes at least 927 s (15.4 min)"),
         "{err}"
     );
 }

@@ -1,10 +1,10 @@
-//! A lower bound of the airborne time that holds before the waypoints are chosen (issue 15): the
-//! endurance check can then refuse a flight whose goal is out of reach without running the
-//! waypoint search first.
+//! A lower bound of the airborne time that holds before any path is searched (issue 15): the
+//! endurance check can then refuse a flight whose goal is out of reach without the search and
+//! the waypoint search.
 //!
 //! The bound is computed on a **skeleton** mission: the mission as riskroute builds it, but with
-//! only the first and the last NAV_WAYPOINT of the voxel path (start and goal, which every
-//! simplification keeps). Any mission that differs from it only by NAV_WAYPOINTs inserted
+//! only the start and the goal voxel as NAV_WAYPOINTs (the first and last voxel of any path
+//! between them, which every simplification keeps). Any mission that differs from it only by NAV_WAYPOINTs inserted
 //! between those two flies at least as long as [`airborne_lower_bound`]:
 //!
 //! - lift-off to the takeoff altitude, and the last waypoint to touchdown (hold, LAND or RTL),
@@ -30,8 +30,8 @@
 //!     part within the horizontal speed limit (`scurve_leg_outlasts_its_horizontal_time`).
 //!
 //! So `bound = takeoff + horizontal distance / max speed − slack + landing`, where the slack is two
-//! ArduPilot loop steps per waypoint of the longest mission the bound must cover (the voxel
-//! path's length: waypoints are a subsequence of it). Property tests fly random missions with
+//! ArduPilot loop steps per waypoint of the longest mission the bound must cover (the mission
+//! item limit, `--max-items`: a longer mission is refused anyway). Property tests fly random missions with
 //! both models and check the bound against the full estimate.
 
 use super::{

@@ -50,7 +50,7 @@ pub struct BeyondEndurance {
     /// How much shorter the path must be, m (excess time × cruise speed: the long legs a
     /// shorter path drops are flown at the cruise speed).
     pub shorter_m: f64,
-    /// The time compared is a lower bound known before the waypoints are chosen
+    /// The time compared is a lower bound known before any path is searched
     /// ([`crate::flight::bound`]): every mission between these endpoints is beyond.
     pub lower_bound: bool,
 }
@@ -67,7 +67,7 @@ impl BeyondEndurance {
         );
         if self.lower_bound {
             format!(
-                "the goal is out of reach: any flight from the start to it takes at least {} (flown straight, before any waypoint is chosen), more than {usable} by at least {:.0} s: the goal must be about {:.0} m closer at the {} m/s cruise speed",
+                "the goal is out of reach: any flight from the start to it takes at least {} (flown straight, before any path is searched), more than {usable} by at least {:.0} s: the goal must be about {:.0} m closer at the {} m/s cruise speed",
                 clock(m.estimate_s),
                 -m.margin_s,
                 self.shorter_m,
@@ -138,7 +138,7 @@ mod tests {
         assert_eq!(
             b.to_string(),
             "the goal is out of reach: any flight from the start to it takes at least 2820 s \
-             (47.0 min) (flown straight, before any waypoint is chosen), more than the usable \
+             (47.0 min) (flown straight, before any path is searched), more than the usable \
              endurance of 1344 s (22.4 min: 1680 s less the 20 % reserve) by at least 1476 s: the \
              goal must be about 14760 m closer at the 10 m/s cruise speed"
         );

@@ -174,6 +174,12 @@ fn validate(
     path: &[Voxel],
     opts: &MissionOptions,
 ) -> Result<(), MissionError> {
+    validate_options(air, opts)?;
+    validate_path(air, map, path)
+}
+
+/// The airspace's ceiling and the mission options.
+fn validate_options(air: &Airspace, opts: &MissionOptions) -> Result<(), MissionError> {
     let g: &GridSpec = &air.grid;
     if !(air.ceiling_m.is_finite() && air.ceiling_m <= MAX_CEILING_M) {
         return Err(MissionError::CeilingTooHigh(air.ceiling_m));
@@ -207,6 +213,12 @@ fn validate(
             opts.cruise_speed_mps
         )));
     }
+    Ok(())
+}
+
+/// The voxel path: in the grid, free, one move at a time.
+fn validate_path(air: &Airspace, map: &RiskMap, path: &[Voxel]) -> Result<(), MissionError> {
+    let g: &GridSpec = &air.grid;
     if path.is_empty() {
         return Err(MissionError::EmptyPath);
     }
@@ -304,27 +316,23 @@ pub fn build_mission(
     Ok((mission, report))
 }
 
-/// The mission of a voxel path with only its first and last voxel as waypoints (the ones every
-/// simplification keeps), for the flight-time lower bound of [`crate::flight::bound`] before the
-/// waypoints are chosen: the same items as [`build_mission`]'s but the NAV_WAYPOINTs between.
-/// The path and the options are checked as [`build_mission`] checks them, the simplification's
-/// settings included.
+/// The mission from `start` to `goal` with only those two voxels as waypoints (the first and
+/// last voxel of any path between them, which every simplification keeps), for the flight-time
+/// lower bound of [`crate::flight::bound`] before the search: the same items as
+/// [`build_mission`]'s for any path between them but the NAV_WAYPOINTs in between. The options
+/// are checked as [`build_mission`] checks them, the simplification's settings included.
 pub fn skeleton_mission(
     airspace: &Airspace,
-    map: &RiskMap,
     city_no_fly: &[NoFlyZone],
-    path: &[Voxel],
+    start: Voxel,
+    goal: Voxel,
     opts: &MissionOptions,
 ) -> Result<Mission, MissionError> {
-    validate(airspace, map, path, opts)?;
+    validate_options(airspace, opts)?;
     crate::waypoints::simplify::check(opts.simplify)?;
-    let ends = [path[0], path[path.len() - 1]];
-    let wps = if path.len() == 1 {
-        &ends[..1]
-    } else {
-        &ends[..]
-    };
-    Ok(mission_for(airspace, city_no_fly, path, wps, opts))
+    let ends = [start, goal];
+    let wps = if start == goal { &ends[..1] } else { &ends[..] };
+    Ok(mission_for(airspace, city_no_fly, wps, wps, opts))
 }
 
 /// The items of the mission flying `wps` (waypoints of `path`, its start and goal among them).

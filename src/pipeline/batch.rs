@@ -13,17 +13,18 @@
 //!
 //! **Run** ([`plan_batch`]): every flight is the base request with its own endpoints, end and
 //! name (its id). With the Dijkstra planner and the vertex or exposure objective, the flights
-//! that start from the same voxel share one search ([`crate::planner::tree`]): one tree, every
-//! path read off it, each the path a search of its own returns (so the mission and its files
+//! that start from the same voxel share one search ([`crate::planner::tree`]): one tree, stopped
+//! once their goals are all settled, every path read off it, each the path a search of its own
+//! returns (so the mission and its files
 //! are the same; `expanded` and the planning time are the shared search's). Other planners and
 //! objectives plan each flight alone. Searches and flights run in parallel on all cores (rayon).
 
 use super::endpoints::Resolved;
-use super::flight::{endpoints, finish, map_for, plan_error, query, run_planner};
+use super::flight::{endpoints, finish, map_for, plan_error, query, run_planner, within_reach};
 use super::{MapContext, PipelineError, Place, PlanOutput, PlanRequest};
 use crate::mission::build::End;
 use crate::planner::kind::PlannerRun;
-use crate::planner::tree::dijkstra_tree;
+use crate::planner::tree::dijkstra_tree_to;
 use crate::planner::{self, CostField, Objective, PlannerKind};
 use crate::risk::RiskMap;
 use rayon::prelude::*;
@@ -402,15 +403,20 @@ where
         let r = each(&flights[n], outcome);
         results.lock().expect("no panic while holding the lock")[n] = Some(r);
     };
-    // Resolve every flight's endpoints; a flight whose endpoints fail is done.
+    // Resolve every flight's endpoints and refuse the goals out of reach (before any search, as
+    // a flight planned alone); a flight refused there is done.
     let resolved: Vec<Option<(Resolved, Resolved)>> = requests
         .par_iter()
         .enumerate()
-        .map(|(n, req)| match endpoints(ctx, req, &map) {
-            Ok(e) => Some(e),
-            Err(e) => {
-                done(n, Err(e));
-                None
+        .map(|(n, req)| {
+            match endpoints(ctx, req, &map)
+                .and_then(|e| within_reach(ctx, req, e.0.voxel, e.1.voxel).map(|()| e))
+            {
+                Ok(e) => Some(e),
+                Err(e) => {
+                    done(n, Err(e));
+                    None
+                }
             }
         })
         .collect();
@@ -464,7 +470,19 @@ where
             let field = field.as_ref().expect("shared searches need the cost field");
             let t = Instant::now();
             let q = query(ctx, req, start, start);
-            let tree = dijkstra_tree(field, start, q.objective, q.distance_weight, q.moves);
+            // The tree stops once its flights' goals are all expanded.
+            let goals: Vec<_> = group
+                .iter()
+                .map(|&n| resolved[n].as_ref().expect("resolved").1.voxel)
+                .collect();
+            let tree = dijkstra_tree_to(
+                field,
+                start,
+                q.objective,
+                q.distance_weight,
+                q.moves,
+                Some(&goals),
+            );
             let seconds = t.elapsed().as_secs_f64();
             match tree {
                 Ok(Some(tree)) => group.into_par_iter().for_each(|n| {

@@ -173,6 +173,7 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
     req.check()?;
     let map = map_for(ctx, req)?;
     let (start, goal) = endpoints(ctx, req, &map)?;
+    within_reach(ctx, req, start.voxel, goal.voxel)?;
     let q = query(ctx, req, start.voxel, goal.voxel);
     let t = Instant::now();
     let run = run_planner(req, &map, &q).map_err(|error| plan_error(ctx, error))?;
@@ -274,12 +275,6 @@ pub(super) fn finish(
             error,
             moves: req.moves,
         };
-        if !req.allow_beyond_endurance {
-            // Before the waypoints are chosen: a goal beyond reach whatever they are.
-            let skeleton = skeleton_mission(&geo.airspace, map, &geo.city.no_fly, path, &opts)
-                .map_err(mission_error)?;
-            within_reach(&skeleton, &geo.scenario.risk.uav, path.len())?;
-        }
         let (mission, report) = build_mission(&geo.airspace, map, &geo.city.no_fly, path, &opts)
             .map_err(mission_error)?;
         let (estimate, margin) = flight_time(&mission, &geo.scenario.risk.uav, req)?;
@@ -394,24 +389,37 @@ fn flight_time(
     }
 }
 
-/// The endurance check on the lower bound of every mission between the skeleton's endpoints with
-/// at most `max_waypoints` waypoints ([`crate::flight::bound`]): refused when even the bound is
-/// beyond the usable endurance.
-fn within_reach(
-    skeleton: &Mission,
-    uav: &UavProfile,
-    max_waypoints: usize,
+/// Before the search: the endurance check on the lower bound of the airborne time of every
+/// mission from `start` to `goal` that `req` could fly ([`crate::flight::bound`]; at most
+/// `max_items` waypoints, since a longer mission is refused). Refused when even the bound is
+/// beyond the usable endurance; nothing to check for a raw cost grid or with
+/// `allow_beyond_endurance`.
+pub(super) fn within_reach(
+    ctx: &MapContext,
+    req: &PlanRequest,
+    start: Voxel,
+    goal: Voxel,
 ) -> Result<(), PipelineError> {
+    let Some(geo) = ctx.geography() else {
+        return Ok(());
+    };
+    if req.allow_beyond_endurance {
+        return Ok(());
+    }
+    let opts = req.mission.options(ctx.cruise_speed_mps());
+    let skeleton =
+        skeleton_mission(&geo.airspace, &geo.city.no_fly, start, goal, &opts).map_err(|error| {
+            PipelineError::Mission {
+                error,
+                moves: req.moves,
+            }
+        })?;
+    let uav = &geo.scenario.risk.uav;
     let autopilot = uav.flight_time_autopilot;
     let bound =
-        crate::flight::bound::airborne_lower_bound(skeleton, autopilot, &uav.nav, max_waypoints)
+        crate::flight::bound::airborne_lower_bound(&skeleton, autopilot, &uav.nav, opts.max_items)
             .map_err(PipelineError::FlightTime)?;
-    match endurance::check(
-        bound,
-        uav.endurance_s,
-        uav.reserve,
-        skeleton.cruise_speed_mps,
-    ) {
+    match endurance::check(bound, uav.endurance_s, uav.reserve, opts.cruise_speed_mps) {
         Ok(_) => Ok(()),
         Err(e) => Err(PipelineError::Endurance {
             error: endurance::BeyondEndurance {

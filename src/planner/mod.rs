@@ -564,20 +564,21 @@ impl Workspace {
                                 Some(layout) => {
                                     let k = 1.0 - ASTAR_BUCKET_EPS;
                                     let h = LowerBound::new(&grid, goal_c, per_step * k, per_metre * k);
-                                    with_admit!(a => ws.run(&geo, cost, near, s, g, &e, &h, &a, Some(layout)))
+                                    with_admit!(a => ws.run(&geo, cost, near, s, g, &e, &h, &a, Some(layout), None))
                                 }
                                 None => {
                                     let h = LowerBound::new(&grid, goal_c, per_step, per_metre);
-                                    with_admit!(a => ws.run(&geo, cost, near, s, g, &e, &h, &a, None))
+                                    with_admit!(a => ws.run(&geo, cost, near, s, g, &e, &h, &a, None, None))
                                 }
                             }
                         } else {
                             let buckets = (!self.radix_only).then(|| bucket_layout(&e, field)).flatten();
-                            with_admit!(a => ws.run(&geo, cost, near, s, g, &e, &Zero, &a, buckets))
+                            with_admit!(a => ws.run(&geo, cost, near, s, g, &e, &Zero, &a, buckets, None))
                         };
                         let path = match outcome {
                             Outcome::Found { .. } => ws.path(&e, s, g),
-                            Outcome::Exhausted => Vec::new(),
+                            // Single searches have no targets.
+                            Outcome::Exhausted | Outcome::Targets => Vec::new(),
                         };
                         (outcome, path)
                     }};
@@ -632,7 +633,8 @@ impl Workspace {
                     optimal: true,
                 })
             }
-            Outcome::Exhausted => {
+            // Single searches have no targets: only the exhausted case is left.
+            Outcome::Exhausted | Outcome::Targets => {
                 let reachable_voxels = match q.objective {
                     Objective::Distance { .. } => self.lex.reached(),
                     _ => self.f64s.reached(),

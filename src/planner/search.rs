@@ -478,8 +478,53 @@ impl Heuristic for LowerBound {
 
 /// Result of a search core.
 pub(crate) enum Outcome {
-    Found { cost_bits: u128, expanded: usize },
+    Found {
+        cost_bits: u128,
+        expanded: usize,
+    },
     Exhausted,
+    /// Every voxel of the [`Targets`] was expanded (a tree's early stop).
+    Targets,
+}
+
+/// Voxels a tree search stops after: once the last of them is expanded, every label up to
+/// theirs is final (the tree's paths to them are read off those).
+pub(crate) struct Targets {
+    /// One bit per search index.
+    bits: Vec<u64>,
+    /// Targets not yet expanded.
+    left: usize,
+}
+
+impl Targets {
+    /// The grid indices `voxels` (repeats allowed) as targets of a search on `geo`.
+    pub(crate) fn new(geo: &Geometry, voxels: impl IntoIterator<Item = usize>) -> Targets {
+        let layout = SearchLayout::new(geo);
+        let len = geo.nx * geo.ny * geo.nz;
+        let mut t = Targets {
+            bits: vec![0; len.div_ceil(64)],
+            left: 0,
+        };
+        for v in voxels.into_iter().filter(|&v| v < len) {
+            let v = layout.to_search(v);
+            let (w, b) = (v >> 6, 1u64 << (v & 63));
+            if t.bits[w] & b == 0 {
+                t.bits[w] |= b;
+                t.left += 1;
+            }
+        }
+        t
+    }
+
+    /// `u` (a search index) is expanded: true when it was the last target.
+    #[inline]
+    fn expanded(&mut self, u: usize) -> bool {
+        if (self.bits[u >> 6] >> (u & 63)) & 1 != 0 {
+            self.left -= 1;
+            return self.left == 0;
+        }
+        false
+    }
 }
 
 /// Scratch state of the f64 searches.
@@ -623,6 +668,7 @@ impl F64State {
         heur: &H,
         admit: &A,
         buckets: Option<(f64, usize)>,
+        mut targets: Option<&mut Targets>,
     ) -> Outcome {
         let layout = SearchLayout::new(geo);
         let start = layout.to_search(start);
@@ -646,6 +692,7 @@ impl F64State {
                     goal,
                     edge,
                     heur,
+                    targets.as_deref_mut(),
                 )
             }
             None => {
@@ -658,6 +705,7 @@ impl F64State {
                     goal,
                     edge,
                     heur,
+                    targets.as_deref_mut(),
                 )
             }
         }
@@ -680,6 +728,7 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
     goal: usize,
     edge: &E,
     heur: &H,
+    mut targets: Option<&mut Targets>,
 ) -> Outcome {
     let geo = &layout.geo;
     {
@@ -700,6 +749,11 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
                     cost_bits: lu as u128,
                     expanded,
                 };
+            }
+            if let Some(t) = targets.as_deref_mut() {
+                if t.expanded(u) {
+                    return Outcome::Targets;
+                }
             }
             let du = f64::from_bits(lu);
             let cu = f64::from_bits(cu_word & !NEAR_BIT);
@@ -861,6 +915,12 @@ impl F64State {
         let layout = self.layout.as_ref().expect("a search ran");
         let l = self.node[layout.to_search(v)][0] & !CLOSED_BIT;
         (l != UNREACHED_LABEL).then_some(l)
+    }
+
+    /// True when the last search expanded grid index `v` (or `v` is an obstacle or masked out).
+    pub(crate) fn is_closed(&self, v: usize) -> bool {
+        let layout = self.layout.as_ref().expect("a search ran");
+        self.node[layout.to_search(v)][0] & CLOSED_BIT != 0
     }
 
     /// The largest label reached by the last search (0 when none).

@@ -11,10 +11,19 @@
 //! to move every label (`label + w_min > label` in f64); a caller then runs one search per
 //! goal. `expanded` of a tree's path is the whole tree's expansions.
 //!
+//! A tree may stop once given goals are all expanded ([`dijkstra_tree_to`]): every label below
+//! the last goal's is final then, and a voxel that is an exact predecessor on a path to a goal
+//! has a label below that goal's (weights are positive), so the walk back from each goal sees
+//! the same final labels, in the same move order, as in the full tree: the same paths. A
+//! tentative label cannot pass for an exact predecessor: it is above the final one, which plus
+//! the weight already equals the goal-side label. A batch's tree stops at its flights' goals.
+//!
 //! Objectives: vertex and exposure (f64 labels). The distance objective's lexicographic labels
 //! are not covered (None).
 
-use super::search::{All, Edge, ExposureEdge, F64State, Geometry, Outcome, VertexEdge, Zero};
+use super::search::{
+    All, Edge, ExposureEdge, F64State, Geometry, Outcome, Targets, VertexEdge, Zero,
+};
 use super::{
     bucket_layout, check_query, path_length_m, weight_bounds, CostField, Endpoint, Moves,
     Objective, PlanError, PlanResult, Query,
@@ -34,6 +43,8 @@ pub struct DijkstraTree {
     start: Voxel,
     free: usize,
     reached: usize,
+    /// The search stopped at its goals (only those may be asked of it).
+    stopped: bool,
 }
 
 /// The tree of least-cost paths from `start` for `objective`, `distance_weight_per_m` and
@@ -46,6 +57,21 @@ pub fn dijkstra_tree(
     objective: Objective,
     distance_weight_per_m: f64,
     moves: Moves,
+) -> Result<Option<DijkstraTree>, PlanError> {
+    dijkstra_tree_to(field, start, objective, distance_weight_per_m, moves, None)
+}
+
+/// [`dijkstra_tree`] stopped once every voxel of `goals` is expanded (when `goals` is Some):
+/// every label up to the last goal's is then final, so the path to each goal is the full tree's
+/// (module docs). Only those goals may be asked of it; a goal the search cannot reach lets it
+/// run to exhaustion, and `expanded` is what it expanded.
+pub fn dijkstra_tree_to(
+    field: &CostField<'_>,
+    start: Voxel,
+    objective: Objective,
+    distance_weight_per_m: f64,
+    moves: Moves,
+    goals: Option<&[Voxel]>,
 ) -> Result<Option<DijkstraTree>, PlanError> {
     let grid = *field.grid();
     let q = Query::new(start, start, objective)
@@ -63,12 +89,21 @@ pub fn dijkstra_tree(
     let mut state = F64State::default();
     let s = grid.index(start);
     let near = field.near_for(moves);
+    let mut targets = goals.map(|g| Targets::new(&geo, g.iter().map(|&v| grid.index(v))));
     // No voxel has index usize::MAX: the search never stops at a goal.
     let (outcome, w_min) = match &edge {
-        TreeEdge::Vertex(e) => run(&mut state, &geo, field, near, s, e),
-        TreeEdge::Exposure(e) => run(&mut state, &geo, field, near, s, e.as_ref()),
+        TreeEdge::Vertex(e) => run(&mut state, &geo, field, near, s, e, targets.as_mut()),
+        TreeEdge::Exposure(e) => run(
+            &mut state,
+            &geo,
+            field,
+            near,
+            s,
+            e.as_ref(),
+            targets.as_mut(),
+        ),
     };
-    debug_assert!(matches!(outcome, Outcome::Exhausted));
+    debug_assert!(matches!(outcome, Outcome::Exhausted | Outcome::Targets));
     let max_label = state.max_label();
     if !(w_min > 0.0 && max_label + w_min > max_label) {
         return Ok(None);
@@ -81,6 +116,7 @@ pub fn dijkstra_tree(
         start,
         free: field.free_voxels(),
         reached,
+        stopped: matches!(outcome, Outcome::Targets),
     }))
 }
 
@@ -91,6 +127,7 @@ fn run<E: Edge>(
     near: &[u64],
     s: usize,
     e: &E,
+    targets: Option<&mut Targets>,
 ) -> (Outcome, f64) {
     let buckets = bucket_layout(e, field);
     let outcome = state.run(
@@ -103,6 +140,7 @@ fn run<E: Edge>(
         &Zero,
         &All,
         buckets,
+        targets,
     );
     (outcome, weight_bounds(e, field, |_| 0.0).0)
 }
@@ -147,6 +185,10 @@ impl DijkstraTree {
                 restricted: false,
             });
         };
+        assert!(
+            !self.stopped || self.state.is_closed(gi),
+            "a tree stopped at its goals is asked for another voxel"
+        );
         let s = g.index(self.start);
         let idx = match &self.edge {
             TreeEdge::Vertex(e) => self.state.path(e, s, gi),
@@ -240,6 +282,64 @@ mod tests {
             }
             assert!(found > g.len() / 2, "seed {seed}: {found} paths");
         }
+    }
+
+    /// A tree stopped at a few goals gives each of them Dijkstra's path, and expands fewer
+    /// voxels than the full tree when its goals are near the start.
+    #[test]
+    fn a_tree_stopped_at_its_goals_gives_dijkstras_paths() {
+        let g = grid(16, 13, 4);
+        let mut fewer = 0;
+        for (seed, objective, moves) in [
+            (4, Objective::Vertex, Moves::Safe),
+            (5, Objective::Vertex, Moves::Eq21),
+            (
+                6,
+                Objective::Exposure {
+                    cruise_speed_mps: 10.0,
+                },
+                Moves::Safe,
+            ),
+        ] {
+            let cost = costs(&g, seed, 0.15);
+            let field = CostField::new(&g, &cost).unwrap();
+            let free: Vec<Voxel> = (0..g.len())
+                .map(|i| g.voxel(i))
+                .filter(|v| cost[g.index(*v)].is_finite())
+                .collect();
+            let start = free[0];
+            let full = dijkstra_tree(&field, start, objective, 0.0, moves)
+                .unwrap()
+                .unwrap();
+            // Goal sets: near ones, spread ones, one repeated, the start itself.
+            let sets: Vec<Vec<Voxel>> = vec![
+                free[1..6].to_vec(),
+                free.iter().step_by(37).copied().collect(),
+                vec![free[20], free[20], start],
+                vec![start],
+            ];
+            for goals in sets {
+                let tree = dijkstra_tree_to(&field, start, objective, 0.0, moves, Some(&goals))
+                    .unwrap()
+                    .unwrap();
+                for &goal in &goals {
+                    let q = Query::new(start, goal, objective).with_moves(moves);
+                    let alone = dijkstra(&g, &cost, &q);
+                    let stopped = tree.path_to(&field, goal);
+                    match (alone, stopped, full.path_to(&field, goal)) {
+                        (Ok(a), Ok(b), Ok(c)) => {
+                            assert_eq!(a.path, b.path, "seed {seed}: path to {goal}");
+                            assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+                            assert_eq!(b.path, c.path);
+                        }
+                        (Err(a), Err(b), _) => assert_eq!(a, b, "seed {seed}: {goal}"),
+                        (a, b, _) => panic!("seed {seed}, goal {goal}: alone {a:?}, tree {b:?}"),
+                    }
+                }
+                fewer += usize::from(tree.expanded() < full.expanded());
+            }
+        }
+        assert!(fewer >= 6, "{fewer} stopped trees expanded fewer voxels");
     }
 
     #[test]
