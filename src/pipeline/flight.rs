@@ -13,8 +13,7 @@ use crate::flight::FlightEstimate;
 use crate::geo::LatLonAlt;
 use crate::grid::Voxel;
 use crate::metrics::PathMetrics;
-use crate::mission::build::End;
-use crate::mission::build::{build_mission, skeleton_mission};
+use crate::mission::build::{build_mission, skeleton_mission, End};
 use crate::mission::check::CheckContext;
 use crate::mission::Mission;
 use crate::planner::{self, Endpoint, PlanError, PlanResult, PlannerKind, Query};
@@ -271,12 +270,11 @@ pub(super) fn finish(
     if let Some(geo) = ctx.geography() {
         let path = &out.result.path;
         let opts = req.mission.options(cruise);
-        let mission_error = |error| PipelineError::Mission {
-            error,
-            moves: req.moves,
-        };
         let (mission, report) = build_mission(&geo.airspace, map, &geo.city.no_fly, path, &opts)
-            .map_err(mission_error)?;
+            .map_err(|error| PipelineError::Mission {
+                error,
+                moves: req.moves,
+            })?;
         let (estimate, margin) = flight_time(&mission, &geo.scenario.risk.uav, req)?;
         out.flight = Some(estimate);
         out.endurance = Some(margin);
