@@ -22,6 +22,7 @@ use riskroute::pipeline::{
 use riskroute::scenario::Scenario;
 use riskroute::seeded::StableDraws;
 use riskroute::waypoints::simplify;
+use sha2::{Digest, Sha256};
 use std::collections::{BTreeMap, BTreeSet};
 use std::time::Instant;
 
@@ -254,6 +255,20 @@ fn main() {
             format!("{:.2}", km / ok.len() as f64),
         );
     }
+    // A fingerprint of every flight's outcome (its mission, or why it was refused), so two builds
+    // can be compared for the same results on the whole fleet.
+    let mut digest = Sha256::new();
+    for d in &done {
+        match d {
+            Ok(s) => digest.update(format!("{:?}", s.mission)),
+            Err(why) => digest.update(why),
+        }
+    }
+    let hex: String = digest.finalize()[..8]
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    row("outcomes digest (SHA-256, first 8 bytes)", hex);
     for (why, n) in &refused {
         row(
             &format!("  refused ({why})"),

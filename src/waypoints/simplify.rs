@@ -149,11 +149,38 @@ fn clear_of_ceiling_and_zones(
     segment_hits_no_fly(air, zones, pa, pb, vertical).is_none()
 }
 
+/// When a leg's walk may stop on its risk so far (`sum`, which only grows): over the budget
+/// (rule 3), or, in the DAG, once `base + sum` is no lower than `beat` (the best way into the
+/// leg's end found so far, `base` the risk of the way to its start): adding the rest of the leg
+/// (≥ 0, and float addition is monotone) cannot make it lower, so it cannot win.
+#[derive(Debug, Clone, Copy)]
+struct Stop {
+    budget: f64,
+    base: f64,
+    beat: Option<f64>,
+}
+
+impl Stop {
+    /// Stop over `budget` only.
+    fn budget(budget: f64) -> Stop {
+        Stop {
+            budget,
+            base: 0.0,
+            beat: None,
+        }
+    }
+
+    #[inline]
+    fn reached(&self, sum: f64) -> bool {
+        sum.is_nan() || sum > self.budget || self.beat.is_some_and(|b| self.base + sum >= b)
+    }
+}
+
 /// Rules 1 (its voxel test) to 3 for the leg between the centroids of `a` and `b` on flat ground,
 /// in one integer walk ([`for_each_flat`]): None as soon as a voxel whose closed box it touches
 /// fails [`unsafe_voxel`] or its risk (what [`leg_risk`] sums, over the entered voxels in the same
-/// order, so bit for bit) exceeds `limit`; else the risk.
-fn flat_leg_risk(map: &RiskMap, (a, b): (Voxel, Voxel), limit: f64, tolerance: f64) -> Option<f64> {
+/// order, so bit for bit) reaches `stop`; else the risk.
+fn flat_leg_risk(map: &RiskMap, (a, b): (Voxel, Voxel), stop: Stop, tolerance: f64) -> Option<f64> {
     let mut sum = 0.0;
     let r = for_each_flat(a, b, |v, entered| {
         if unsafe_voxel(map, v, tolerance) {
@@ -161,7 +188,7 @@ fn flat_leg_risk(map: &RiskMap, (a, b): (Voxel, Voxel), limit: f64, tolerance: f
         }
         if entered && v != a {
             sum += map.cost(v);
-            if sum.is_nan() || sum > limit {
+            if stop.reached(sum) {
                 return ControlFlow::Break(());
             }
         }
@@ -172,9 +199,10 @@ fn flat_leg_risk(map: &RiskMap, (a, b): (Voxel, Voxel), limit: f64, tolerance: f
 
 /// Σ C_total over the voxels whose interior the leg between the centroids of `a` and `b` enters
 /// (`pa`, `pb`: those centroids in the `vertical` frame), `a` excluded (counted with multiplicity
-/// where the walk repeats a voxel), or None as soon as it exceeds `limit`. On flat ground the
+/// where the walk repeats a voxel), or None as soon as it exceeds `stop`'s budget. On flat ground the
 /// voxels come from the integer walk [`for_each_open_flat`], which reports exactly the float
-/// walk's sequence (its docs), so the sum is the same bit for bit.
+/// walk's sequence (its docs), so the sum is the same bit for bit. None also as soon as the sum
+/// reaches `stop`'s other limit ([`Stop`]).
 #[allow(clippy::too_many_arguments)]
 fn leg_risk(
     air: &Airspace,
@@ -183,14 +211,14 @@ fn leg_risk(
     pa: SegPoint,
     pb: SegPoint,
     vertical: Vertical,
-    limit: f64,
+    stop: Stop,
 ) -> Option<f64> {
     let mut sum = 0.0;
     let mut add = |v: Voxel| {
         if v != a {
             sum += map.cost(v);
             // NaN (never: costs are finite here) would also stop.
-            if sum.is_nan() || sum > limit {
+            if stop.reached(sum) {
                 return ControlFlow::Break(());
             }
         }
@@ -294,7 +322,21 @@ pub fn simplify(
     }
 }
 
-/// The shortest path in legs of the visibility DAG over the turn points (module docs).
+/// The shortest path in legs of the visibility DAG over the turn points (module docs), found
+/// layer by layer: layer `n + 1` is the turn points not in an earlier layer that a point of layer
+/// `n` sees. This is what relaxing every edge of the DAG in index order gives, for every label
+/// that matters, without testing the edges that cannot change one:
+/// - a point's label (fewest legs, then lowest summed leg risk, then earliest predecessor) comes
+///   from the points one layer before it, in index order; an edge into a point of the same or an
+///   earlier layer gives more legs, so it is never tested;
+/// - the goal is tried first in each layer: once a layer reaches it, its label is final and the
+///   other points of the next layer are not needed;
+/// - a leg's walk stops once its risk cannot beat the best way into its end found so far
+///   ([`Stop`]).
+///
+/// Held to the full DAG by `layers_are_the_full_dag` (random paths, costs and obstacles, bit for
+/// bit). Each layer's points are labelled in parallel, each from its own sequence of legs, so
+/// results are identical for any thread count.
 fn fewest_legs(
     air: &Airspace,
     map: &RiskMap,
@@ -309,32 +351,35 @@ fn fewest_legs(
     if m <= 2 {
         return legs.turns.iter().map(|&n| path[n]).collect();
     }
-    // Edges out of each turn point: (target, the leg's risk).
-    let edges: Vec<Vec<(usize, f64)>> = (0..m - 1)
-        .into_par_iter()
-        .map(|p| {
-            (p + 1..m)
-                .filter_map(|q| legs.leg(p, q).map(|r| (q, r)))
-                .collect()
-        })
-        .collect();
-    // best[q] = (legs, summed leg risk, predecessor); processed in index order (a DAG).
-    let mut best: Vec<(usize, f64, usize)> = vec![(usize::MAX, f64::INFINITY, usize::MAX); m];
+    let goal = m - 1;
+    // (legs, summed leg risk, predecessor); legs = usize::MAX: not labelled yet.
+    let mut best: Vec<Label> = vec![(usize::MAX, f64::INFINITY, usize::MAX); m];
     best[0] = (0, 0.0, 0);
-    for (p, out) in edges.iter().enumerate() {
-        let (n, risk, _) = best[p];
-        if n == usize::MAX {
-            continue;
+    let mut layer = vec![0];
+    for n in 1.. {
+        if let Some((risk, p)) = legs.best_into(&layer, &best, goal) {
+            best[goal] = (n, risk, p);
+            break;
         }
-        for &(q, r) in out {
-            let cand = (n + 1, risk + r);
-            if cand.0 < best[q].0 || (cand.0 == best[q].0 && cand.1 < best[q].1) {
-                best[q] = (cand.0, cand.1, p);
+        let open: Vec<usize> = (layer[0] + 1..goal)
+            .filter(|&q| best[q].0 == usize::MAX)
+            .collect();
+        let found: Vec<(usize, Option<(f64, usize)>)> = open
+            .into_par_iter()
+            .map(|q| (q, legs.best_into(&layer, &best, q)))
+            .collect();
+        layer.clear();
+        for (q, label) in found {
+            if let Some((risk, p)) = label {
+                best[q] = (n, risk, p);
+                layer.push(q);
             }
         }
+        // The lowest unlabelled point's predecessor is labelled, so some layer reaches it.
+        assert!(!layer.is_empty(), "every turn point is reachable");
     }
-    let mut idx = vec![m - 1];
-    let mut q = m - 1;
+    let mut idx = vec![goal];
+    let mut q = goal;
     while q != 0 {
         q = best[q].2;
         idx.push(q);
@@ -342,6 +387,9 @@ fn fewest_legs(
     idx.reverse();
     idx.into_iter().map(|t| path[legs.turns[t]]).collect()
 }
+
+/// A turn point's label in the DAG: (legs, summed leg risk, predecessor).
+type Label = (usize, f64, usize);
 
 /// The legs between turn points of one path and their rules (module docs).
 struct Legs<'a> {
@@ -391,7 +439,7 @@ impl<'a> Legs<'a> {
                 points[r],
                 points[r + 1],
                 vertical,
-                f64::INFINITY,
+                Stop::budget(f64::INFINITY),
             )
             .unwrap_or(f64::INFINITY);
             prefix.push(prefix[r] + run);
@@ -415,20 +463,50 @@ impl<'a> Legs<'a> {
         self.prefix[q] - self.prefix[p]
     }
 
+    /// The best way into turn point `q` from the points of `layer` (ascending) before it, with
+    /// their labels in `best`: the lowest `best[p].1 + leg risk`, the earliest `p` on ties (the
+    /// first edge found is taken whatever its risk, as relaxing in index order does). None when
+    /// no point of `layer` sees `q`.
+    fn best_into(&self, layer: &[usize], best: &[Label], q: usize) -> Option<(f64, usize)> {
+        let mut found: Option<(f64, usize)> = None;
+        for &p in layer.iter().take_while(|&&p| p < q) {
+            let base = best[p].1;
+            let beat = found.map(|f| f.0);
+            if let Some(r) = self.leg_within(p, q, base, beat) {
+                let cand = base + r;
+                if beat.is_none_or(|b| cand < b) {
+                    found = Some((cand, p));
+                }
+            }
+        }
+        found
+    }
+
     /// The leg from turn point `p` to turn point `q > p`: its risk when it is an edge of the DAG,
     /// None otherwise. Consecutive turn points are the planner's own straight run.
+    #[cfg(test)]
     fn leg(&self, p: usize, q: usize) -> Option<f64> {
+        self.leg_within(p, q, 0.0, None)
+    }
+
+    /// [`Self::leg`], or None as soon as its walk finds that `base` + its risk is no lower than
+    /// `beat` ([`Stop`]).
+    fn leg_within(&self, p: usize, q: usize, base: f64, beat: Option<f64>) -> Option<f64> {
         if q == p + 1 {
             return Some(self.replaced(p, q));
         }
         let (a, b) = (self.path[self.turns[p]], self.path[self.turns[q]]);
         let (pa, pb) = (self.points[p], self.points[q]);
-        let budget = self.factor * self.replaced(p, q);
+        let stop = Stop {
+            budget: self.factor * self.replaced(p, q),
+            base,
+            beat,
+        };
         let risk = if self.air.terrain.is_none() {
             // One walk for the budget and the voxels: the leg's first failure ends it.
-            flat_leg_risk(self.map, (a, b), budget, self.tol)?
+            flat_leg_risk(self.map, (a, b), stop, self.tol)?
         } else {
-            let risk = leg_risk(self.air, self.map, (a, b), pa, pb, self.vertical, budget)?;
+            let risk = leg_risk(self.air, self.map, (a, b), pa, pb, self.vertical, stop)?;
             voxels_clear(self.air, self.map, pa, pb, self.vertical, self.tol).then_some(risk)?
         };
         clear_of_ceiling_and_zones(self.air, self.zones, pa, pb, self.vertical).then_some(risk)
@@ -602,10 +680,96 @@ pub(crate) mod tests {
             let (pa, pb) = (centroid_point(&air, a, v), centroid_point(&air, b, v));
             let open_len = (a.i.abs_diff(b.i) + a.j.abs_diff(b.j) + a.k.abs_diff(b.k)) as f64;
             let limit = limit_scale * 0.5 * open_len;
-            let fused = flat_leg_risk(&map, (a, b), limit, tol);
-            let two = leg_risk(&air, &map, (a, b), pa, pb, v, limit)
+            let fused = flat_leg_risk(&map, (a, b), Stop::budget(limit), tol);
+            let two = leg_risk(&air, &map, (a, b), pa, pb, v, Stop::budget(limit))
                 .and_then(|r| voxels_clear(&air, &map, pa, pb, v, tol).then_some(r));
             proptest::prop_assert_eq!(fused.map(f64::to_bits), two.map(f64::to_bits));
+        }
+    }
+
+    /// The full DAG, as `fewest_legs` relaxed it before it went layer by layer: every edge `p → q`
+    /// tested, relaxed in index order (fewer legs, then a strictly lower summed risk).
+    fn full_dag(legs: &Legs<'_>) -> Vec<usize> {
+        let m = legs.turns.len();
+        if m <= 2 {
+            return (0..m).collect();
+        }
+        let mut best: Vec<Label> = vec![(usize::MAX, f64::INFINITY, usize::MAX); m];
+        best[0] = (0, 0.0, 0);
+        for p in 0..m - 1 {
+            let (n, risk, _) = best[p];
+            for q in p + 1..m {
+                if let Some(r) = legs.leg(p, q) {
+                    let cand = (n + 1, risk + r);
+                    if cand.0 < best[q].0 || (cand.0 == best[q].0 && cand.1 < best[q].1) {
+                        best[q] = (cand.0, cand.1, p);
+                    }
+                }
+            }
+        }
+        let mut idx = vec![m - 1];
+        while *idx.last().unwrap() != 0 {
+            idx.push(best[*idx.last().unwrap()].2);
+        }
+        idx.reverse();
+        idx
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 400, ..Default::default() })]
+        /// Layer by layer, with walks stopped once they cannot win, gives the full DAG's
+        /// waypoints: random walks as paths (every 26-neighbour move, revisits and all), costs
+        /// with ties, obstacles off the path, flat ground or terrain in either frame, and
+        /// tolerances and budgets from none to every shortcut.
+        #[test]
+        fn layers_are_the_full_dag(
+            (nx, ny, nz) in (2usize..14, 2usize..14, 1usize..5),
+            seed in 0u64..10_000,
+            steps in proptest::collection::vec((0usize..3, 0usize..3, 0usize..3), 1..60),
+            blocked in 0u64..10,
+            levels in 1u64..6,
+            inc in proptest::sample::select(vec![0.0, 0.1, 0.5, 10.0]),
+            tol in proptest::sample::select(vec![None, Some(0.5), Some(f64::INFINITY)]),
+            hills in 0u8..3,
+        ) {
+            let mut air = flat_airspace(nx, ny, nz, 10.0, 10.0);
+            let h = |v: Voxel| {
+                let x = (v.i as u64 * 73_856_093) ^ (v.j as u64 * 19_349_663) ^ (v.k as u64 * 83_492_791) ^ seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+                x.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11
+            };
+            let mut v = Voxel::new(0, 0, 0);
+            let mut path = vec![v];
+            for &(di, dj, dk) in &steps {
+                let step = |x: usize, d: usize, n: usize| (x + d).saturating_sub(1).min(n - 1);
+                let w = Voxel::new(step(v.i, di, nx), step(v.j, dj, ny), step(v.k, dk, nz));
+                if w != v {
+                    path.push(w);
+                    v = w;
+                }
+            }
+            let vertical = if hills == 2 { Vertical::Amsl } else { Vertical::AboveGround };
+            if hills > 0 {
+                let g = air.grid;
+                let ground = |i: usize, j: usize| 3.0 * ((i * 7 + j * 3) as u64 ^ seed) as f64 % 9.0;
+                air.terrain = Some(crate::city::Terrain {
+                    centroid_amsl_m: (0..g.nx * g.ny).map(|c| ground(c % g.nx, c / g.nx)).collect(),
+                    min_amsl_m: (0..g.nx * g.ny).map(|c| ground(c % g.nx, c / g.nx) - 1.0).collect(),
+                    max_amsl_m: (0..g.nx * g.ny).map(|c| ground(c % g.nx, c / g.nx) + 1.0).collect(),
+                });
+                air.ceiling_m += 20.0;
+            }
+            let obstacles: Vec<Voxel> = (0..air.grid.len())
+                .map(|idx| air.grid.voxel(idx))
+                .filter(|v| !path.contains(v) && h(*v) % 40 < blocked)
+                .collect();
+            // Few cost levels, all multiples of 1/4, so sums are exact and equal sums (the ties)
+            // common.
+            let map = map_with(&air, &obstacles, |v| 0.25 + (h(v) % levels) as f64 * 0.25);
+            let tol = tol.unwrap_or_else(|| path_max_risk(&map, &path));
+            let legs = Legs::new(&air, &map, &[], &path, vertical, tol, 1.0 + inc);
+            let want: Vec<Voxel> = full_dag(&legs).into_iter().map(|t| path[legs.turns[t]]).collect();
+            let got = fewest_legs(&air, &map, &[], &path, vertical, tol, 1.0 + inc);
+            proptest::prop_assert_eq!(got, want);
         }
     }
 
