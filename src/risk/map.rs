@@ -93,7 +93,9 @@ pub(crate) fn max_each(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 pub struct RiskMap {
     /// The grid the map lives on.
     pub grid: GridSpec,
-    /// C_total = Σ α_i ω_i C_i (Eq. 19); `f64::INFINITY` at obstacles.
+    /// C_total = Σ α_i ω_i C_i (Eq. 19); `f64::INFINITY` at obstacles (an invariant every
+    /// constructor keeps, and code that edits the arrays must keep: the line-of-sight walks read
+    /// obstacles from the cost alone).
     pub total: Vec<f64>,
     /// Unnormalised fatality cost C_r_f, expected fatalities per flight hour in the voxel.
     pub fatality: Vec<f64>,

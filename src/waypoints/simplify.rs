@@ -126,11 +126,22 @@ fn voxels_clear(
 }
 
 /// Rule 1's voxel test and rule 2: the voxel is an obstacle or its C_total is not a number ≤
-/// `tolerance`.
+/// `tolerance`. An obstacle's C_total is +inf (every [`RiskMap`] constructor writes it so), so
+/// the cost alone decides: the obstacle mask, a second array, is not read on the walks.
 #[inline]
 fn unsafe_voxel(map: &RiskMap, v: Voxel, tolerance: f64) -> bool {
+    safe_cost(map, v, tolerance).is_none()
+}
+
+/// The voxel's C_total when [`unsafe_voxel`] passes it (one read of the cost array).
+#[inline]
+fn safe_cost(map: &RiskMap, v: Voxel, tolerance: f64) -> Option<f64> {
     let c = map.cost(v);
-    map.is_obstacle(v) || !c.is_finite() || c > tolerance
+    debug_assert!(
+        !map.is_obstacle(v) || c == f64::INFINITY,
+        "obstacle {v:?} costs {c}"
+    );
+    (c.is_finite() && c <= tolerance).then_some(c)
 }
 
 /// The rest of rule 1: the leg `pa → pb` stays under the ceiling, above the ground, and outside
@@ -183,11 +194,11 @@ impl Stop {
 fn flat_leg_risk(map: &RiskMap, (a, b): (Voxel, Voxel), stop: Stop, tolerance: f64) -> Option<f64> {
     let mut sum = 0.0;
     let r = for_each_flat(a, b, |v, entered| {
-        if unsafe_voxel(map, v, tolerance) {
+        let Some(c) = safe_cost(map, v, tolerance) else {
             return ControlFlow::Break(());
-        }
+        };
         if entered && v != a {
-            sum += map.cost(v);
+            sum += c;
             if stop.reached(sum) {
                 return ControlFlow::Break(());
             }
