@@ -788,12 +788,19 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
                                 (j as isize + dj as isize) as usize,
                                 (k as isize + dk as isize) as usize,
                             );
-                            let key = if hv == 0.0 {
-                                nd
-                            } else {
-                                (f64::from_bits(nd) + hv).to_bits()
+                            let key_of = |l: u64| {
+                                if hv == 0.0 {
+                                    l
+                                } else {
+                                    (f64::from_bits(l) + hv).to_bits()
+                                }
                             };
-                            heap.push(key, v as u32);
+                            let key = key_of(nd);
+                            // A queued voxel (its old key computed as it was pushed) may keep
+                            // its entry.
+                            if lv == UNREACHED_LABEL || !heap.keeps(key_of(lv), key) {
+                                heap.push(key, v as u32);
+                            }
                         }
                     }
                 }};
