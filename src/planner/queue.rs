@@ -178,8 +178,7 @@ pub(crate) trait Frontier {
     /// pass, in which the pop order does not change any label. False for the heap, whose entry
     /// must move up.
     #[inline(always)]
-    fn keeps(&self, old: u64, new: u64) -> bool {
-        let _ = (old, new);
+    fn keeps(&self, _old: u64, _new: u64) -> bool {
         false
     }
 }
@@ -270,6 +269,12 @@ impl BucketQueue {
         }
     }
 
+    /// Absolute bucket of `key`.
+    #[inline(always)]
+    fn bucket(&self, key: u64) -> usize {
+        (f64::from_bits(key) * self.inv_width) as usize
+    }
+
     /// Largest number of entries held at once since the last `reset`.
     pub(crate) fn peak(&self) -> usize {
         self.peak
@@ -279,14 +284,6 @@ impl BucketQueue {
     pub(crate) fn capacity_bytes(&self) -> usize {
         self.buckets.iter().map(|b| b.capacity() * 4).sum::<usize>()
             + self.buckets.capacity() * std::mem::size_of::<Vec<u32>>()
-    }
-}
-
-impl BucketQueue {
-    /// Absolute bucket of `key`.
-    #[inline(always)]
-    fn bucket(&self, key: u64) -> usize {
-        (f64::from_bits(key) * self.inv_width) as usize
     }
 }
 
