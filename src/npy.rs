@@ -124,19 +124,52 @@ pub fn read_cost_grid<R: std::io::Read>(
     }
     let dtype = npy.dtype();
     let descr = dtype.descr();
+    let n = dims[0] * dims[1] * dims[2];
+    let data = npy.into_inner();
     let values = match descr.trim_matches(|c| c == '\'' || c == '"') {
-        "<f8" | "f8" | "=f8" => npy
-            .into_vec::<f64>()
-            .map_err(|e| NpyError::Format(one_line(&e)))?,
-        "<f4" | "f4" | "=f4" => npy
-            .into_vec::<f32>()
-            .map_err(|e| NpyError::Format(one_line(&e)))?
-            .into_iter()
-            .map(f64::from)
-            .collect(),
+        "<f8" | "f8" | "=f8" => read_values(data, n, READ_CHUNK_BYTES, f64::from_le_bytes),
+        "<f4" | "f4" | "=f4" => read_values(data, n, READ_CHUNK_BYTES, |b: [u8; 4]| {
+            f64::from(f32::from_le_bytes(b))
+        }),
         other => return Err(NpyError::DType(other.to_string())),
-    };
+    }
+    .map_err(|e| NpyError::Format(one_line(&e)))?;
     Ok((dims, values))
+}
+
+/// Bytes read per call by [`read_values`].
+const READ_CHUNK_BYTES: usize = 1 << 20;
+
+/// Read `n` little-endian items of `W` bytes each from `r`, `chunk` bytes per read (rounded
+/// down to whole items), converted by `f`. npyz's `into_vec` reads item by item (one
+/// `read_exact` per value, about 5 ns each: 2 s for a city's 48 M-voxel array); this reads the
+/// same values in large blocks. Bytes after the `n` items are left unread, as npyz leaves them;
+/// fewer than `n` items is an error.
+fn read_values<const W: usize>(
+    mut r: impl Read,
+    n: usize,
+    chunk: usize,
+    f: impl Fn([u8; W]) -> f64,
+) -> std::io::Result<Vec<f64>> {
+    let per_read = (chunk / W).max(1);
+    let mut buf = vec![0u8; per_read.min(n) * W];
+    // Grown as the data arrives, not sized from the header: a header may claim more than the
+    // reader holds (without a budget nothing else bounds it). Large blocks grow by `mremap`,
+    // without copying.
+    let mut out = Vec::new();
+    while out.len() < n {
+        let items = per_read.min(n - out.len());
+        let bytes = &mut buf[..items * W];
+        r.read_exact(bytes)?;
+        out.reserve(items);
+        out.extend(
+            bytes
+                .chunks_exact(W)
+                .map(|b| f(b.try_into().expect("chunks of W bytes"))),
+        );
+    }
+    out.shrink_to_fit();
+    Ok(out)
 }
 
 /// numpy's own limit on a header's length (`max_header_size`, numpy ≥ 1.24).
@@ -250,6 +283,59 @@ mod tests {
             let u: Vec<u8> = (0..n).map(|i| (i % 3) as u8).collect();
             assert_eq!(encode_u8(&shape, &u), npyz_items(&shape, &u), "{shape:?}");
         }
+    }
+
+    /// The block reader returns what npyz's item-by-item `into_vec` returns (f8 and f4, every
+    /// bit pattern kind, arrays spanning several blocks and ending inside one), and refuses
+    /// missing data as npyz does.
+    #[test]
+    fn block_reads_equal_npyz() {
+        for (n, chunk) in [
+            (1usize, 8usize),
+            (7, 8),
+            (1000, 24),
+            (1000, 1 << 20),
+            (4099, 64),
+        ] {
+            let f: Vec<f64> = (0..n)
+                .map(|i| match i % 6 {
+                    0 => f64::INFINITY,
+                    1 => -0.0,
+                    2 => f64::NAN,
+                    3 => f64::MIN_POSITIVE / 3.0,
+                    _ => i as f64 * 1.37e-9 - 2.0,
+                })
+                .collect();
+            let shape = [1u64, 1, n as u64];
+            let bytes = npyz_items(&shape, &f);
+            let want: Vec<f64> = npyz::NpyFile::new(&bytes[..]).unwrap().into_vec().unwrap();
+            let data = npyz::NpyFile::new(&bytes[..]).unwrap().into_inner();
+            let got = read_values(data, n, chunk, f64::from_le_bytes).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "f8, n {n}, chunk {chunk}");
+            assert_eq!(bits(&decode_cost_grid(&bytes).unwrap().1), bits(&want));
+            let f4: Vec<f32> = f.iter().map(|&x| x as f32).collect();
+            let bytes = npyz_items(&shape, &f4);
+            let want: Vec<f32> = npyz::NpyFile::new(&bytes[..]).unwrap().into_vec().unwrap();
+            let want: Vec<f64> = want.into_iter().map(f64::from).collect();
+            let data = npyz::NpyFile::new(&bytes[..]).unwrap().into_inner();
+            let got = read_values(data, n, chunk, |b: [u8; 4]| {
+                f64::from(f32::from_le_bytes(b))
+            });
+            assert_eq!(bits(&got.unwrap()), bits(&want), "f4, n {n}, chunk {chunk}");
+            assert_eq!(bits(&decode_cost_grid(&bytes).unwrap().1), bits(&want));
+            // One byte short: refused, as npyz refuses it.
+            let short = &bytes[..bytes.len() - 1];
+            assert!(npyz::NpyFile::new(short)
+                .unwrap()
+                .into_vec::<f32>()
+                .is_err());
+            assert!(matches!(decode_cost_grid(short), Err(NpyError::Format(_))));
+        }
+        // A header claiming far more data than follows: an error, not a huge allocation.
+        let mut lying = header_only("100000, 100000, 1000");
+        lying.extend_from_slice(&[0u8; 64]);
+        assert!(matches!(decode_cost_grid(&lying), Err(NpyError::Format(_))));
     }
 
     #[test]

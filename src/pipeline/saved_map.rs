@@ -496,10 +496,21 @@ fn load(dir: &Path, budget_mib: u64) -> Result<MapContext, SavedMapError> {
     let g = checked_grid(&sidecar, side_name.clone(), budget_mib)?;
     // The arrays.
     let shape = [g.nz, g.ny, g.nx];
-    let fatality = folder.array(FATALITY_FILE, shape, budget_mib)?;
-    let property = folder.array(PROPERTY_FILE, shape, budget_mib)?;
-    let noise = folder.array(NOISE_FILE, shape, budget_mib)?;
-    let stored_total = folder.array(TOTAL_FILE, shape, budget_mib)?;
+    // Read (and hashed) on all cores; a failure is reported in this order, as if they were
+    // read one after the other.
+    let [fatality, property, noise, stored_total] = {
+        use rayon::prelude::*;
+        let files = [FATALITY_FILE, PROPERTY_FILE, NOISE_FILE, TOTAL_FILE];
+        let read: Vec<_> = files
+            .par_iter()
+            .map(|f| folder.array(f, shape, budget_mib))
+            .collect();
+        let mut arrays = Vec::with_capacity(files.len());
+        for a in read {
+            arrays.push(a?);
+        }
+        <[Vec<f64>; 4]>::try_from(arrays).expect("four arrays")
+    };
     let obstacle: Vec<bool> = stored_total.iter().map(|&c| c == f64::INFINITY).collect();
     let mask: Vec<u8> = obstacle.iter().map(|&o| o as u8).collect();
     let shape_u64 = shape.map(|d| d as u64);
@@ -706,6 +717,20 @@ mod tests {
             e.to_string().contains("changed after the map was written"),
             "{e}"
         );
+        // The arrays are read in parallel, but of two changed ones the first in reading order
+        // (fatality, property, noise, total) is the one named, on every run.
+        let flip = |file: &str| {
+            let p = d.path().join(file);
+            let mut bytes = std::fs::read(&p).unwrap();
+            bytes[100] ^= 1;
+            std::fs::write(&p, &bytes).unwrap();
+        };
+        flip(TOTAL_FILE);
+        flip(PROPERTY_FILE);
+        for _ in 0..3 {
+            let e = refusal(d.path()).to_string();
+            assert!(e.contains(PROPERTY_FILE) && !e.contains(NOISE_FILE), "{e}");
+        }
     }
 
     #[test]
