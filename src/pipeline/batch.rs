@@ -393,13 +393,13 @@ pub fn plan_batch<R, F>(
 ) -> Result<Vec<R>, PipelineError>
 where
     R: Send,
-    F: Fn(&Flight, Result<PlanOutput, PipelineError>) -> R + Sync,
+    F: Fn(&Flight, Result<PlanOutput<'_>, PipelineError>) -> R + Sync,
 {
     base.check()?;
     let map = map_for(ctx, base)?;
     let requests: Vec<PlanRequest> = flights.iter().map(|f| f.request(base)).collect();
     let results: Mutex<Vec<Option<R>>> = Mutex::new((0..flights.len()).map(|_| None).collect());
-    let done = |n: usize, outcome: Result<PlanOutput, PipelineError>| {
+    let done = |n: usize, outcome: Result<PlanOutput<'_>, PipelineError>| {
         let r = each(&flights[n], outcome);
         results.lock().expect("no panic while holding the lock")[n] = Some(r);
     };
@@ -517,12 +517,12 @@ where
 
 /// One flight planned alone on `map` with its resolved endpoints (what [`super::plan`] does
 /// after resolving them).
-fn plan_alone(
+fn plan_alone<'m>(
     ctx: &MapContext,
     req: &PlanRequest,
-    map: &RiskMap,
+    map: &'m RiskMap,
     ends: (Resolved, Resolved),
-) -> Result<PlanOutput, PipelineError> {
+) -> Result<PlanOutput<'m>, PipelineError> {
     let q = query(ctx, req, ends.0.voxel, ends.1.voxel);
     let t = Instant::now();
     let run = run_planner(req, map, &q).map_err(|e| plan_error(ctx, e))?;
@@ -795,7 +795,7 @@ to_lat, to_lon ,id,from_lat,from_lon,from_layer,end
         let calls = std::sync::atomic::AtomicUsize::new(0);
         let together = plan_batch(&ctx, &base, &flights, |f, o| {
             calls.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-            (f.id.clone(), o)
+            (f.id.clone(), o.map(PlanOutput::into_owned))
         })
         .unwrap();
         assert_eq!(calls.into_inner(), flights.len());
@@ -833,7 +833,10 @@ to_lat, to_lon ,id,from_lat,from_lon,from_layer,end
             planner: PlannerKind::Astar,
             ..base.clone()
         };
-        let rows = plan_batch(&ctx, &astar, &flights[..2], |_, o| o).unwrap();
+        let rows = plan_batch(&ctx, &astar, &flights[..2], |_, o| {
+            o.map(PlanOutput::into_owned)
+        })
+        .unwrap();
         for (f, got) in flights.iter().zip(&rows) {
             let alone = plan(&ctx, &f.request(&astar)).unwrap();
             assert_eq!(alone.result, got.as_ref().unwrap().result.clone());

@@ -2,7 +2,9 @@
 
 use super::context::{reweight, MapContext};
 use super::endpoints::{resolve, vertical_leg, Resolved, Snap};
-use super::files::{local_polyline, plan_pictures, risk_map_files, NamedFile};
+use super::files::{
+    local_polyline, plan_pictures, risk_map_outputs, Contents, NamedFile, OutputFile,
+};
 use super::request::{tie_label, Choice, PlanRequest};
 use super::{EndpointLocation, PipelineError};
 use crate::export::path_json::{
@@ -24,9 +26,10 @@ use crate::waypoints::WaypointReport;
 use std::borrow::Cow;
 use std::time::Instant;
 
-/// What one flight produced.
+/// What one flight produced. `'m` is the map's lifetime: the risk-map arrays among the files
+/// borrow it ([`Contents::F64Npy`]) instead of holding a 32 B/voxel encoded copy.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PlanOutput {
+pub struct PlanOutput<'m> {
     /// Base name of the mission files.
     pub name: String,
     /// The planner that ran: the one asked for, or for `auto` the exact planner it chose.
@@ -56,8 +59,9 @@ pub struct PlanOutput {
     /// `.plan`, `.waypoints`, `.geojson`, `path_top.png`, `path_profile.png` (when asked for,
     /// with a mission).
     pub mission_files: Vec<NamedFile>,
-    /// The risk-map files with the flown path drawn (when asked for, with a geography).
-    pub risk_map_files: Vec<NamedFile>,
+    /// The risk-map files with the flown path drawn (when asked for, with a geography), the
+    /// f64 arrays borrowed from the map planned on ([`super::risk_map_outputs`]).
+    pub risk_map_files: Vec<OutputFile<'m>>,
     /// `path.json` (when the mission files were asked for).
     pub path_json: Option<NamedFile>,
     /// The offline HTML report `NAME.html`, built from all the files above (when the mission
@@ -65,25 +69,45 @@ pub struct PlanOutput {
     pub report_file: Option<NamedFile>,
 }
 
-impl PlanOutput {
-    /// Every file, in the order `plan --out` writes and lists them: the mission files and
-    /// pictures, the risk map, `path.json`.
-    pub fn files(&self) -> impl Iterator<Item = &NamedFile> {
+impl<'m> PlanOutput<'m> {
+    /// The name of every file, in the order `plan --out` writes and lists them: the mission
+    /// files and pictures, the risk map, `path.json`, the report.
+    pub fn file_names(&self) -> impl Iterator<Item = &str> {
+        fn named(f: &NamedFile) -> &str {
+            &f.name
+        }
         self.mission_files
             .iter()
-            .chain(&self.risk_map_files)
-            .chain(&self.path_json)
-            .chain(&self.report_file)
+            .map(named)
+            .chain(self.risk_map_files.iter().map(|f| f.name.as_str()))
+            .chain(self.path_json.iter().map(named))
+            .chain(self.report_file.iter().map(named))
     }
 
-    /// Move every file out (in the order of [`PlanOutput::files`]), leaving the rest: a caller
-    /// that writes them need not hold two copies of a large map.
-    pub fn take_files(&mut self) -> Vec<NamedFile> {
-        let mut all = std::mem::take(&mut self.mission_files);
+    /// Move every file out (in the order of [`PlanOutput::file_names`]), leaving the rest: a
+    /// caller that writes them need not hold two copies of a large map.
+    pub fn take_files(&mut self) -> Vec<OutputFile<'m>> {
+        let mut all: Vec<OutputFile<'m>> = std::mem::take(&mut self.mission_files)
+            .into_iter()
+            .map(OutputFile::from)
+            .collect();
         all.append(&mut self.risk_map_files);
-        all.extend(self.path_json.take());
-        all.extend(self.report_file.take());
+        all.extend(self.path_json.take().map(OutputFile::from));
+        all.extend(self.report_file.take().map(OutputFile::from));
         all
+    }
+
+    /// The same output with every file's bytes held (the arrays encoded): for a map that does
+    /// not outlive the plan (a copy reweighted for `--risks`).
+    pub fn into_owned(self) -> PlanOutput<'static> {
+        PlanOutput {
+            risk_map_files: self
+                .risk_map_files
+                .into_iter()
+                .map(|f| OutputFile::from(NamedFile::from(f)))
+                .collect(),
+            ..self
+        }
     }
 }
 
@@ -124,16 +148,40 @@ impl EndpointInfo {
     }
 }
 
-/// The files of one flight, as a [`PlanSource`] for the report (borrowed, nothing copied).
-struct Produced<'a>(&'a PlanOutput);
+/// The files of one flight, as a [`PlanSource`] for the report (borrowed, nothing copied: the
+/// risk-map arrays are handed over as the map's values, [`PlanSource::f64_array`]).
+struct Produced<'a, 'm>(&'a PlanOutput<'m>);
 
-impl PlanSource for Produced<'_> {
+impl PlanSource for Produced<'_, '_> {
     fn read(&self, name: &str) -> std::io::Result<Option<Cow<'_, [u8]>>> {
-        Ok(self
-            .0
-            .files()
+        let o = self.0;
+        if let Some(f) = o
+            .mission_files
+            .iter()
+            .chain(&o.path_json)
+            .chain(&o.report_file)
             .find(|f| f.name == name)
-            .map(|f| Cow::Borrowed(f.bytes.as_slice())))
+        {
+            return Ok(Some(Cow::Borrowed(f.bytes.as_slice())));
+        }
+        Ok(o.risk_map_files
+            .iter()
+            .find(|f| f.name == name)
+            .map(|f| match &f.contents {
+                Contents::Bytes(b) => Cow::Borrowed(b.as_slice()),
+                array => Cow::Owned(array.clone().into_bytes()),
+            }))
+    }
+
+    fn f64_array(&self, name: &str) -> Option<([usize; 3], &[f64])> {
+        self.0
+            .risk_map_files
+            .iter()
+            .find(|f| f.name == name)
+            .and_then(|f| match f.contents {
+                Contents::F64Npy { shape, values } => Some((shape.map(|d| d as usize), values)),
+                Contents::Bytes(_) => None,
+            })
     }
 }
 
@@ -168,7 +216,7 @@ pub(super) fn map_for<'a>(
 /// Plan one flight on `ctx`: resolve the route, run the planner, compute the metrics, build and
 /// check the mission (scenario input), and render the files `req.files` asks for. Pure: reads
 /// only `ctx` and `req`, writes nothing to disk, so flights can run in parallel on one context.
-pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineError> {
+pub fn plan<'c>(ctx: &'c MapContext, req: &PlanRequest) -> Result<PlanOutput<'c>, PipelineError> {
     req.check()?;
     let map = map_for(ctx, req)?;
     let (start, goal) = endpoints(ctx, req, &map)?;
@@ -177,7 +225,13 @@ pub fn plan(ctx: &MapContext, req: &PlanRequest) -> Result<PlanOutput, PipelineE
     let t = Instant::now();
     let run = run_planner(req, &map, &q).map_err(|error| plan_error(ctx, error))?;
     let plan_seconds = t.elapsed().as_secs_f64();
-    finish(ctx, req, &map, (start, goal), run, plan_seconds)
+    let ends = (start, goal);
+    match map {
+        Cow::Borrowed(map) => finish(ctx, req, map, ends, run, plan_seconds),
+        Cow::Owned(map) => {
+            finish(ctx, req, &map, ends, run, plan_seconds).map(PlanOutput::into_owned)
+        }
+    }
 }
 
 /// The planner `req` names on `map` (what `auto` chose, in the result).
@@ -229,14 +283,14 @@ pub(super) fn query(ctx: &MapContext, req: &PlanRequest, start: Voxel, goal: Vox
 }
 
 /// Everything after the search: metrics, the mission and its check, the files `req` asks for.
-pub(super) fn finish(
+pub(super) fn finish<'m>(
     ctx: &MapContext,
     req: &PlanRequest,
-    map: &RiskMap,
+    map: &'m RiskMap,
     (start, goal): (Resolved, Resolved),
     run: planner::kind::PlannerRun,
     plan_seconds: f64,
-) -> Result<PlanOutput, PipelineError> {
+) -> Result<PlanOutput<'m>, PipelineError> {
     let (planner_ran, result) = (run.kind, run.plan);
     let g = map.grid;
     let (start_info, goal_info) = (
@@ -301,7 +355,7 @@ pub(super) fn finish(
         }
         if req.files.risk_map {
             let drawn = local_polyline(&g, &report.waypoints);
-            out.risk_map_files = risk_map_files(geo, map, Some(&drawn))?;
+            out.risk_map_files = risk_map_outputs(geo, map, Some(&drawn))?;
         }
         out.mission = Some(mission);
         out.waypoints = Some(report);
@@ -322,7 +376,7 @@ pub(super) fn finish(
     Ok(out)
 }
 
-fn path_json(req: &PlanRequest, out: &PlanOutput, map: &RiskMap) -> PathJson {
+fn path_json(req: &PlanRequest, out: &PlanOutput<'_>, map: &RiskMap) -> PathJson {
     let r = &out.result;
     PathJson {
         riskroute_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -466,7 +520,59 @@ mod tests {
                 .zip(b.mission.as_ref())
                 .is_none_or(|(x, y)| x.same_as(y))
             && a.mission_files == b.mission_files
-            && a.risk_map_files == b.risk_map_files
+            && encoded(&a.risk_map_files) == encoded(&b.risk_map_files)
+    }
+
+    /// Files as their bytes (a borrowed array encoded).
+    fn encoded(files: &[OutputFile<'_>]) -> Vec<NamedFile> {
+        files.iter().cloned().map(NamedFile::from).collect()
+    }
+
+    /// The risk-map arrays of a plan borrow the context's map (no 32 B/voxel encoded copy, and
+    /// the report reads them as they are); a plan on a copy reweighted for `risks` holds them
+    /// encoded. Both are the bytes the in-memory rendering gives.
+    #[test]
+    fn plan_borrows_the_maps_arrays() {
+        let ctx = prepare(paper());
+        let req = PlanRequest {
+            files: FileSet::ALL,
+            ..PlanRequest::default()
+        };
+        let out = plan(&ctx, &req).unwrap();
+        let borrowed: Vec<(&str, *const f64)> = out
+            .risk_map_files
+            .iter()
+            .filter_map(|f| match f.contents {
+                Contents::F64Npy { values, .. } => Some((f.name.as_str(), values.as_ptr())),
+                Contents::Bytes(_) => None,
+            })
+            .collect();
+        let m = ctx.map();
+        assert_eq!(
+            borrowed,
+            [
+                ("risk.npy", m.total.as_ptr()),
+                ("risk_fatality.npy", m.fatality.as_ptr()),
+                ("risk_property.npy", m.property.as_ptr()),
+                ("risk_noise.npy", m.noise.as_ptr()),
+            ]
+        );
+        let drawn = local_polyline(&m.grid, &out.waypoints.as_ref().unwrap().waypoints);
+        let geo = ctx.geography().unwrap();
+        let in_memory = super::super::files::risk_map_files(geo, m, Some(&drawn)).unwrap();
+        assert_eq!(encoded(&out.risk_map_files), in_memory);
+        assert!(out.report_file.is_some());
+        let noise_only = PlanRequest {
+            risks: Some(vec![crate::risk::RiskCategory::Noise]),
+            ..req
+        };
+        let owned = plan(&ctx, &noise_only).unwrap();
+        assert!(owned
+            .risk_map_files
+            .iter()
+            .all(|f| matches!(f.contents, Contents::Bytes(_))));
+        assert_eq!(owned.risk_map_files.len(), out.risk_map_files.len());
+        assert!(owned.report_file.is_some());
     }
 
     #[test]
@@ -477,12 +583,12 @@ mod tests {
             ..PlanRequest::default()
         };
         let out = plan(&ctx, &req).unwrap();
-        let names: Vec<&str> = out.files().map(|f| f.name.as_str()).collect();
+        let names: Vec<&str> = out.file_names().collect();
         assert_eq!(names.len(), 22, "{names:?}");
         let mut taken = out.clone();
         let moved: Vec<String> = taken.take_files().into_iter().map(|f| f.name).collect();
         assert_eq!(moved, names);
-        assert!(taken.files().next().is_none());
+        assert!(taken.file_names().next().is_none());
         assert_eq!(
             names[..5],
             [
@@ -508,7 +614,7 @@ mod tests {
         );
         // Without files: the same mission, nothing rendered.
         let bare = plan(&ctx, &PlanRequest::default()).unwrap();
-        assert!(bare.files().next().is_none());
+        assert!(bare.file_names().next().is_none());
         assert!(bare.mission.unwrap().same_as(out.mission.as_ref().unwrap()));
     }
 
@@ -634,7 +740,7 @@ mod tests {
         )
         .unwrap();
         assert!(ok.mission.is_none());
-        let names: Vec<&str> = ok.files().map(|f| f.name.as_str()).collect();
+        let names: Vec<&str> = ok.file_names().collect();
         assert_eq!(names, ["path.json"]);
     }
 }

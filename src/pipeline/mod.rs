@@ -9,8 +9,8 @@
 //!
 //! [`MapContext`] is immutable and `Sync`: a batch builds it once and plans many flights on it,
 //! on many threads. [`plan`] writes nothing to disk; the caller writes the buffers
-//! ([`PlanOutput::files`]; the risk-map files separately, [`MapContext::risk_map_files`], so a
-//! batch writes the map once). Every failure is a [`PipelineError`] whose [`PipelineError::kind`]
+//! ([`PlanOutput::take_files`], the risk-map arrays borrowed from the map, not encoded; a
+//! batch writes the map once, [`MapContext::risk_map_outputs`]). Every failure is a [`PipelineError`] whose [`PipelineError::kind`]
 //! says whether it was bad input, no plan or a safety refusal.
 //!
 //! A raw cost grid ([`load_cost_grid`], [`MapContext::from_cost_grid`]) goes through the same

@@ -671,7 +671,11 @@ mod tests {
         let (x, y) = (plan(&ctx, &req).unwrap(), plan(&back, &req).unwrap());
         assert_eq!(x.result, y.result);
         assert_eq!(x.mission_files, y.mission_files);
-        assert_eq!(x.risk_map_files, y.risk_map_files);
+        // Byte for byte (the arrays are borrowed from each map: encode them).
+        let bytes = |o: &crate::pipeline::PlanOutput<'_>| -> Vec<crate::pipeline::NamedFile> {
+            o.risk_map_files.iter().cloned().map(Into::into).collect()
+        };
+        assert_eq!(bytes(&x), bytes(&y));
     }
 
     #[test]

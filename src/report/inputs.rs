@@ -25,6 +25,14 @@ use std::collections::BTreeMap;
 pub trait PlanSource {
     /// The bytes of the file `name` (no folders), `Ok(None)` when it is not there.
     fn read(&self, name: &str) -> std::io::Result<Option<Cow<'_, [u8]>>>;
+
+    /// The f64 array of the `.npy` file `name` as (shape, values), when the source holds it
+    /// unencoded (the outputs of `plan --out`, borrowed from the map): the report then reads
+    /// the values as they are instead of decoding [`PlanSource::read`]'s bytes, which are the
+    /// same values encoded. None (the default): read and decode the bytes.
+    fn f64_array(&self, _name: &str) -> Option<([usize; 3], &[f64])> {
+        None
+    }
 }
 
 impl PlanSource for BTreeMap<String, Vec<u8>> {
@@ -148,24 +156,25 @@ impl RiskJson {
     }
 }
 
-/// The voxel arrays, shape (nz, ny, nx) in C order.
+/// The voxel arrays, shape (nz, ny, nx) in C order: decoded from the files, or borrowed from
+/// a source that holds them ([`PlanSource::f64_array`]).
 #[derive(Debug, Clone)]
-pub struct Arrays {
+pub struct Arrays<'a> {
     /// C_total, +inf at obstacles.
-    pub total: Vec<f64>,
+    pub total: Cow<'a, [f64]>,
     /// C_r_f, expected fatalities per flight hour.
-    pub fatality: Vec<f64>,
+    pub fatality: Cow<'a, [f64]>,
     /// C_r_pd.
-    pub property: Vec<f64>,
+    pub property: Cow<'a, [f64]>,
     /// C_r_n.
-    pub noise: Vec<f64>,
+    pub noise: Cow<'a, [f64]>,
     /// Obstacle voxels (non-finite C_total).
     pub obstacle: Vec<bool>,
 }
 
 /// Everything read from a plan folder.
 #[derive(Debug, Clone)]
-pub struct PlanFolder {
+pub struct PlanFolder<'a> {
     /// `path.json`.
     pub path: PathJson,
     /// `risk.json`.
@@ -175,7 +184,7 @@ pub struct PlanFolder {
     /// `city.geojson`, in local metres.
     pub city: CityParts,
     /// The `.npy` arrays.
-    pub arrays: Arrays,
+    pub arrays: Arrays<'a>,
 }
 
 /// Names of the `.npy` files, in the order of [`Arrays`]' fields.
@@ -239,7 +248,7 @@ fn check_voxels(file: &str, what: &str, g: &GridSpec, v: &[[usize; 3]]) -> Resul
 /// Read and cross-check a plan folder. A folder written by `plan --cost-grid` (no `risk.json`:
 /// a raw cost grid has no place on the Earth, hence no basemap and no mission) is refused with
 /// [`ReportError::NoGeography`].
-pub fn read_folder(src: &dyn PlanSource) -> Result<PlanFolder, ReportError> {
+pub fn read_folder(src: &dyn PlanSource) -> Result<PlanFolder<'_>, ReportError> {
     let path: PathJson = json(src, "path.json")?;
     if src
         .read("risk.json")
@@ -307,11 +316,19 @@ pub fn read_folder(src: &dyn PlanSource) -> Result<PlanFolder, ReportError> {
     .map_err(|e| ReportError::City(Box::new(e)))?;
     let mut arrays = Vec::with_capacity(4);
     for name in ARRAY_FILES {
-        let (shape, values) =
-            crate::npy::decode_cost_grid(&need(src, name)?).map_err(|source| ReportError::Npy {
-                file: name.to_string(),
-                source: Box::new(source),
-            })?;
+        let (shape, values) = match src.f64_array(name) {
+            Some((shape, values)) => (shape, Cow::Borrowed(values)),
+            None => {
+                let (shape, values) =
+                    crate::npy::decode_cost_grid(&need(src, name)?).map_err(|source| {
+                        ReportError::Npy {
+                            file: name.to_string(),
+                            source: Box::new(source),
+                        }
+                    })?;
+                (shape, Cow::Owned(values))
+            }
+        };
         if shape != [g.nz, g.ny, g.nx] {
             return Err(bad(
                 name,
