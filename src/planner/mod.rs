@@ -284,19 +284,40 @@ impl<'a> CostField<'a> {
                 nz: grid.nz,
             });
         }
-        // One pass without early exit: obstacles (+inf, NaN) count as the neutral value of each
-        // reduction, and a negative cost (including -inf) shows up as a negative minimum and is
-        // only then located.
+        // One pass without early exit, on all cores over fixed blocks (so the sums do not depend
+        // on the thread count): obstacles (+inf, NaN) count as the neutral value of each
+        // reduction and set their bit, and a negative cost (including -inf) shows up as a
+        // negative minimum and is only then located.
+        use rayon::prelude::*;
+        const BLOCK: usize = 1 << 16; // voxels per block, a multiple of 64 (whole bit words)
+        let mut obstacle = vec![0u64; n.div_ceil(64)];
+        let blocks: Vec<(usize, f64, f64, f64)> = cost
+            .par_chunks(BLOCK)
+            .zip(obstacle.par_chunks_mut(BLOCK / 64))
+            .map(|(block, bits)| {
+                let (mut free, mut min_free, mut max_free) = (0usize, f64::INFINITY, 0f64);
+                let mut sum_free = 0.0;
+                for (i, &c) in block.iter().enumerate() {
+                    let f = c < f64::INFINITY; // false for +inf and NaN (obstacles)
+                    free += f as usize;
+                    if f {
+                        min_free = min_free.min(c);
+                        max_free = max_free.max(c);
+                        sum_free += c;
+                    } else {
+                        bits[i >> 6] |= 1 << (i & 63);
+                    }
+                }
+                (free, min_free, max_free, sum_free)
+            })
+            .collect();
         let (mut free, mut min_free, mut max_free) = (0usize, f64::INFINITY, 0f64);
         let mut sum_free = 0.0;
-        for &c in cost {
-            let f = c < f64::INFINITY; // false for +inf and NaN (obstacles)
-            free += f as usize;
-            if f {
-                min_free = min_free.min(c);
-                max_free = max_free.max(c);
-                sum_free += c;
-            }
+        for (f, lo, hi, sum) in blocks {
+            free += f;
+            min_free = min_free.min(lo);
+            max_free = max_free.max(hi);
+            sum_free += sum;
         }
         if min_free < 0.0 {
             let idx = cost.iter().position(|&c| c < 0.0).expect("a negative cost");
@@ -306,12 +327,6 @@ impl<'a> CostField<'a> {
             });
         }
         let near = if free < n {
-            let mut obstacle = vec![0u64; n.div_ceil(64)];
-            for (idx, &c) in cost.iter().enumerate() {
-                if moves::is_obstacle(c) {
-                    obstacle[idx >> 6] |= 1 << (idx & 63);
-                }
-            }
             moves::near_obstacle_bits(n, grid.nx, grid.ny, &obstacle)
         } else {
             Vec::new()

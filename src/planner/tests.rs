@@ -748,3 +748,61 @@ fn px4_corner_cases_are_avoided_under_safe() {
         assert!(safe.cost > eq21.cost);
     }
 }
+
+/// The cost field's one pass runs on all cores over fixed blocks: its counts, extremes, mean
+/// and obstacle bits are those of a plain sequential pass (grids smaller and larger than a
+/// block, obstacles as +inf and NaN, -inf and negative costs refused at the first one).
+#[test]
+fn cost_field_pass_equals_a_sequential_pass() {
+    for (nx, ny, nz) in [(7, 5, 3), (300, 200, 4), (257, 129, 5)] {
+        let grid = g(nx, ny, nz, 1.0, 1.0);
+        let n = grid.len();
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(n as u64);
+        let cost: Vec<f64> = (0..n)
+            .map(|_| match rng.next_u64() % 50 {
+                0 => f64::INFINITY,
+                1 => f64::NAN,
+                r => 0.01 + r as f64 * 0.37,
+            })
+            .collect();
+        let field = CostField::new(&grid, &cost).unwrap();
+        let free: Vec<f64> = cost
+            .iter()
+            .copied()
+            .filter(|&c| c < f64::INFINITY)
+            .collect();
+        assert_eq!(field.free, free.len());
+        assert_eq!(
+            field.min_free(),
+            free.iter().copied().fold(f64::INFINITY, f64::min)
+        );
+        assert_eq!(field.max_free, free.iter().copied().fold(0.0, f64::max));
+        let mean = free.iter().sum::<f64>() / free.len() as f64;
+        assert!(
+            rel_eq(field.mean_free(), mean),
+            "{} vs {mean}",
+            field.mean_free()
+        );
+        let mut obstacle = vec![0u64; n.div_ceil(64)];
+        for (idx, &c) in cost.iter().enumerate() {
+            if moves::is_obstacle(c) {
+                obstacle[idx >> 6] |= 1 << (idx & 63);
+            }
+        }
+        assert_eq!(
+            field.near_for(Moves::Safe),
+            moves::near_obstacle_bits(n, nx, ny, &obstacle)
+        );
+        for bad in [-1e-12, f64::NEG_INFINITY] {
+            let mut c = cost.clone();
+            let (first, later) = (n / 2 + 3, n - 1);
+            c[later] = -5.0;
+            c[first] = bad;
+            match CostField::new(&grid, &c) {
+                Err(PlanError::InvalidCost { voxel, .. }) => assert_eq!(voxel, grid.voxel(first)),
+                other => panic!("{:?}", other.err()),
+            }
+        }
+    }
+}
