@@ -153,15 +153,14 @@ fn read_values<const W: usize>(
 ) -> std::io::Result<Vec<f64>> {
     let per_read = (chunk / W).max(1);
     let mut buf = vec![0u8; per_read.min(n) * W];
-    // Grown as the data arrives, not sized from the header: a header may claim more than the
-    // reader holds (without a budget nothing else bounds it). Large blocks grow by `mremap`,
-    // without copying.
+    // Grown as the data arrives (`extend` reserves each block), not sized from the header: a
+    // header may claim more than the reader holds (without a budget nothing else bounds it).
+    // Large blocks grow by `mremap`, without copying.
     let mut out = Vec::new();
     while out.len() < n {
         let items = per_read.min(n - out.len());
         let bytes = &mut buf[..items * W];
         r.read_exact(bytes)?;
-        out.reserve(items);
         out.extend(
             bytes
                 .chunks_exact(W)

@@ -73,15 +73,12 @@ impl<'m> PlanOutput<'m> {
     /// The name of every file, in the order `plan --out` writes and lists them: the mission
     /// files and pictures, the risk map, `path.json`, the report.
     pub fn file_names(&self) -> impl Iterator<Item = &str> {
-        fn named(f: &NamedFile) -> &str {
-            &f.name
-        }
         self.mission_files
             .iter()
-            .map(named)
+            .map(|f| f.name.as_str())
             .chain(self.risk_map_files.iter().map(|f| f.name.as_str()))
-            .chain(self.path_json.iter().map(named))
-            .chain(self.report_file.iter().map(named))
+            .chain(self.path_json.iter().map(|f| f.name.as_str()))
+            .chain(self.report_file.iter().map(|f| f.name.as_str()))
     }
 
     /// Move every file out (in the order of [`PlanOutput::file_names`]), leaving the rest: a

@@ -10,8 +10,9 @@
 //! [`MapContext`] is immutable and `Sync`: a batch builds it once and plans many flights on it,
 //! on many threads. [`plan`] writes nothing to disk; the caller writes the buffers
 //! ([`PlanOutput::take_files`], the risk-map arrays borrowed from the map, not encoded; a
-//! batch writes the map once, [`MapContext::risk_map_outputs`]). Every failure is a [`PipelineError`] whose [`PipelineError::kind`]
-//! says whether it was bad input, no plan or a safety refusal.
+//! batch writes the map once, [`MapContext::risk_map_outputs`]). Every failure is a
+//! [`PipelineError`] whose [`PipelineError::kind`] says whether it was bad input, no plan or a
+//! safety refusal.
 //!
 //! A raw cost grid ([`load_cost_grid`], [`MapContext::from_cost_grid`]) goes through the same
 //! [`plan`]; with no place on Earth it gets no mission and writes `path.json` only.

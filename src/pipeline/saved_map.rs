@@ -505,10 +505,7 @@ fn load(dir: &Path, budget_mib: u64) -> Result<MapContext, SavedMapError> {
             .par_iter()
             .map(|f| folder.array(f, shape, budget_mib))
             .collect();
-        let mut arrays = Vec::with_capacity(files.len());
-        for a in read {
-            arrays.push(a?);
-        }
+        let arrays = read.into_iter().collect::<Result<Vec<_>, _>>()?;
         <[Vec<f64>; 4]>::try_from(arrays).expect("four arrays")
     };
     let obstacle: Vec<bool> = stored_total.iter().map(|&c| c == f64::INFINITY).collect();
