@@ -244,4 +244,52 @@ fn planner_grids(city: Vec<f64>, city_grid: riskroute::grid::GridSpec, reps: usi
             au / d.min(a)
         );
     }
+    bidirectional(&grids, reps);
+}
+
+/// Dijkstra one way against the bidirectional search it runs by default (`src/planner/bidi.rs`)
+/// on the same grids, corner to corner: the search alone on a fresh workspace (as a `plan`
+/// command runs it, page faults included), interleaved rounds, median; the same cost bits and
+/// path asserted.
+fn bidirectional(grids: &[(&str, riskroute::grid::GridSpec, Vec<f64>)], reps: usize) {
+    use riskroute::grid::Voxel;
+    use riskroute::planner::{CostField, Objective, Query, Workspace};
+    println!();
+    println!(
+        "{:<46} {:>11} {:>11} {:>12} {:>12} {:>9}",
+        "dijkstra (search only)", "one-way s", "bidi s", "one-way exp", "bidi exp", "bidi/one"
+    );
+    for (name, g, cost) in grids {
+        let q = Query::new(
+            Voxel::new(0, 0, 0),
+            Voxel::new(g.nx - 1, g.ny - 1, g.nz - 1),
+            Objective::Vertex,
+        );
+        let field = CostField::new(g, cost).unwrap();
+        let mut t = [Vec::new(), Vec::new()];
+        let mut exp = [0; 2];
+        let mut out = Vec::new();
+        for _ in 0..if g.len() > 10_000_000 { 2 } else { reps } {
+            for (n, one_way) in [true, false].into_iter().enumerate() {
+                let mut ws = Workspace::new();
+                ws.set_one_way(one_way);
+                let start = Instant::now();
+                let r = ws.dijkstra(&field, &q).unwrap();
+                t[n].push(start.elapsed().as_secs_f64());
+                exp[n] = r.expanded;
+                out.push((r.cost.to_bits(), r.path));
+            }
+        }
+        assert!(
+            out.windows(2).all(|w| w[0] == w[1]),
+            "{name}: the bidirectional search changed the cost or the path"
+        );
+        let [o, b] = t.map(median);
+        println!(
+            "{name:<46} {o:>11.3} {b:>11.3} {:>12} {:>12} {:>9.2}",
+            exp[0],
+            exp[1],
+            b / o
+        );
+    }
 }

@@ -411,6 +411,27 @@ fn workload(name: &str, grid: &GridSpec, cost: &[f64], reps: &Reps) -> (PlanResu
         voxels: n,
         reference: Some(t_text),
     });
+    // The same search one way only (the bidirectional search is the default where Dial's
+    // buckets apply; it must give the same cost bits and path).
+    let mut one = Workspace::new();
+    one.set_one_way(true);
+    let (t_one, r_one) = median(reps.ours, || one.dijkstra(&field, &q).unwrap());
+    assert_eq!(
+        r_one.cost.to_bits(),
+        r_ws.cost.to_bits(),
+        "{name}: one-way cost"
+    );
+    assert_eq!(r_one.path, r_ws.path, "{name}: one-way path");
+    rows.push(Row {
+        grid: name.into(),
+        planner: "riskroute dijkstra one-way (ws)".into(),
+        time: t_one,
+        expanded: Some(r_one.expanded),
+        cost: r_one.cost,
+        mem: None,
+        voxels: n,
+        reference: Some(t_text),
+    });
 
     let (t_a, r_a) = median(reps.ours, || planner::astar(grid, cost, &q).expect("astar"));
     let (_, m_a) = peak_growth(|| planner::astar(grid, cost, &q).expect("astar"));

@@ -21,6 +21,7 @@
 //! [`RiskMap::total`]: crate::risk::map::RiskMap::total
 
 pub mod aco;
+mod bidi;
 pub mod eda;
 pub mod fra;
 pub mod kind;
@@ -471,20 +472,31 @@ pub enum Algorithm {
 /// Reusable search state: repeated searches on grids of the same size do not reallocate.
 ///
 /// Per-voxel memory: 16 bytes, `[f64 label, cost]` for `Vertex`/`Exposure` and a `u128`
-/// (length, risk) label for `Distance`, no parent array; plus the queue, which holds the search
-/// frontier (4 bytes per entry on the bucket queue, 16 on the radix heap).
+/// (length, risk) label for `Distance`, no parent array, plus 8 bytes of backward labels for the
+/// bidirectional Dijkstra (`bidi.rs`); plus the queues, which hold the search frontier (4 bytes
+/// per entry on the bucket queue, 16 on the radix heap).
 #[derive(Debug, Default)]
 pub struct Workspace {
     f64s: F64State,
     lex: LexState,
     /// Tests: run Dijkstra on the radix heap even where the bucket queue applies.
     pub(crate) radix_only: bool,
+    /// Tests and benchmarks: run Dijkstra one way only where the bidirectional search applies.
+    one_way: bool,
 }
 
 impl Workspace {
     /// An empty workspace (allocates on first use).
     pub fn new() -> Workspace {
         Workspace::default()
+    }
+
+    /// Benchmarks: run Dijkstra one way only (`true`) or, where Dial's buckets apply, as the
+    /// bidirectional search (`false`, the default). Both give the same cost bits and the same
+    /// path; only the work differs.
+    #[doc(hidden)]
+    pub fn set_one_way(&mut self, one_way: bool) {
+        self.one_way = one_way;
     }
 
     /// Exact Dijkstra.
@@ -588,7 +600,14 @@ impl Workspace {
                             }
                         } else {
                             let buckets = (!self.radix_only).then(|| bucket_layout(&e, field)).flatten();
-                            with_admit!(a => ws.run(&geo, cost, near, s, g, &e, &Zero, &a, buckets, None))
+                            match buckets {
+                                // On Dial's buckets: the bidirectional search that gives
+                                // one-way's labels on the path (`bidi.rs`).
+                                Some(layout) if allowed.is_none() && !self.one_way => {
+                                    ws.run_bidi(&geo, cost, near, s, g, &e, layout)
+                                }
+                                _ => with_admit!(a => ws.run(&geo, cost, near, s, g, &e, &Zero, &a, buckets, None)),
+                            }
                         };
                         let path = match outcome {
                             Outcome::Found { .. } => ws.path(&e, s, g),
@@ -669,8 +688,10 @@ impl Workspace {
     /// Bytes currently held by the workspace (per-voxel arrays and queue capacity).
     pub fn bytes_reserved(&self) -> usize {
         self.f64s.node.capacity() * 16
+            + self.f64s.back.capacity() * 8
             + self.f64s.heap.capacity_bytes()
             + self.f64s.buckets.capacity_bytes()
+            + self.f64s.back_buckets.capacity_bytes()
             + self.lex.label.capacity() * 16
             + self.lex.radix.capacity_bytes()
             + self.lex.heap.capacity() * std::mem::size_of::<(u128, u32)>()

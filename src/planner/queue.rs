@@ -275,6 +275,39 @@ impl BucketQueue {
         (f64::from_bits(key) * self.inv_width) as usize
     }
 
+    /// The lowest non-empty bucket (absolute index), moving the current bucket up to it; `None`
+    /// when the queue is empty. Every label below `lowest · δ` (up to the rounding of
+    /// `label / δ`) has been popped.
+    #[inline]
+    pub(crate) fn lowest(&mut self) -> Option<usize> {
+        if self.len == 0 {
+            return None;
+        }
+        while self.buckets[self.cur & self.mask].is_empty() {
+            self.cur += 1;
+        }
+        Some(self.cur)
+    }
+
+    /// Pop from the current bucket only (see [`lowest`](Self::lowest)); `None` once it is empty.
+    /// Relaxations from its voxels land in later buckets, so a loop of these settles exactly
+    /// one bucket.
+    #[inline(always)]
+    pub(crate) fn pop_current(&mut self) -> Option<u32> {
+        let v = self.buckets[self.cur & self.mask].pop()?;
+        self.len -= 1;
+        #[cfg(debug_assertions)]
+        {
+            self.popped = Some(self.cur);
+        }
+        Some(v)
+    }
+
+    /// `1/δ`, the inverse bucket width.
+    pub(crate) fn inv_width(&self) -> f64 {
+        self.inv_width
+    }
+
     /// Largest number of entries held at once since the last `reset`.
     pub(crate) fn peak(&self) -> usize {
         self.peak

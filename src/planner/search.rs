@@ -26,7 +26,7 @@ use super::queue::{BucketQueue, Frontier, RadixHeap};
 use crate::grid::{GridSpec, MOVES};
 use rayon::prelude::*;
 
-const FULL: u32 = (1 << 26) - 1;
+pub(super) const FULL: u32 = (1 << 26) - 1;
 
 /// Index in [`MOVES`] of the move (di, dj, dk).
 #[inline]
@@ -55,7 +55,7 @@ const SEARCH_MOVE: [usize; 26] = {
 };
 
 /// `GRID_MOVE[e]`: the grid move of search move `e` (the inverse of [`SEARCH_MOVE`]).
-const GRID_MOVE: [usize; 26] = {
+pub(super) const GRID_MOVE: [usize; 26] = {
     let mut out = [0usize; 26];
     let mut d = 0;
     while d < 26 {
@@ -97,7 +97,7 @@ fn grid_move_mask(search: u32) -> u32 {
 #[derive(Debug, Clone)]
 pub(crate) struct SearchLayout {
     /// Move tables over the search's axes (a, b, c) = (k, i, j), dimensions (nz, nx, ny).
-    geo: Geometry,
+    pub(super) geo: Geometry,
     nxy: usize,
 }
 
@@ -543,15 +543,20 @@ pub(crate) struct F64State {
     /// The records, by search index.
     pub node: Vec<[u64; 2]>,
     /// The layout of the last search's grid.
-    layout: Option<SearchLayout>,
+    pub(super) layout: Option<SearchLayout>,
     pub heap: RadixHeap<u64>,
     pub buckets: BucketQueue,
+    /// The bidirectional search's backward labels (by search index) and queue (`bidi.rs`).
+    pub(super) back: Vec<u64>,
+    pub(super) back_buckets: BucketQueue,
+    /// What the last bidirectional search did (zero after any other search).
+    pub(crate) bidi: super::bidi::BidiStats,
 }
 
 /// Hint the CPU to load the 3×3 row segments around voxel `v` (a no-op off x86-64). Addresses
 /// outside the array are only computed (wrapping) and prefetched, never dereferenced.
 #[inline(always)]
-fn prefetch_neighbourhood<T>(node: &[T], geo: &Geometry, v: usize) {
+pub(super) fn prefetch_neighbourhood<T>(node: &[T], geo: &Geometry, v: usize) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
@@ -566,12 +571,72 @@ fn prefetch_neighbourhood<T>(node: &[T], geo: &Geometry, v: usize) {
     let _ = (node, geo, v);
 }
 
+/// Run the relaxation macro `$relax` for every move of `$mask` (search move indices): unrolled
+/// into 26 copies with constant move indices for an interior voxel (all moves), a loop over the
+/// set bits otherwise. A macro, so that the copies get constant indices (a closure was left as
+/// a call per move on the boundary path).
+macro_rules! each_move {
+    ($mask:expr, $relax:ident) => {{
+        let mask: u32 = $mask;
+        if mask == $crate::planner::search::FULL {
+            $relax!(0);
+            $relax!(1);
+            $relax!(2);
+            $relax!(3);
+            $relax!(4);
+            $relax!(5);
+            $relax!(6);
+            $relax!(7);
+            $relax!(8);
+            $relax!(9);
+            $relax!(10);
+            $relax!(11);
+            $relax!(12);
+            $relax!(13);
+            $relax!(14);
+            $relax!(15);
+            $relax!(16);
+            $relax!(17);
+            $relax!(18);
+            $relax!(19);
+            $relax!(20);
+            $relax!(21);
+            $relax!(22);
+            $relax!(23);
+            $relax!(24);
+            $relax!(25);
+        } else {
+            let mut bits = mask;
+            while bits != 0 {
+                let d = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                $relax!(d);
+            }
+        }
+    }};
+}
+pub(super) use each_move;
+
+/// Hint the CPU to load element `v` of `data` (a no-op off x86-64; never dereferenced).
+#[inline(always)]
+pub(super) fn prefetch<T>(data: &[T], v: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p = data.as_ptr().wrapping_add(v) as *const i8;
+        // SAFETY: prefetch never faults and does not dereference in the language sense.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(p) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (data, v);
+}
+
 /// Closed flag (bit 63) of an f64 label.
-const CLOSED_BIT: u64 = 1 << 63;
+pub(super) const CLOSED_BIT: u64 = 1 << 63;
 /// Near-obstacle flag (bit 63, the sign bit) of a free voxel's cost word.
-const NEAR_BIT: u64 = 1 << 63;
+pub(super) const NEAR_BIT: u64 = 1 << 63;
 /// Cost word of an obstacle record (+inf; free costs are finite, with or without [`NEAR_BIT`]).
-const OBSTACLE_COST: u64 = 0x7FF0_0000_0000_0000;
+pub(super) const OBSTACLE_COST: u64 = 0x7FF0_0000_0000_0000;
 
 /// The allowed moves among `valid` from voxel `u` next to an obstacle: the obstacle pattern of
 /// its in-grid neighbours (`blocked(v)`), through [`safe_mask`]. Out of line: it runs only next
@@ -591,7 +656,7 @@ fn safe_moves(geo: &Geometry, u: usize, valid: u32, blocked: impl Fn(usize) -> b
 }
 
 /// [`safe_moves`] on the f64 records (obstacles carry [`OBSTACLE_COST`]).
-fn safe_moves_f64(node: &[[u64; 2]], geo: &Geometry, u: usize, valid: u32) -> u32 {
+pub(super) fn safe_moves_f64(node: &[[u64; 2]], geo: &Geometry, u: usize, valid: u32) -> u32 {
     safe_moves(geo, u, valid, |v| node[v][1] == OBSTACLE_COST)
 }
 
@@ -601,14 +666,14 @@ pub(crate) fn safe_moves_cost(cost: &[f64], geo: &Geometry, u: usize, valid: u32
 }
 
 /// Label of a voxel not reached yet: a NaN bit pattern, above every finite label's bits.
-const UNREACHED_LABEL: u64 = 0x7FFF_FFFF_FFFF_FFFF;
+pub(super) const UNREACHED_LABEL: u64 = 0x7FFF_FFFF_FFFF_FFFF;
 
 impl F64State {
     /// Fill the records from the costs, the near-obstacle bits and the admission rule. A free
     /// voxel outside the mask keeps its cost (closed, so never relaxed): only obstacles carry
     /// [`OBSTACLE_COST`], which the safe-move test reads.
     /// `start` is a search index; `cost`, `near` and `admit` are by grid index.
-    fn fill<A: Admit>(
+    pub(super) fn fill<A: Admit>(
         &mut self,
         grid: &Geometry,
         cost: &[f64],
@@ -680,6 +745,7 @@ impl F64State {
         };
         self.fill(geo, cost, near, start, admit);
         let layout = self.layout.insert(layout);
+        self.bidi = Default::default();
         match buckets {
             Some((inv, count)) => {
                 self.buckets.reset(inv, count);
@@ -713,14 +779,22 @@ impl F64State {
 
     /// Largest number of queue entries held during the last search.
     pub(crate) fn queue_peak(&self) -> usize {
-        self.heap.peak().max(self.buckets.peak())
+        self.heap.peak().max(
+            self.buckets.peak()
+                + if self.bidi.backward > 0 {
+                    self.back_buckets.peak()
+                } else {
+                    0
+                },
+        )
     }
 }
 
 /// The search loop of [`F64State::run`] over any frontier. Voxels are search indices, moves
 /// search moves; the edge weight and the heuristic are given the grid move and grid coordinates.
 #[inline(always)]
-fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
+#[allow(clippy::too_many_arguments)]
+pub(super) fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
     node: &mut [[u64; 2]],
     heap: &mut Q,
     layout: &SearchLayout,
@@ -755,98 +829,82 @@ fn search_f64<E: Edge, H: Heuristic, Q: Frontier>(
                     return Outcome::Targets;
                 }
             }
-            let du = f64::from_bits(lu);
-            let cu = f64::from_bits(cu_word & !NEAR_BIT);
-            let (a, b, c) = geo.coords(u);
-            let (i, j, k) = (b, c, a);
-            // The search is bound by the latency of loading neighbour records: start loading the
-            // neighbourhood of the next voxel to expand while this one's is processed.
-            if let Some(next) = heap.peek_ahead() {
-                prefetch_neighbourhood(node, geo, next as usize);
-            }
-            // A macro rather than a closure, so that the interior case below unrolls into 26
-            // copies with constant move indices (a closure was left as a call per move on the
-            // boundary path).
-            macro_rules! relax {
-                ($d:expr) => {{
-                    let d: usize = $d;
-                    let v = (u as isize + geo.off[d]) as usize;
-                    // SAFETY: `d` is an in-grid move from `u` (interior voxel or set bit of the
-                    // valid-move mask), so `v < n` = the length of `node`.
-                    let rec = unsafe { node.get_unchecked_mut(v) };
-                    let lv = rec[0];
-                    // Closed: expanded, obstacle or outside the mask.
-                    if lv & CLOSED_BIT == 0 {
-                        let cv = f64::from_bits(rec[1] & !NEAR_BIT);
-                        let gd = GRID_MOVE[d];
-                        let nd = (du + edge.w(cu, cv, gd)).to_bits();
-                        if nd < lv {
-                            rec[0] = nd;
-                            let (di, dj, dk) = MOVES[gd];
-                            let hv = heur.h(
-                                (i as isize + di as isize) as usize,
-                                (j as isize + dj as isize) as usize,
-                                (k as isize + dk as isize) as usize,
-                            );
-                            let key_of = |l: u64| {
-                                if hv == 0.0 {
-                                    l
-                                } else {
-                                    (f64::from_bits(l) + hv).to_bits()
-                                }
-                            };
-                            let key = key_of(nd);
-                            // A queued voxel (its old key computed as it was pushed) may keep
-                            // its entry.
-                            if lv == UNREACHED_LABEL || !heap.keeps(key_of(lv), key) {
-                                heap.push(key, v as u32);
-                            }
-                        }
-                    }
-                }};
-            }
-            let mut mask = geo.valid_mask(a, b, c);
-            if cu_word & NEAR_BIT != 0 {
-                mask = safe_moves_f64(node, geo, u, mask);
-            }
-            if mask == FULL {
-                relax!(0);
-                relax!(1);
-                relax!(2);
-                relax!(3);
-                relax!(4);
-                relax!(5);
-                relax!(6);
-                relax!(7);
-                relax!(8);
-                relax!(9);
-                relax!(10);
-                relax!(11);
-                relax!(12);
-                relax!(13);
-                relax!(14);
-                relax!(15);
-                relax!(16);
-                relax!(17);
-                relax!(18);
-                relax!(19);
-                relax!(20);
-                relax!(21);
-                relax!(22);
-                relax!(23);
-                relax!(24);
-                relax!(25);
-            } else {
-                let mut bits = mask;
-                while bits != 0 {
-                    let d = bits.trailing_zeros() as usize;
-                    bits &= bits - 1;
-                    relax!(d);
-                }
-            }
+            expand_f64(node, heap, geo, u, lu, cu_word, edge, heur);
         }
         Outcome::Exhausted
     }
+}
+
+/// Relax the moves of voxel `u` (search index, label bits `lu`, cost word `cu_word`), just
+/// closed by a search over `heap`: the body of [`search_f64`]'s loop, shared with the
+/// bidirectional search's forward side (`bidi.rs`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn expand_f64<E: Edge, H: Heuristic, Q: Frontier>(
+    node: &mut [[u64; 2]],
+    heap: &mut Q,
+    geo: &Geometry,
+    u: usize,
+    lu: u64,
+    cu_word: u64,
+    edge: &E,
+    heur: &H,
+) {
+    let du = f64::from_bits(lu);
+    let cu = f64::from_bits(cu_word & !NEAR_BIT);
+    let (a, b, c) = geo.coords(u);
+    let (i, j, k) = (b, c, a);
+    // The search is bound by the latency of loading neighbour records: start loading the
+    // neighbourhood of the next voxel to expand while this one's is processed.
+    if let Some(next) = heap.peek_ahead() {
+        prefetch_neighbourhood(node, geo, next as usize);
+    }
+    // A macro rather than a closure, so that the interior case below unrolls into 26
+    // copies with constant move indices (a closure was left as a call per move on the
+    // boundary path).
+    macro_rules! relax {
+        ($d:expr) => {{
+            let d: usize = $d;
+            let v = (u as isize + geo.off[d]) as usize;
+            // SAFETY: `d` is an in-grid move from `u` (interior voxel or set bit of the
+            // valid-move mask), so `v < n` = the length of `node`.
+            let rec = unsafe { node.get_unchecked_mut(v) };
+            let lv = rec[0];
+            // Closed: expanded, obstacle or outside the mask.
+            if lv & CLOSED_BIT == 0 {
+                let cv = f64::from_bits(rec[1] & !NEAR_BIT);
+                let gd = GRID_MOVE[d];
+                let nd = (du + edge.w(cu, cv, gd)).to_bits();
+                if nd < lv {
+                    rec[0] = nd;
+                    let (di, dj, dk) = MOVES[gd];
+                    let hv = heur.h(
+                        (i as isize + di as isize) as usize,
+                        (j as isize + dj as isize) as usize,
+                        (k as isize + dk as isize) as usize,
+                    );
+                    let key_of = |l: u64| {
+                        if hv == 0.0 {
+                            l
+                        } else {
+                            (f64::from_bits(l) + hv).to_bits()
+                        }
+                    };
+                    let key = key_of(nd);
+                    // A queued voxel (its old key computed as it was pushed) may keep
+                    // its entry.
+                    if lv == UNREACHED_LABEL || !heap.keeps(key_of(lv), key) {
+                        heap.push(key, v as u32);
+                    }
+                }
+            }
+        }};
+    }
+    let mut mask = geo.valid_mask(a, b, c);
+    if cu_word & NEAR_BIT != 0 {
+        mask = safe_moves_f64(node, geo, u, mask);
+    }
+    each_move!(mask, relax);
 }
 
 impl F64State {

@@ -806,3 +806,93 @@ fn cost_field_pass_equals_a_sequential_pass() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// The bidirectional Dijkstra (`bidi.rs`) against one-way Dijkstra
+
+/// Grids large enough for the two searches to meet well inside, with costs from a few values
+/// (so that many paths tie for the optimum: the case where a bidirectional search could pick
+/// another path) and free costs ≥ `floor` (Dial's buckets, hence the bidirectional search).
+fn arb_tied_case() -> impl Strategy<Value = (GridSpec, Vec<f64>, Voxel, Voxel, f64)> {
+    (
+        2usize..26,
+        2usize..26,
+        1usize..7,
+        prop_oneof![Just((10.0, 10.0)), Just((1.0, 1.0)), Just((10.0, 25.0))],
+    )
+        .prop_flat_map(|(nx, ny, nz, (lxy, lz))| {
+            (
+                Just(g(nx, ny, nz, lxy, lz)),
+                proptest::collection::vec(
+                    prop_oneof![
+                        6 => Just(0.1),
+                        2 => Just(0.2),
+                        1 => Just(0.3),
+                        2 => 0.05f64..1.0,
+                        1 => Just(f64::INFINITY),
+                    ],
+                    nx * ny * nz,
+                ),
+                (0..nx, 0..ny, 0..nz),
+                (0..nx, 0..ny, 0..nz),
+                prop_oneof![Just(0.0), Just(0.01), 0.0f64..0.1],
+            )
+                .prop_map(|(grid, cost, s, t, lam)| {
+                    (grid, cost, v(s.0, s.1, s.2), v(t.0, t.1, t.2), lam)
+                })
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    /// The bidirectional search only prunes the forward one, so it must give one-way
+    /// Dijkstra's cost bits and path exactly (the batch's flights get a single plan's path),
+    /// and the same unreachable report.
+    #[test]
+    fn bidirectional_equals_one_way((grid, mut cost, s, t, lam) in arb_tied_case()) {
+        cost[grid.index(s)] = 0.1;
+        cost[grid.index(t)] = 0.1;
+        let field = CostField::new(&grid, &cost).unwrap();
+        let (mut bidi, mut one) = (Workspace::new(), Workspace::new());
+        one.set_one_way(true);
+        for (obj, moves) in OBJECTIVES[..2].iter().flat_map(|&o| MOVE_SETS.map(|m| (o, m))) {
+            let q = Query::new(s, t, obj).with_distance_weight(lam).with_moves(moves);
+            match (bidi.dijkstra(&field, &q), one.dijkstra(&field, &q)) {
+                (Ok(b), Ok(o)) => {
+                    check_path(&grid, &cost, &q, &b);
+                    prop_assert_eq!(b.cost.to_bits(), o.cost.to_bits(), "{:?}", obj);
+                    prop_assert_eq!(&b.path, &o.path, "{:?} {:?}", obj, moves);
+                    // It ran (the test is not one-way against itself).
+                    prop_assert!(s == t || bidi.f64s.bidi.forward > 0, "{:?}", bidi.f64s.bidi);
+                    prop_assert_eq!(one.f64s.bidi, bidi::BidiStats::default());
+                }
+                (Err(PlanError::NoPath { reachable_voxels: a, .. }), Err(PlanError::NoPath { reachable_voxels: b, .. })) => prop_assert_eq!(a, b),
+                (b, o) => prop_assert!(false, "{:?}: {:?} vs {:?}", obj, b, o),
+            }
+        }
+    }
+}
+
+/// On a uniform grid every monotone staircase ties: the bidirectional search settles two balls
+/// of half the radius (fewer voxels than one-way's ball), drops the rest of its frontier, and
+/// still returns one-way's path.
+#[test]
+fn bidirectional_settles_less_and_keeps_the_path_on_a_uniform_grid() {
+    let grid = g(60, 40, 6, 10.0, 10.0);
+    let cost = vec![0.2; grid.len()];
+    let field = CostField::new(&grid, &cost).unwrap();
+    let q = Query::new(v(0, 0, 0), v(59, 39, 5), Objective::Vertex).with_distance_weight(0.01);
+    let (mut bidi, mut one) = (Workspace::new(), Workspace::new());
+    one.set_one_way(true);
+    let (b, o) = (
+        bidi.dijkstra(&field, &q).unwrap(),
+        one.dijkstra(&field, &q).unwrap(),
+    );
+    assert_eq!(b.cost.to_bits(), o.cost.to_bits());
+    assert_eq!(b.path, o.path);
+    let st = bidi.f64s.bidi;
+    assert!(st.backward > 0 && st.pruned > 0, "{st:?}");
+    assert_eq!(b.expanded, st.forward + st.backward);
+    assert!(b.expanded < o.expanded, "{} vs {}", b.expanded, o.expanded);
+}
