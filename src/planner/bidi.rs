@@ -11,7 +11,8 @@
 //! Three phases, on Dial's bucket queue (edge weights ≥ `w_min > 0`):
 //! 1. The forward search from the start and a backward search from the goal settle whole
 //!    buckets in turn, the side with the lower bucket first (so both reach about half the
-//!    optimum). A voxel settled by the backward search that already has a forward label gives
+//!    optimum), except that the backward side never settles more voxels than the forward one
+//!    (a goal in a cheap area would flood it). A voxel settled by the backward search that already has a forward label gives
 //!    an upper bound `μ` of the optimum. They stop once the two current buckets' floors add up
 //!    to `μ`, or when the forward search settles the goal (then it *was* one-way Dijkstra).
 //! 2. The forward search goes on alone, but expands a voxel `u` only when
@@ -125,9 +126,11 @@ impl F64State {
         // does not pay their page faults one by one. On the city corner to corner the touch
         // took 0.12 s and saved 0.3–0.4 s of backward search; filling the words with the
         // forward records' closed bits instead cost 0.7–0.9 s.
-        self.back.clear();
-        self.back.shrink_to_fit();
-        self.back = vec![BACK_UNREACHED; self.node.len()];
+        // A reused workspace clears its words in place (no new page faults).
+        if self.back.len() != self.node.len() {
+            self.back = Vec::new();
+            self.back = vec![BACK_UNREACHED; self.node.len()];
+        }
         self.back
             .par_chunks_mut(1 << 16)
             .for_each(|c| c.fill(BACK_UNREACHED));
@@ -209,7 +212,11 @@ fn bidi_core<E: Edge>(
             // unsettled voxel's backward label below it.
             break bb.saturating_sub(1) as f64 / inv;
         }
-        if bf <= bb {
+        // The side with the lower floor, except that the backward side never gets ahead of the
+        // forward one in settled voxels: where the goal's side floods a cheap area it would
+        // otherwise settle more than it saves (`benches/plan.rs`, 600×600×12: 2.78 M settled
+        // in all against one-way's 2.65 M; 2.38 M with this rule).
+        if bf <= bb || st.backward > st.forward {
             while let Some(u) = fwd.pop_current() {
                 settle_forward!(u, |_, _| true);
             }
