@@ -46,7 +46,7 @@
 use super::queue::{BucketQueue, Frontier};
 use super::search::each_move;
 use super::search::{
-    expand_f64, prefetch, prefetch_neighbourhood, safe_moves_f64, search_f64, All, Edge, F64State,
+    expand_f64, moves_f64, prefetch, prefetch_neighbourhood, search_f64, All, Edge, F64State,
     Geometry, Outcome, SearchLayout, Zero, CLOSED_BIT, GRID_MOVE, NEAR_BIT, OBSTACLE_COST,
     UNREACHED_LABEL,
 };
@@ -309,9 +309,5 @@ fn expand_back<E: Edge>(
         }};
     }
     // Safe moves are symmetric: u → v is allowed iff v → u is.
-    let mut mask = geo.valid_mask(a, b, c);
-    if cv_word & NEAR_BIT != 0 {
-        mask = safe_moves_f64(node, geo, v, mask);
-    }
-    each_move!(mask, relax);
+    each_move!(moves_f64(node, geo, v, (a, b, c), cv_word), relax);
 }

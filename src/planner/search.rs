@@ -660,6 +660,25 @@ pub(super) fn safe_moves_f64(node: &[[u64; 2]], geo: &Geometry, u: usize, valid:
     safe_moves(geo, u, valid, |v| node[v][1] == OBSTACLE_COST)
 }
 
+/// The search moves allowed from voxel `u` (search index, search coordinates `abc`, cost word
+/// `word`): the in-grid moves, through [`safe_moves_f64`] next to an obstacle. Safe moves are
+/// symmetric, so they are also the moves by which `u` is entered.
+#[inline(always)]
+pub(super) fn moves_f64(
+    node: &[[u64; 2]],
+    geo: &Geometry,
+    u: usize,
+    (a, b, c): (usize, usize, usize),
+    word: u64,
+) -> u32 {
+    let valid = geo.valid_mask(a, b, c);
+    if word & NEAR_BIT != 0 {
+        safe_moves_f64(node, geo, u, valid)
+    } else {
+        valid
+    }
+}
+
 /// [`safe_moves`] reading obstacles from the cost slice (the distance objective).
 pub(crate) fn safe_moves_cost(cost: &[f64], geo: &Geometry, u: usize, valid: u32) -> u32 {
     safe_moves(geo, u, valid, |v| super::moves::is_obstacle(cost[v]))
@@ -900,11 +919,7 @@ pub(super) fn expand_f64<E: Edge, H: Heuristic, Q: Frontier>(
             }
         }};
     }
-    let mut mask = geo.valid_mask(a, b, c);
-    if cu_word & NEAR_BIT != 0 {
-        mask = safe_moves_f64(node, geo, u, mask);
-    }
-    each_move!(mask, relax);
+    each_move!(moves_f64(node, geo, u, (a, b, c), cu_word), relax);
 }
 
 impl F64State {
@@ -931,11 +946,8 @@ impl F64State {
             let (a, b, c) = geo.coords(v);
             let cv_word = self.node[v][1];
             let cv = f64::from_bits(cv_word & !NEAR_BIT);
-            let mut valid = geo.valid_mask(a, b, c);
-            if cv_word & NEAR_BIT != 0 {
-                // Safe moves are symmetric: u → v is allowed iff v → u is.
-                valid = safe_moves_f64(&self.node, geo, v, valid);
-            }
+            // Safe moves are symmetric: u → v is allowed iff v → u is.
+            let valid = moves_f64(&self.node, geo, v, (a, b, c), cv_word);
             // Bits of grid moves from here on.
             let mut bits = grid_move_mask(valid) & !*tried;
             let mut next = None;
