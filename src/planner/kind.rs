@@ -7,7 +7,7 @@
 use super::aco::{aco, AcoParams};
 use super::eda::{eda_ra, EdaParams, MetaStats};
 use super::fra::{eda_fra, FraParams};
-use super::{dijkstra, PlanError, PlanResult, Query};
+use super::{PlanError, PlanResult, Query};
 use crate::grid::GridSpec;
 use std::fmt;
 use std::str::FromStr;
@@ -202,18 +202,19 @@ pub fn run_with(
 ) -> Result<PlannerRun, PlanError> {
     let mut ran = kind;
     let (plan, stats) = match kind {
-        PlannerKind::Auto => {
+        PlannerKind::Auto | PlannerKind::Dijkstra | PlannerKind::Astar => {
             let field = super::CostField::new(grid, cost)?;
-            ran = auto_choice(&field, q);
+            if kind == PlannerKind::Auto {
+                ran = auto_choice(&field, q);
+            }
             let mut ws = super::Workspace::new();
             let plan = match ran {
-                PlannerKind::Astar => ws.astar(&field, q)?,
-                _ => ws.dijkstra(&field, q)?,
+                PlannerKind::Astar => ws.astar(&field, q),
+                _ => ws.dijkstra(&field, q),
             };
-            (plan, None)
+            ws.drop_in_background();
+            (plan?, None)
         }
-        PlannerKind::Dijkstra => (dijkstra(grid, cost, q)?, None),
-        PlannerKind::Astar => (super::astar(grid, cost, q)?, None),
         PlannerKind::EdaRa => {
             let r = eda_ra(grid, cost, q, &params.eda, seed)?;
             (r.plan, Some(r.stats))

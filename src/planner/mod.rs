@@ -685,6 +685,29 @@ impl Workspace {
         }
     }
 
+    /// Give the workspace back to the allocator on a short-lived thread when it holds more than
+    /// [`BACKGROUND_DROP_BYTES`] and no other workspace is being freed that way, else at once.
+    /// Unmapping a city-scale workspace (1.15 GB on the 20 km city: 280 000 pages) took 0.11 s
+    /// of a single `plan`; on another core it overlaps with the work after the search. One at a
+    /// time, so that flights planned alone in parallel hold at most one extra workspace.
+    pub fn drop_in_background(self) {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        static FREEING: AtomicBool = AtomicBool::new(false);
+        if self.bytes_reserved() <= BACKGROUND_DROP_BYTES || FREEING.swap(true, Ordering::AcqRel) {
+            return;
+        }
+        let spawned = std::thread::Builder::new()
+            .name("riskroute-free".into())
+            .spawn(move || {
+                drop(self);
+                FREEING.store(false, Ordering::Release);
+            });
+        // A failed spawn drops the closure, and the workspace with it, here.
+        if spawned.is_err() {
+            FREEING.store(false, Ordering::Release);
+        }
+    }
+
     /// Bytes currently held by the workspace (per-voxel arrays and queue capacity).
     pub fn bytes_reserved(&self) -> usize {
         self.f64s.node.capacity() * 16
@@ -790,6 +813,10 @@ pub(crate) fn check_query(grid: &GridSpec, cost: &[f64], q: &Query) -> Result<()
     }
     Ok(())
 }
+
+/// Workspaces larger than this are freed on their own thread by
+/// [`Workspace::drop_in_background`] (64 MiB: about 4 M voxels).
+pub const BACKGROUND_DROP_BYTES: usize = 64 << 20;
 
 /// Exact Dijkstra from `q.start` to `q.goal` (stops when the goal is settled).
 pub fn dijkstra(grid: &GridSpec, cost: &[f64], q: &Query) -> Result<PlanResult, PlanError> {
