@@ -691,10 +691,15 @@ impl Workspace {
     /// of a single `plan`; on another core it overlaps with the work after the search. One at a
     /// time, so that flights planned alone in parallel hold at most one extra workspace.
     pub fn drop_in_background(self) {
-        use std::sync::atomic::{AtomicBool, Ordering};
-        static FREEING: AtomicBool = AtomicBool::new(false);
-        if self.bytes_reserved() <= BACKGROUND_DROP_BYTES || FREEING.swap(true, Ordering::AcqRel) {
-            return;
+        self.drop_in_background_above(BACKGROUND_DROP_BYTES);
+    }
+
+    /// [`Workspace::drop_in_background`] with the size threshold as a parameter (tests); true
+    /// when a thread took the workspace.
+    fn drop_in_background_above(self, threshold_bytes: usize) -> bool {
+        use std::sync::atomic::Ordering;
+        if self.bytes_reserved() <= threshold_bytes || FREEING.swap(true, Ordering::AcqRel) {
+            return false;
         }
         let spawned = std::thread::Builder::new()
             .name("riskroute-free".into())
@@ -706,6 +711,7 @@ impl Workspace {
         if spawned.is_err() {
             FREEING.store(false, Ordering::Release);
         }
+        spawned.is_ok()
     }
 
     /// Bytes currently held by the workspace (per-voxel arrays and queue capacity).
@@ -815,8 +821,11 @@ pub(crate) fn check_query(grid: &GridSpec, cost: &[f64], q: &Query) -> Result<()
 }
 
 /// Workspaces larger than this are freed on their own thread by
-/// [`Workspace::drop_in_background`] (64 MiB: about 4 M voxels).
+/// [`Workspace::drop_in_background`] (64 MiB: about 3 M voxels of records and backward labels).
 pub const BACKGROUND_DROP_BYTES: usize = 64 << 20;
+
+/// Set while a thread of [`Workspace::drop_in_background`] is freeing a workspace.
+static FREEING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// Exact Dijkstra from `q.start` to `q.goal` (stops when the goal is settled).
 pub fn dijkstra(grid: &GridSpec, cost: &[f64], q: &Query) -> Result<PlanResult, PlanError> {

@@ -896,3 +896,39 @@ fn bidirectional_settles_less_and_keeps_the_path_on_a_uniform_grid() {
     assert_eq!(b.expanded, st.forward + st.backward);
     assert!(b.expanded < o.expanded, "{} vs {}", b.expanded, o.expanded);
 }
+
+/// `Workspace::drop_in_background`: a workspace above the threshold goes to a thread of its own,
+/// which clears the flag when done; while one is being freed, the next is freed inline; at or
+/// below the threshold (every workspace of this test suite at 64 MiB) it is freed inline.
+#[test]
+fn a_large_workspace_is_freed_on_one_thread_at_a_time() {
+    use std::sync::atomic::Ordering;
+    let grid = g(20, 20, 3, 10.0, 10.0);
+    let cost = vec![1.0; grid.len()];
+    let field = CostField::new(&grid, &cost).unwrap();
+    let q = Query::new(v(0, 0, 0), v(19, 19, 2), Objective::Vertex);
+    let used = || {
+        let mut ws = Workspace::new();
+        ws.dijkstra(&field, &q).unwrap();
+        ws
+    };
+    let ws = used();
+    let bytes = ws.bytes_reserved();
+    assert!(bytes > 0 && bytes <= BACKGROUND_DROP_BYTES);
+    assert!(
+        !ws.drop_in_background_above(bytes),
+        "at the threshold: inline"
+    );
+    assert!(used().drop_in_background_above(0), "above it: a thread");
+    // The thread clears the flag once the workspace is freed (bounded wait).
+    let mut waited = 0;
+    while FREEING.load(Ordering::Acquire) {
+        assert!(waited < 500, "the freeing thread never finished");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        waited += 1;
+    }
+    // One at a time: while a workspace is being freed, the next one is freed inline.
+    FREEING.store(true, Ordering::Release);
+    assert!(!used().drop_in_background_above(0));
+    FREEING.store(false, Ordering::Release);
+}
