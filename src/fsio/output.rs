@@ -42,10 +42,24 @@ impl<'a> OutputSet<'a> {
                 return Err(FsError::NotAFolder(dir.to_path_buf()));
             }
             remove_debris(dir, Debris::TempFile);
-            for f in &self.files {
-                write_atomic_contents(&dir.join(&f.name), &f.contents)?;
-            }
-            return Ok(());
+            // Each file under its temporary name, flushed to disk (on a thread of its own, while
+            // the next one is written) and only then renamed into place.
+            return synced_in_parallel(dir, &self.files, |f| {
+                let path = dir.join(&f.name);
+                let tmp = temporary_name(&path);
+                let file = write_unsynced(&tmp, &f.contents).map_err(|e| {
+                    let _ = std::fs::remove_file(&tmp);
+                    FsError::write(&path)(e)
+                })?;
+                Ok(move || {
+                    file.sync_all()
+                        .and_then(|()| std::fs::rename(&tmp, &path))
+                        .map_err(|e| {
+                            let _ = std::fs::remove_file(&tmp);
+                            FsError::write(&path)(e)
+                        })
+                })
+            });
         }
         let parent = match dir.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -70,10 +84,14 @@ impl<'a> OutputSet<'a> {
                 what: "folder",
                 source,
             })?;
-            for f in &self.files {
-                write_synced(&stage.join(&f.name), &f.contents)
-                    .map_err(FsError::write(&dir.join(&f.name)))?;
-            }
+            // Every file flushed to disk before the folder is renamed into place; each flush on
+            // a thread of its own, while the next file is written.
+            synced_in_parallel(dir, &self.files, |f| {
+                let target = dir.join(&f.name);
+                let file = write_unsynced(&stage.join(&f.name), &f.contents)
+                    .map_err(FsError::write(&target))?;
+                Ok(move || file.sync_all().map_err(FsError::write(&target)))
+            })?;
             std::fs::rename(&stage, dir).map_err(|source| FsError::Commit {
                 path: dir.to_path_buf(),
                 source,
@@ -187,15 +205,54 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FsError> {
     write_atomic_with(path, |tmp| write_synced_bytes(tmp, bytes))
 }
 
-fn write_atomic_contents(path: &Path, contents: &Contents<'_>) -> Result<(), FsError> {
-    write_atomic_with(path, |tmp| write_synced(tmp, contents))
+/// Write each of `files` with `write`, which returns the rest of its work (the flush to disk,
+/// a rename), run on a thread of its own so that the disk takes one file while the next is
+/// encoded and several flushes are in flight at once. Waits for all of them; the first error in
+/// file order wins (a thread that cannot be started is an error of its file in `dir`).
+fn synced_in_parallel<'f, W, R>(
+    dir: &Path,
+    files: &'f [OutputFile<'_>],
+    write: W,
+) -> Result<(), FsError>
+where
+    W: Fn(&'f OutputFile<'_>) -> Result<R, FsError>,
+    R: FnOnce() -> Result<(), FsError> + Send,
+{
+    std::thread::scope(|s| {
+        let mut pending = Vec::with_capacity(files.len());
+        let mut first_error = None;
+        for f in files {
+            let started = write(f).and_then(|rest| {
+                std::thread::Builder::new()
+                    .name("riskroute-flush".into())
+                    .spawn_scoped(s, rest)
+                    .map_err(FsError::write(&dir.join(&f.name)))
+            });
+            match started {
+                Ok(h) => pending.push(h),
+                Err(e) => {
+                    first_error = Some(e);
+                    break;
+                }
+            }
+        }
+        // Wait for every flush already started, even after an error.
+        let mut flushed = Ok(());
+        for h in pending {
+            let r = h.join().expect("a flush thread does not panic");
+            if flushed.is_ok() {
+                flushed = r;
+            }
+        }
+        match first_error {
+            Some(e) if flushed.is_ok() => Err(e),
+            _ => flushed,
+        }
+    })
 }
 
-/// `write` the file under a temporary name beside `path`, then rename it into place.
-fn write_atomic_with(
-    path: &Path,
-    write: impl FnOnce(&Path) -> std::io::Result<()>,
-) -> Result<(), FsError> {
+/// The temporary name beside `path` that [`write_atomic`] writes first.
+fn temporary_name(path: &Path) -> PathBuf {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -204,7 +261,15 @@ fn write_atomic_with(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    dir.join(format!(".{name}.tmp-{}", std::process::id()))
+}
+
+/// `write` the file under a temporary name beside `path`, then rename it into place.
+fn write_atomic_with(
+    path: &Path,
+    write: impl FnOnce(&Path) -> std::io::Result<()>,
+) -> Result<(), FsError> {
+    let tmp = temporary_name(path);
     write(&tmp).map_err(FsError::write(path))?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
@@ -238,21 +303,36 @@ fn write_synced_bytes(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     f.sync_all()
 }
 
-fn write_synced(path: &Path, contents: &Contents<'_>) -> std::io::Result<()> {
+/// Write `contents` to a new file at `path`, not yet flushed to disk; the open file is returned
+/// for its `sync_all`.
+fn write_unsynced(path: &Path, contents: &Contents<'_>) -> std::io::Result<std::fs::File> {
+    use std::io::Write;
+    let mut f = std::fs::File::create(path)?;
     match contents {
-        Contents::Bytes(b) => write_synced_bytes(path, b),
+        Contents::Bytes(b) => f.write_all(b)?,
         // An array is encoded into the file 1 MiB at a time.
         Contents::F64Npy { .. } => {
-            let mut w = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path)?);
+            let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
             contents.write_to(&mut w)?;
-            w.into_inner().map_err(|e| e.into_error())?.sync_all()
+            f = w.into_inner().map_err(|e| e.into_error())?;
         }
     }
+    Ok(f)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The names in `dir`, sorted.
+    fn sorted_names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        v.sort();
+        v
+    }
 
     /// An array borrowed by the set is written as its `.npy` encoding, in a new folder and into
     /// an existing one.
@@ -280,6 +360,39 @@ mod tests {
         assert_eq!(std::fs::read(out.join("a.npy")).unwrap(), want);
         assert_eq!(std::fs::read(out.join("b.txt")).unwrap(), b"b");
         assert_eq!(std::fs::read_dir(&out).unwrap().count(), 2);
+    }
+
+    /// Files are flushed on threads of their own: a set of many files arrives whole, and a file
+    /// that cannot be written (here: its name points into a missing subfolder) fails the
+    /// commit with its own name, leaves no folder when the folder was new, and leaves neither
+    /// a temporary file nor the failed file in an existing folder (the files before it are in).
+    #[test]
+    fn parallel_flushes_commit_every_file_or_name_the_one_that_failed() {
+        let d = tempfile::tempdir().unwrap();
+        let many: OutputSet = (0..40)
+            .map(|n| NamedFile::new(format!("f{n}.txt"), format!("{n}")))
+            .collect();
+        let out = d.path().join("many");
+        many.commit(&out).unwrap();
+        for n in 0..40 {
+            assert_eq!(
+                std::fs::read_to_string(out.join(format!("f{n}.txt"))).unwrap(),
+                n.to_string()
+            );
+        }
+        let bad: OutputSet = ["a.txt", "missing/b.txt", "c.txt"]
+            .into_iter()
+            .map(|n| NamedFile::new(n, "x"))
+            .collect();
+        let fresh = d.path().join("fresh");
+        let e = bad.commit(&fresh).unwrap_err();
+        assert!(e.to_string().contains("missing/b.txt"), "{e}");
+        assert!(!fresh.exists());
+        assert_eq!(sorted_names(d.path()), ["many"], "no staging folder left");
+        let e = bad.commit(&out).unwrap_err();
+        assert!(e.to_string().contains("missing/b.txt"), "{e}");
+        assert!(out.join("a.txt").exists() && !out.join("c.txt").exists());
+        assert_eq!(sorted_names(&out).len(), 41, "no temporary file left");
     }
 
     #[test]
@@ -319,11 +432,7 @@ mod tests {
         std::fs::write(d.path().join(format!(".f.partial-{dead}")), b"a file").unwrap();
         std::fs::write(d.path().join(format!(".f.tmp-{dead}")), b"tmp").unwrap();
         remove_debris(d.path(), Debris::StagingFolder);
-        let mut left: Vec<String> = std::fs::read_dir(d.path())
-            .unwrap()
-            .map(|e| e.unwrap().file_name().into_string().unwrap())
-            .collect();
-        left.sort();
+        let left = sorted_names(d.path());
         let mut want = vec![
             format!(".f.partial-{dead}"),
             format!(".f.tmp-{dead}"),
