@@ -14,14 +14,7 @@ fn default_scenario_end_to_end() {
     let out = d.join("out");
     let stdout = ok(&["risk-map", "--out", path_str(&out)]);
     assert!(stdout.contains("60×60×4"), "{stdout}");
-    for f in [
-        "risk.npy",
-        "risk_fatality.npy",
-        "risk_property.npy",
-        "risk_noise.npy",
-        "obstacles.npy",
-        "risk.json",
-    ] {
+    for f in MAP_DATA_FILES {
         assert!(out.join(f).is_file(), "missing {f}");
     }
     let h = read_npy_header(&std::fs::read(out.join("risk.npy")).unwrap());

@@ -144,3 +144,27 @@ pub fn rising_dem_asc() -> String {
     }
     asc
 }
+
+/// The data files of a `risk-map --out` folder (arrays, sidecar, city), without the pictures.
+pub const MAP_DATA_FILES: [&str; 8] = [
+    "risk.npy",
+    "risk_fatality.npy",
+    "risk_property.npy",
+    "risk_noise.npy",
+    "obstacles.npy",
+    "risk.json",
+    "city.geojson",
+    "city_local.json",
+];
+
+/// Each of `files` is byte for byte the same in folders `a` and `b`.
+pub fn assert_same_bytes(a: &Path, b: &Path, files: &[&str]) {
+    for f in files {
+        assert!(
+            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
+            "{f} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}

@@ -1,6 +1,6 @@
-//! `plan --osm-pbf` and `riskroute scenario`: the flags of a route over an `.osm.pbf` extract,
-//! turned into the library's scenario ([`extract_scenario`]: the grid choice and the text).
-//! Here are the flags, the flag named in each refusal and the printing.
+//! `plan --osm-pbf`, `risk-map --osm-pbf` and `riskroute scenario`: the flags of a route over an
+//! `.osm.pbf` extract, turned into the library's scenario ([`extract_scenario`]: the grid choice
+//! and the text). Here are the flags, the flag named in each refusal and the printing.
 
 use super::{classify, ExitClass};
 use anyhow::Result;
@@ -12,11 +12,11 @@ use riskroute::pipeline::{
 use riskroute::planner::Endpoint;
 use std::path::{Path, PathBuf};
 
-/// The flags of a route over an extract (shared by `plan` and `scenario`). Each value flag
+/// The flags of a route over an extract (shared by `plan`, `risk-map` and `scenario`). Each value flag
 /// needs `--osm-pbf`; its default is the library's.
 #[derive(Debug, Clone, Args)]
 pub struct ExtractArgs {
-    /// Plan over this OpenStreetMap extract without a scenario file: the grid is chosen around
+    /// This OpenStreetMap extract instead of a scenario file: the grid is chosen around
     /// --from and --to (both LAT,LON), with a margin, cut back to the extract's data; the city
     /// values below have documented defaults. `riskroute scenario` writes the same choice as a
     /// scenario file to edit.

@@ -1,5 +1,6 @@
 //! `riskroute risk-map`: build the risk map of a scenario and write it out.
 
+use super::extract::{generate, generated_name, place, ExtractArgs};
 use super::{ClassExt, ExitClass};
 use anyhow::Result;
 use clap::Args;
@@ -7,15 +8,31 @@ use riskroute::fsio::{self, OutputSet};
 use riskroute::pipeline::layer_stats;
 use riskroute::risk::RiskMap;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Flags of `risk-map`.
 #[derive(Debug, Args)]
 pub struct RiskMapArgs {
     /// Scenario file (TOML; see missions/README.md). Default: the embedded paper case
     /// missions/paper-6km.toml.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "osm_pbf")]
     pub scenario: Option<PathBuf>,
+    /// With --osm-pbf: one end of the route the grid is chosen around, LAT,LON (degrees WGS84);
+    /// recorded in risk.json as the map's default route.
+    #[arg(long, value_name = "LAT,LON", requires = "osm_pbf")]
+    pub from: Option<String>,
+    /// With --osm-pbf: the other end, LAT,LON.
+    #[arg(long, value_name = "LAT,LON", requires = "osm_pbf")]
+    pub to: Option<String>,
+    /// With --osm-pbf: layer of the route's start, default 0.
+    #[arg(long, value_name = "K", requires = "from")]
+    pub from_layer: Option<i64>,
+    /// With --osm-pbf: layer of the route's goal, default 0.
+    #[arg(long, value_name = "K", requires = "to")]
+    pub to_layer: Option<i64>,
+    /// The map of an OpenStreetMap extract around --from and --to, as `plan --osm-pbf` builds it.
+    #[command(flatten)]
+    pub extract: ExtractArgs,
     /// Output folder (created; files in it are replaced atomically).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -28,8 +45,23 @@ pub struct RiskMapArgs {
 
 /// Run `risk-map`.
 pub fn run(args: RiskMapArgs) -> Result<()> {
-    let geo = fsio::load_scenario(args.scenario.as_deref(), args.memory_budget_mib)
-        .class(ExitClass::BadInput)?;
+    let geo = match &args.extract.osm_pbf {
+        // The scenario `plan --osm-pbf` would choose with the same flags.
+        Some(pbf) => {
+            let from = place("--from", args.from.as_deref(), args.from_layer)?;
+            let to = place("--to", args.to.as_deref(), args.to_layer)?;
+            let g = generate(&args.extract, from, to, args.memory_budget_mib)?;
+            println!("grid chosen around the route: {}", g.choice.describe());
+            fsio::load_scenario_text(
+                &g.text,
+                generated_name(pbf),
+                Path::new("."),
+                args.memory_budget_mib,
+            )
+        }
+        None => fsio::load_scenario(args.scenario.as_deref(), args.memory_budget_mib),
+    }
+    .class(ExitClass::BadInput)?;
     let t = std::time::Instant::now();
     let ctx = riskroute::pipeline::prepare(geo);
     let build_ms = t.elapsed().as_secs_f64() * 1e3;
