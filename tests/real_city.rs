@@ -274,6 +274,21 @@ fn a_landing_over_a_building_names_the_nearest_free_column() {
         )),
         "{stdout}"
     );
+    // The report's goal row is the one printed, what was asked and the move included.
+    let printed = stdout
+        .lines()
+        .find_map(|l| l.trim_start().strip_prefix("goal"))
+        .unwrap()
+        .trim();
+    assert!(
+        printed.contains(" (asked ") && printed.contains("; moved "),
+        "{printed}"
+    );
+    let html = std::fs::read_to_string(out.join("pyrosm-town.html")).unwrap();
+    assert!(
+        html.contains(&serde_json::json!(["goal", printed]).to_string()),
+        "the report's goal row is not {printed:?}"
+    );
     let p = json(&out.join("path.json"));
     let goal = &p["goal_place"];
     assert_eq!(goal["snapped"]["from"], serde_json::json!([i, j, 0]));

@@ -161,6 +161,20 @@ fn default_plan_writes_a_report_that_matches_its_files() {
         .unwrap()
         .to_string();
     assert!(summary.contains(&format!("{km} km")), "{summary}");
+    // The endpoints' rows are the ones plan printed (voxel, place on Earth).
+    let rows = data["summary"].as_array().unwrap();
+    for (n, key) in ["start", "goal"].into_iter().enumerate() {
+        let printed = s
+            .lines()
+            .find_map(|l| l.trim_start().strip_prefix(key))
+            .unwrap()
+            .trim();
+        assert_eq!(rows[n], serde_json::json!([key, printed]));
+        assert!(
+            printed.starts_with("voxel (") && printed.contains(" m AMSL"),
+            "{printed}"
+        );
+    }
     // The default plan carries the flight-time estimate; the report's times are its.
     assert_eq!(data["flight"]["time_source"], "estimate");
     let path: serde_json::Value =

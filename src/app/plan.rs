@@ -334,25 +334,10 @@ fn planner_label(asked: PlannerKind, ran: PlannerKind) -> String {
 
 /// An endpoint on one line: its voxel, where that is on Earth, what was asked and any move.
 fn endpoint(v: riskroute::grid::Voxel, info: &EndpointInfo) -> String {
-    let mut s = format!("voxel {v}");
-    if let Some(p) = info.position {
-        let _ = write!(
-            s,
-            " at {:.6},{:.6}, {:.1} m AMSL",
-            p.lat_deg, p.lon_deg, p.alt_m
-        );
-    }
-    if let Some((lat, lon)) = info.asked_latlon {
-        let _ = write!(s, " (asked {lat},{lon})");
-    }
-    if let Some(m) = info.snap {
-        let _ = write!(
-            s,
-            "; moved {:.1} m from {} to the nearest column free down to the ground (--snap-m {})",
-            m.moved_m, m.from, m.radius_m
-        );
-    }
-    s
+    riskroute::export::path_json::endpoint_line(
+        riskroute::export::path_json::indices(v),
+        info.to_json().as_ref(),
+    )
 }
 
 /// The one-screen summary.

@@ -54,6 +54,35 @@ pub struct PlaceJson {
     pub snapped: Option<SnapJson>,
 }
 
+/// An endpoint on one line, as `plan` prints it and the report shows it: its voxel, where that
+/// is on Earth, the point asked for and any move to a free column.
+pub fn endpoint_line(voxel: VoxelIndices, place: Option<&PlaceJson>) -> String {
+    use std::fmt::Write as _;
+    let [i, j, k] = voxel;
+    let mut s = format!("voxel ({i}, {j}, {k})");
+    let Some(p) = place else {
+        return s;
+    };
+    let at = p.position;
+    let _ = write!(
+        s,
+        " at {:.6},{:.6}, {:.1} m AMSL",
+        at.lat_deg, at.lon_deg, at.alt_m
+    );
+    if let Some(a) = p.asked {
+        let _ = write!(s, " (asked {},{})", a.lat_deg, a.lon_deg);
+    }
+    if let Some(m) = p.snapped {
+        let [i, j, k] = m.from;
+        let _ = write!(
+            s,
+            "; moved {:.1} m from ({i}, {j}, {k}) to the nearest column free down to the ground (--snap-m {})",
+            m.moved_m, m.radius_m
+        );
+    }
+    s
+}
+
 /// The whole `path.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PathJson {
@@ -178,6 +207,35 @@ impl PathJson {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The endpoint line: the voxel alone without a place; with one, where it is, what was
+    /// asked and the move, in the words `plan` has always printed.
+    #[test]
+    fn endpoint_line_names_the_place_the_point_asked_and_the_snap() {
+        assert_eq!(endpoint_line([1, 2, 0], None), "voxel (1, 2, 0)");
+        let place = PlaceJson {
+            position: LatLonAlt {
+                lat_deg: 60.5374876,
+                lon_deg: 26.96504,
+                alt_m: 5.0,
+            },
+            asked: Some(LatLonJson {
+                lat_deg: 60.5375,
+                lon_deg: 26.965,
+            }),
+            snapped: Some(SnapJson {
+                from: [184, 195, 0],
+                moved_m: 10.04,
+                radius_m: 10.0,
+            }),
+        };
+        assert_eq!(
+            endpoint_line([184, 194, 0], Some(&place)),
+            "voxel (184, 194, 0) at 60.537488,26.965040, 5.0 m AMSL (asked 60.5375,26.965); \
+             moved 10.0 m from (184, 195, 0) to the nearest column free down to the ground \
+             (--snap-m 10)"
+        );
+    }
 
     #[test]
     fn round_trips_with_sorted_keys() {

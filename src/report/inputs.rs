@@ -10,7 +10,7 @@
 use super::ReportError;
 use crate::city::geojson_in::{load_geojson_with, GeoJsonOptions};
 use crate::city::CityParts;
-use crate::export::path_json::FlightTimeJson;
+use crate::export::path_json::{FlightTimeJson, PlaceJson};
 use crate::export::plan_file::read_plan;
 use crate::geo::{GeoFrame, LatLonAlt};
 use crate::grid::{GridSpec, Voxel};
@@ -72,6 +72,12 @@ pub struct PathJson {
     /// The autopilot model's flight-time estimate (`crate::flight`), when path.json has one.
     #[serde(default)]
     pub flight_time: Option<FlightTimeJson>,
+    /// Where the start is on Earth, the point asked for and any snap (null without a place).
+    #[serde(default)]
+    pub start_place: Option<PlaceJson>,
+    /// The same for the goal.
+    #[serde(default)]
+    pub goal_place: Option<PlaceJson>,
 }
 
 /// `risk.json`'s origin.

@@ -7,6 +7,7 @@ use super::flight::{flight, Flight};
 use super::inputs::PlanFolder;
 use super::layers::{self, Layer, Pooling};
 use super::safety::{self, SafetyOutcome};
+use crate::export::path_json::endpoint_line;
 use crate::mission::cmd;
 use crate::render::colormap::viridis;
 use serde::Serialize;
@@ -118,6 +119,15 @@ fn summary(f: &PlanFolder, fl: &Flight) -> Vec<[String; 2]> {
     let m = &p.metrics;
     let mut rows: Vec<[String; 2]> = Vec::new();
     let mut row = |k: &str, v: String| rows.push([k.to_string(), v]);
+    // The endpoints as `plan` prints them (the path's first and last voxels).
+    for (k, v, place) in [
+        ("start", p.path.first(), &p.start_place),
+        ("goal", p.path.last(), &p.goal_place),
+    ] {
+        if let Some(&v) = v {
+            row(k, endpoint_line(v, place.as_ref()));
+        }
+    }
     row("risk index (Σ C_total)", format!("{:.4}", m.risk_index));
     row("objective cost", format!("{:.6}", p.cost));
     row("distance", format!("{:.3} km", m.distance_km));
