@@ -687,9 +687,10 @@ impl Workspace {
 
     /// Give the workspace back to the allocator on a short-lived thread when it holds more than
     /// [`BACKGROUND_DROP_BYTES`] and no other workspace is being freed that way, else at once.
-    /// Unmapping a city-scale workspace (1.15 GB on the 20 km city: 280 000 pages) took 0.11 s
-    /// of a single `plan`; on another core it overlaps with the work after the search. One at a
-    /// time, so that flights planned alone in parallel hold at most one extra workspace.
+    /// Unmapping a city-scale workspace (1.15 GB on the 20 km city: 280 000 pages) took
+    /// 0.11–0.15 s of a single `plan`; on another core it overlaps with the work after the
+    /// search. One at a time, so that flights planned alone in parallel hold at most one extra
+    /// workspace.
     pub fn drop_in_background(self) {
         self.drop_in_background_above(BACKGROUND_DROP_BYTES);
     }
